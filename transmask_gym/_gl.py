@@ -1,0 +1,30 @@
+"""Chooses MuJoCo's OpenGL back end before MuJoCo is imported.
+
+- :func:`configure_default_gl`: sets ``MUJOCO_GL`` / ``PYOPENGL_PLATFORM`` where unset and headless.
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import os
+
+__all__ = ["configure_default_gl"]
+
+
+def configure_default_gl() -> str | None:
+    """Picks a headless GL back end when the user chose none and there is no display.
+
+    An explicit ``MUJOCO_GL`` always wins. Without one and without ``DISPLAY``, OSMesa is used
+    where ``libOSMesa`` is installed (CPU rendering), else EGL (GPU, or Mesa's software EGL).
+
+    Returns:
+        The back end now in ``MUJOCO_GL``, or ``None`` when a display is available.
+    """
+    if "MUJOCO_GL" in os.environ:
+        return os.environ["MUJOCO_GL"]
+    if os.environ.get("DISPLAY"):
+        return None
+    backend = "osmesa" if ctypes.util.find_library("OSMesa") else "egl"
+    os.environ["MUJOCO_GL"] = backend
+    os.environ.setdefault("PYOPENGL_PLATFORM", backend)
+    return backend

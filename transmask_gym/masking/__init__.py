@@ -1,0 +1,42 @@
+"""The TransMask extractor and what surrounds it.
+
+- :class:`TransMask`: the SB3 features extractor ``z = M s``.
+- :class:`NormalizedFlattenExtractor`: the plain-BC baseline with the same standardisation.
+- :func:`fit_standardization`: plain-data input statistics for either extractor.
+- :class:`MSELossCalculator`: the paper's MSE loss for imitation's ``bc.BC``.
+- Read-out: :func:`column_importance`, :func:`importance_by_group`, :func:`importance_auroc`,
+  :func:`collapse_diagnostics`; figures: :func:`plot_mask` (in :mod:`.plotting`).
+"""
+
+from transmask_gym.masking.extractor import TransMask
+from transmask_gym.masking.flatten import NormalizedFlattenExtractor
+from transmask_gym.masking.losses import (
+    MSELossCalculator,
+    make_loss_calculator,
+    nll_loss_calculator,
+)
+from transmask_gym.masking.readout import (
+    CollapseDiagnostics,
+    MaskCollapseWarning,
+    collapse_diagnostics,
+    column_importance,
+    importance_auroc,
+    importance_by_group,
+)
+from transmask_gym.masking.standardize import NonFiniteObservationError, fit_standardization
+
+__all__ = [
+    "CollapseDiagnostics",
+    "MSELossCalculator",
+    "MaskCollapseWarning",
+    "NonFiniteObservationError",
+    "NormalizedFlattenExtractor",
+    "TransMask",
+    "collapse_diagnostics",
+    "column_importance",
+    "fit_standardization",
+    "importance_auroc",
+    "importance_by_group",
+    "make_loss_calculator",
+    "nll_loss_calculator",
+]

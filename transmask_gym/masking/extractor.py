@@ -1,0 +1,214 @@
+"""The TransMask features extractor for Stable-Baselines3: ``z = M s``.
+
+- :class:`TransMask`: a ``BaseFeaturesExtractor`` with a learned, static, row-normalised mask.
+
+The mask ``M = rownorm(logits / temperature)`` does not depend on the observation; it is trained
+only by the policy's loss (imitation or RL). Because the expert ignores irrelevant elements, the
+gradient reaching their columns is small and those columns fade; sparsemax makes them exactly zero.
+
+Example:
+    >>> import gymnasium as gym, numpy as np, torch
+    >>> space = gym.spaces.Box(-1.0, 1.0, shape=(5,), dtype=np.float32)
+    >>> extractor = TransMask(space, normalization="sparsemax")
+    >>> extractor.features_dim
+    5
+    >>> extractor(torch.zeros(2, 5)).shape
+    torch.Size([2, 5])
+    >>> bool(torch.allclose(extractor.mask().sum(dim=1), torch.ones(5)))
+    True
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+from transmask_gym.layout import StateLayout
+from transmask_gym.masking.normalizers import ROW_NORMALIZERS, row_normalize
+from transmask_gym.masking.parameterization import MAX_MASK_PARAMETERS, build_mask_logits
+from transmask_gym.masking.readout import (
+    CollapseDiagnostics,
+    MaskCollapseWarning,
+    collapse_diagnostics,
+    column_importance,
+)
+from transmask_gym.masking.spaces import flat_layout_of_space, flatten_observation
+from transmask_gym.masking.standardize import Standardizer
+
+__all__ = ["TransMask"]
+
+
+class TransMask(BaseFeaturesExtractor):
+    """A learned static mask in front of any SB3 policy head.
+
+    Use it as ``policy_kwargs=dict(features_extractor_class=TransMask)`` with imitation's
+    ``bc.BC`` or any SB3 algorithm. ``features_dim`` equals the flattened state size ``n``.
+
+    The observation is flattened (a ``Dict`` in its key order), standardised (see
+    :class:`~transmask_gym.masking.standardize.Standardizer`; the default running z-score keeps a
+    softmax mask from collapsing onto the element of largest scale), and multiplied by ``M``.
+
+    Args:
+        observation_space: A flat ``Box`` of floats, or a ``Dict`` of such ``Box`` es.
+        normalization: Row normaliser: ``"softmax"``, ``"sparsemax"`` or ``"entmax15"``.
+        parameterization: ``"direct"`` (an ``n x n`` parameter, the default: cheap at any ``n``)
+            or ``"mlp"`` (the paper's MLP from a ones-vector of size ``k``).
+        temperature: Divides the logits before normalisation.
+        standardize: ``"running"`` (default; statistics from the batches seen in training),
+            ``"fixed"`` (``input_mean`` / ``input_std``, e.g. from the demonstrations) or
+            ``"none"``. Passing ``input_mean`` and ``input_std`` with ``"running"`` starts the
+            running estimate there.
+        input_mean: Per-element means (plain floats, so the policy saves and loads).
+        input_std: Per-element standard deviations.
+        clip: Standardised values are clipped to ``[-clip, clip]``.
+        nonfinite: ``"raise"`` on NaN / inf observations (default) or ``"zero"`` to replace them.
+        mlp_hidden: Hidden widths of the ``"mlp"`` parameterization (paper: 1024 x 3).
+        mlp_input_size: ``k`` for ``"mlp"``; ``None`` means ``k = n`` as in the paper's code.
+        init_std: Initial logit noise of the ``"direct"`` parameterization.
+        max_mask_parameters: Configurations with more mask parameters are refused.
+        state_layout: Optional ``StateLayout.to_dict()`` naming groups of the flattened state;
+            used by :meth:`element_names` and :meth:`importance_by_group`.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        normalization: str = "softmax",
+        parameterization: str = "direct",
+        temperature: float = 1.0,
+        standardize: str = "running",
+        input_mean: Sequence[float] | None = None,
+        input_std: Sequence[float] | None = None,
+        clip: float = 10.0,
+        nonfinite: str = "raise",
+        mlp_hidden: Sequence[int] = (1024, 1024, 1024),
+        mlp_input_size: int | None = None,
+        init_std: float = 0.01,
+        max_mask_parameters: int = MAX_MASK_PARAMETERS,
+        state_layout: Mapping[str, Any] | None = None,
+    ) -> None:
+        n, default_names = flat_layout_of_space(observation_space)
+        if normalization not in ROW_NORMALIZERS:
+            raise ValueError(
+                f"Unknown normalization {normalization!r}; choose one of {sorted(ROW_NORMALIZERS)}."
+            )
+        if not np.isfinite(temperature) or temperature <= 0:
+            raise ValueError(f"temperature must be a positive number, got {temperature!r}.")
+        layout = None if state_layout is None else StateLayout.from_dict(state_layout)
+        if layout is not None and layout.size != n:
+            raise ValueError(
+                f"state_layout describes {layout.size} elements but the observation space has {n}."
+            )
+        super().__init__(observation_space, features_dim=n)
+        self.n = n
+        self.normalization = normalization
+        self.parameterization = parameterization
+        self.temperature = float(temperature)
+        self.layout = layout
+        self._default_names = default_names
+        self._key_sizes: dict[str, int] = (
+            {key: int(np.prod(box.shape or ())) for key, box in observation_space.spaces.items()}
+            if isinstance(observation_space, spaces.Dict)
+            else {}
+        )
+        self._keys: tuple[str, ...] = tuple(self._key_sizes)
+        self.standardizer = Standardizer(
+            n, mode=standardize, mean=input_mean, std=input_std, clip=clip, nonfinite=nonfinite
+        )
+        self.mask_logits = build_mask_logits(
+            parameterization,
+            n,
+            mlp_hidden=mlp_hidden,
+            mlp_input_size=mlp_input_size,
+            init_std=init_std,
+            max_parameters=max_mask_parameters,
+        )
+
+    def mask(self) -> torch.Tensor:
+        """The row-normalised ``(n, n)`` mask ``M`` (differentiable)."""
+        return row_normalize(self.mask_logits(), self.normalization, self.temperature)
+
+    def forward(self, observations: torch.Tensor | Mapping[str, torch.Tensor]) -> torch.Tensor:
+        """Maps a batch of observations to ``z = M s``, shape ``(batch, n)``."""
+        state = self.standardizer(flatten_observation(observations, self._keys))
+        return state @ self.mask().T
+
+    # --- read-out -----------------------------------------------------------------------------
+
+    def importance(self) -> np.ndarray:
+        """The paper's column importance of ``M``, shape ``(n,)``, in ``[0, 1]``.
+
+        Warns with :class:`MaskCollapseWarning` when the mask has collapsed.
+        """
+        with torch.no_grad():
+            mask = self.mask()
+        diagnostics = collapse_diagnostics(mask)
+        if diagnostics.collapsed:
+            warnings.warn(
+                f"The TransMask mask has collapsed: {diagnostics.dominant_column_share:.0%} of its "
+                f"rows pick the same column (effective rank {diagnostics.effective_rank:.2f}), so "
+                "the policy sees one feature. Standardise the state (standardize='running' or "
+                "'fixed') or raise the temperature.",
+                MaskCollapseWarning,
+                stacklevel=2,
+            )
+        return column_importance(mask)
+
+    def collapse_diagnostics(self) -> CollapseDiagnostics:
+        """Effective rank and distinct columns of ``M``."""
+        with torch.no_grad():
+            return collapse_diagnostics(self.mask())
+
+    def element_names(self) -> list[str]:
+        """One name per element: from ``state_layout``, else ``"key[i]"`` (Dict) or ``"s[i]"``."""
+        return self.layout.element_names() if self.layout is not None else list(self._default_names)
+
+    def importance_by_group(self, how: str = "mean") -> dict[str, float]:
+        """Importance per named group; needs ``state_layout`` (or Dict keys, used as groups)."""
+        layout = self.layout
+        if layout is None and self._keys:
+            layout = StateLayout.from_sizes((k, size, True) for k, size in self._key_sizes.items())
+        if layout is None:
+            raise ValueError(
+                "importance_by_group needs groups: pass state_layout=env_layout.to_dict() in "
+                "features_extractor_kwargs, or use a Dict observation space."
+            )
+        return layout.aggregate(self.importance(), how=how)
+
+    # --- persistence of the mask alone --------------------------------------------------------
+
+    def save_mask(self, path: str | Path) -> None:
+        """Saves the mask module's weights and ``n`` to ``path`` (atomically)."""
+        target = Path(path)
+        temporary = target.with_name(target.name + ".tmp")
+        torch.save(
+            {
+                "n": self.n,
+                "parameterization": self.parameterization,
+                "state_dict": self.mask_logits.state_dict(),
+            },
+            temporary,
+        )
+        temporary.replace(target)
+
+    def load_mask(self, path: str | Path) -> None:
+        """Loads weights saved by :meth:`save_mask`; a mask of another size names both sizes."""
+        saved = torch.load(Path(path), map_location="cpu", weights_only=True)
+        if int(saved["n"]) != self.n:
+            raise ValueError(
+                f"The mask in {path} was saved for n={saved['n']} state elements, but this "
+                f"extractor has n={self.n}. Use a scene with the same state layout."
+            )
+        if saved["parameterization"] != self.parameterization:
+            raise ValueError(
+                f"The mask in {path} uses parameterization={saved['parameterization']!r}, this "
+                f"extractor {self.parameterization!r}."
+            )
+        self.mask_logits.load_state_dict(saved["state_dict"])

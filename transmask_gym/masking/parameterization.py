@@ -1,0 +1,136 @@
+"""Where the mask logits come from: a direct parameter, or the paper's MLP from a ones-vector.
+
+- :data:`PARAMETERIZATIONS`: ``"direct"`` and ``"mlp"``.
+- :class:`DirectMaskLogits`: an ``n x n`` parameter.
+- :class:`MLPMaskLogits`: ``MLP(1_k) -> n*n`` logits (the paper's mask encoder).
+- :func:`mask_parameter_count`: the parameter count of a configuration, before building it.
+- :func:`build_mask_logits`: builds one, refusing configurations that cannot fit in memory.
+
+Both give the same function class (a constant ``n x n`` matrix); the MLP is what the paper used,
+the direct parameter is far cheaper at large ``n`` (at ``n = 1000`` the MLP's last layer alone
+has ``hidden * n * n`` ~ 1e9 weights).
+
+Example:
+    >>> mask_parameter_count("direct", n=64)
+    4096
+    >>> mask_parameter_count("mlp", n=64, mlp_hidden=(32,), mlp_input_size=8)
+    135456
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+
+__all__ = [
+    "MAX_MASK_PARAMETERS",
+    "PARAMETERIZATIONS",
+    "DirectMaskLogits",
+    "MLPMaskLogits",
+    "build_mask_logits",
+    "mask_parameter_count",
+]
+
+PARAMETERIZATIONS = ("direct", "mlp")
+# About 1.2 GiB of float32 weights, before Adam's two moment buffers (x3 in training).
+MAX_MASK_PARAMETERS = 300_000_000
+
+
+class DirectMaskLogits(nn.Module):
+    """An ``n x n`` logit matrix, initialised near zero (near-uniform rows, as the paper's MLP).
+
+    Args:
+        n: State size.
+        init_std: Standard deviation of the random initial logits.
+    """
+
+    def __init__(self, n: int, init_std: float = 0.01) -> None:
+        super().__init__()
+        self.n = n
+        self.logits = nn.Parameter(torch.randn(n, n) * init_std)
+
+    def forward(self) -> torch.Tensor:
+        """Returns the ``(n, n)`` logits."""
+        return self.logits
+
+
+class MLPMaskLogits(nn.Module):
+    """The paper's mask encoder: an MLP from the constant vector ``1_k`` to ``n*n`` logits.
+
+    Args:
+        n: State size.
+        hidden: Hidden layer widths (the paper's code: 1024 x 3).
+        input_size: ``k``, the length of the ones-vector (the paper's code: ``k = n``).
+    """
+
+    def __init__(self, n: int, hidden: Sequence[int], input_size: int) -> None:
+        super().__init__()
+        self.n = n
+        layers: list[nn.Module] = []
+        width = input_size
+        for size in hidden:
+            layers += [nn.Linear(width, size), nn.ReLU()]
+            width = size
+        layers.append(nn.Linear(width, n * n))
+        self.net = nn.Sequential(*layers)
+        self.register_buffer("ones", torch.ones(input_size))
+
+    def forward(self) -> torch.Tensor:
+        """Returns the ``(n, n)`` logits."""
+        return self.net(self.ones).view(self.n, self.n)
+
+
+def mask_parameter_count(
+    parameterization: str,
+    n: int,
+    mlp_hidden: Sequence[int] = (),
+    mlp_input_size: int | None = None,
+) -> int:
+    """Number of trainable parameters of a mask configuration, computed without building it."""
+    if parameterization == "direct":
+        return n * n
+    if parameterization != "mlp":
+        raise ValueError(
+            f"Unknown parameterization {parameterization!r}; "
+            f"choose one of {list(PARAMETERIZATIONS)}."
+        )
+    widths = [n if mlp_input_size is None else mlp_input_size, *mlp_hidden, n * n]
+    return sum(a * b + b for a, b in itertools.pairwise(widths))
+
+
+def build_mask_logits(
+    parameterization: str,
+    n: int,
+    *,
+    mlp_hidden: Sequence[int] = (1024, 1024, 1024),
+    mlp_input_size: int | None = None,
+    init_std: float = 0.01,
+    max_parameters: int = MAX_MASK_PARAMETERS,
+) -> nn.Module:
+    """Builds the logit module, refusing configurations too large to train.
+
+    Args:
+        parameterization: ``"direct"`` or ``"mlp"``.
+        n: State size.
+        mlp_hidden: Hidden widths of the MLP.
+        mlp_input_size: ``k``; ``None`` means ``k = n`` as in the paper's code.
+        init_std: Initial logit noise of the direct parameter.
+        max_parameters: Refuse configurations with more trainable parameters than this.
+
+    Raises:
+        ValueError: For an unknown parameterization or a configuration over ``max_parameters``.
+    """
+    count = mask_parameter_count(parameterization, n, mlp_hidden, mlp_input_size)
+    if count > max_parameters:
+        raise ValueError(
+            f"A {parameterization!r} mask for n={n} has {count:,} parameters "
+            f"(~{count * 4 * 3 / 2**30:.1f} GiB with Adam's state), over the limit of "
+            f"{max_parameters:,}. Use parameterization='direct' ({n * n:,} parameters) or smaller "
+            "mlp_hidden, or raise max_mask_parameters if you really have the memory."
+        )
+    if parameterization == "direct":
+        return DirectMaskLogits(n, init_std=init_std)
+    return MLPMaskLogits(n, tuple(mlp_hidden), n if mlp_input_size is None else mlp_input_size)

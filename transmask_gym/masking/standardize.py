@@ -1,0 +1,183 @@
+"""Input standardisation in front of the mask, and the check for non-finite observations.
+
+- :data:`STANDARDIZE_MODES`: ``"running"``, ``"fixed"``, ``"none"``.
+- :class:`Standardizer`: ``(s - mean) / std``, clipped, with fixed or running statistics.
+- :func:`fit_standardization`: the plain-data statistics of a batch of observations.
+- :class:`NonFiniteObservationError`: raised for NaN / inf observations.
+
+Why: on unnormalised states a softmax mask collapses (every row of ``M`` picks the element of
+largest scale, so ``z`` carries one feature). With z-scored states the column gradients compare
+elements on equal terms. See ``DESIGN.md`` section 1.
+
+Example:
+    >>> import numpy as np
+    >>> stats = fit_standardization(np.array([[0.0, 10.0], [2.0, 30.0]]))
+    >>> stats["input_mean"], stats["input_std"]
+    ((1.0, 20.0), (1.0, 10.0))
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import torch
+from torch import nn
+
+__all__ = [
+    "NONFINITE_POLICIES",
+    "STANDARDIZE_MODES",
+    "NonFiniteObservationError",
+    "Standardizer",
+    "fit_standardization",
+]
+
+STANDARDIZE_MODES = ("running", "fixed", "none")
+NONFINITE_POLICIES = ("raise", "zero")
+
+
+class NonFiniteObservationError(ValueError):
+    """An observation contained NaN or inf."""
+
+
+def fit_standardization(
+    observations: np.ndarray | Sequence[Sequence[float]], min_std: float = 1e-2
+) -> dict[str, tuple[float, ...]]:
+    """Mean and standard deviation per element, as plain data for an extractor's kwargs.
+
+    Args:
+        observations: Array of shape ``(samples, n)`` (more dimensions are flattened).
+        min_std: Floor for the standard deviation, so constant elements are not blown up.
+
+    Returns:
+        ``{"input_mean": (...), "input_std": (...)}``, ready to merge into
+        ``features_extractor_kwargs``.
+    """
+    array = np.asarray(observations, dtype=np.float64)
+    if array.ndim < 2 or array.shape[0] == 0:
+        raise ValueError(
+            f"fit_standardization needs a (samples, n) array with samples >= 1, got {array.shape}."
+        )
+    array = array.reshape(array.shape[0], -1)
+    if not np.all(np.isfinite(array)):
+        raise NonFiniteObservationError(
+            "fit_standardization got NaN or inf in the observations; drop those samples first."
+        )
+    std = np.maximum(array.std(axis=0), min_std)
+    return {
+        "input_mean": tuple(float(v) for v in array.mean(axis=0)),
+        "input_std": tuple(float(v) for v in std),
+    }
+
+
+class Standardizer(nn.Module):
+    """Z-scores flat observations with fixed or running statistics.
+
+    In ``"running"`` mode the statistics are updated from every batch seen in training mode
+    (Chan's parallel update, like SB3's ``VecNormalize``) and frozen in eval mode. In ``"fixed"``
+    mode they come from the constructor (e.g. :func:`fit_standardization` over the
+    demonstrations). The statistics are buffers, so they are saved with the policy.
+
+    Args:
+        size: Number of elements.
+        mode: One of :data:`STANDARDIZE_MODES`.
+        mean: Fixed means (``"fixed"`` mode, or the running start).
+        std: Fixed standard deviations.
+        clip: Standardised values are clipped to ``[-clip, clip]``.
+        min_std: Floor of the running standard deviation.
+        nonfinite: ``"raise"`` (a :class:`NonFiniteObservationError` naming the elements) or
+            ``"zero"`` (non-finite entries become 0 after standardisation, i.e. the mean, and are
+            never folded into the running statistics).
+    """
+
+    mean: torch.Tensor
+    var: torch.Tensor
+    count: torch.Tensor
+
+    def __init__(
+        self,
+        size: int,
+        mode: str = "running",
+        mean: Sequence[float] | None = None,
+        std: Sequence[float] | None = None,
+        clip: float = 10.0,
+        min_std: float = 1e-2,
+        nonfinite: str = "raise",
+    ) -> None:
+        super().__init__()
+        if mode not in STANDARDIZE_MODES:
+            raise ValueError(
+                f"Unknown standardize mode {mode!r}; choose one of {STANDARDIZE_MODES}."
+            )
+        if nonfinite not in NONFINITE_POLICIES:
+            raise ValueError(
+                f"Unknown nonfinite policy {nonfinite!r}; choose one of {NONFINITE_POLICIES}."
+            )
+        if mode == "fixed" and (mean is None or std is None):
+            raise ValueError(
+                "standardize='fixed' needs input_mean and input_std; compute them with "
+                "transmask_gym.masking.fit_standardization(observations)."
+            )
+        for label, values in (("input_mean", mean), ("input_std", std)):
+            if values is not None and len(values) != size:
+                raise ValueError(
+                    f"{label} has {len(values)} values but the observation has {size} elements."
+                )
+        if std is not None and min(std) <= 0:
+            raise ValueError("input_std must be positive in every element.")
+        self.mode = mode
+        self.clip = float(clip)
+        self.min_std = float(min_std)
+        self.nonfinite = nonfinite
+        mean_tensor = torch.zeros(size) if mean is None else torch.tensor(mean, dtype=torch.float32)
+        var_tensor = (
+            torch.ones(size) if std is None else torch.tensor(std, dtype=torch.float32) ** 2
+        )
+        self.register_buffer("mean", mean_tensor)
+        self.register_buffer("var", var_tensor)
+        self.register_buffer("count", torch.tensor(0.0 if mean is None else 1.0))
+
+    def _check_finite(self, observations: torch.Tensor) -> torch.Tensor | None:
+        finite = torch.isfinite(observations)
+        if bool(finite.all()):
+            return None
+        if self.nonfinite == "raise":
+            bad = torch.nonzero(~finite.all(dim=0)).flatten().tolist()
+            raise NonFiniteObservationError(
+                f"Observation elements {bad[:10]} contain NaN or inf. Fix the environment, or "
+                "pass nonfinite='zero' to replace them by the running mean."
+            )
+        return finite
+
+    @torch.no_grad()
+    def _update(self, observations: torch.Tensor) -> None:
+        batch_count = float(observations.shape[0])
+        if batch_count == 0:
+            return
+        batch_mean = observations.mean(dim=0)
+        batch_var = observations.var(dim=0, unbiased=False)
+        total = self.count + batch_count
+        delta = batch_mean - self.mean
+        new_mean = self.mean + delta * batch_count / total
+        m2 = (
+            self.var * self.count
+            + batch_var * batch_count
+            + delta**2 * self.count * batch_count / total
+        )
+        self.mean.copy_(new_mean)
+        self.var.copy_(m2 / total)
+        self.count.copy_(total)
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        """Standardises a ``(batch, n)`` tensor."""
+        finite = self._check_finite(observations)
+        if finite is not None:
+            rows = finite.all(dim=1)
+            observations = torch.where(finite, observations, self.mean.expand_as(observations))
+        if self.mode == "none":
+            return observations if finite is None else torch.where(finite, observations, 0.0)
+        if self.mode == "running" and self.training:
+            self._update(observations if finite is None else observations[rows])
+        std = torch.sqrt(self.var).clamp_min(self.min_std)
+        standardized = ((observations - self.mean) / std).clamp(-self.clip, self.clip)
+        return standardized

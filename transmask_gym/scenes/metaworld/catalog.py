@@ -1,0 +1,21 @@
+"""The Meta-World scenes' ids (data only; imports no simulator)."""
+
+from __future__ import annotations
+
+from transmask_gym.scenes.registry import SceneSpec
+
+__all__ = ["METAWORLD_SCENES"]
+
+_ENTRY_POINT = "transmask_gym.scenes.metaworld.scene:MetaWorldScene"
+
+METAWORLD_SCENES: tuple[SceneSpec, ...] = tuple(
+    SceneSpec(
+        id=f"TransMask/metaworld-{task.removesuffix('-v3')}-v0",
+        entry_point=_ENTRY_POINT,
+        simulator="metaworld",
+        task=task,
+        max_episode_steps=500,
+        kwargs={"task": task},
+    )
+    for task in ("pick-place-v3", "push-v3", "dial-turn-v3")
+)

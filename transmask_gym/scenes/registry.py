@@ -1,0 +1,79 @@
+"""The scene registry: gymnasium ids of every TransMask scene, registered on import.
+
+- :class:`SceneSpec`: one scene id, its entry point and fixed keywords (data).
+- :func:`scene_specs`: every known scene, by id.
+- :func:`register_scenes`: registers them with gymnasium (idempotent; imports no simulator).
+- :func:`make_scene`: ``gymnasium.make`` with an error that lists the known ids.
+
+Each simulator lists its scenes in its own ``catalog.py``, which imports nothing heavy, so that
+``import transmask_gym`` stays fast and works without the simulators being used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+
+__all__ = ["SceneSpec", "make_scene", "register_scenes", "scene_specs"]
+
+
+@dataclass(frozen=True)
+class SceneSpec:
+    """One registered scene.
+
+    Attributes:
+        id: The gymnasium id, e.g. ``"TransMask/metaworld-pick-place-v0"``.
+        entry_point: ``"module:Class"`` of the environment, imported on ``make``.
+        simulator: ``"metaworld"`` or ``"robosuite"``.
+        task: The simulator's task name.
+        max_episode_steps: Time limit applied by gymnasium.
+        kwargs: Fixed constructor keywords (the task).
+    """
+
+    id: str
+    entry_point: str
+    simulator: str
+    task: str
+    max_episode_steps: int
+    kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+def scene_specs() -> dict[str, SceneSpec]:
+    """Every known scene, by gymnasium id."""
+    from transmask_gym.scenes.metaworld.catalog import METAWORLD_SCENES
+    from transmask_gym.scenes.robosuite.catalog import ROBOSUITE_SCENES
+
+    return {spec.id: spec for spec in (*METAWORLD_SCENES, *ROBOSUITE_SCENES)}
+
+
+def register_scenes() -> None:
+    """Registers every scene with gymnasium; calling it again changes nothing."""
+    for spec in scene_specs().values():
+        if spec.id in gymnasium.registry:
+            continue
+        gymnasium.register(
+            id=spec.id,
+            entry_point=spec.entry_point,
+            max_episode_steps=spec.max_episode_steps,
+            kwargs=dict(spec.kwargs),
+            disable_env_checker=True,
+        )
+
+
+def make_scene(scene_id: str, **kwargs: Any) -> gymnasium.Env:
+    """Makes a registered scene; an unknown id lists the known ones.
+
+    Args:
+        scene_id: A TransMask gymnasium id.
+        **kwargs: Scene keywords (``split``, ``distractors``, ``table``, ...).
+
+    Returns:
+        The environment, wrapped by gymnasium's time limit.
+    """
+    specs = scene_specs()
+    if scene_id not in specs:
+        raise ValueError(f"Unknown scene {scene_id!r}; known scenes: {sorted(specs)}.")
+    register_scenes()
+    return gymnasium.make(scene_id, **kwargs)

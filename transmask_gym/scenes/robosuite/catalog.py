@@ -1,0 +1,21 @@
+"""The robosuite scenes' ids (data only; imports no simulator)."""
+
+from __future__ import annotations
+
+from transmask_gym.scenes.registry import SceneSpec
+
+__all__ = ["ROBOSUITE_SCENES"]
+
+_ENTRY_POINT = "transmask_gym.scenes.robosuite.scene:RobosuiteScene"
+
+ROBOSUITE_SCENES: tuple[SceneSpec, ...] = tuple(
+    SceneSpec(
+        id=f"TransMask/robosuite-{task.lower()}-v0",
+        entry_point=_ENTRY_POINT,
+        simulator="robosuite",
+        task=task,
+        max_episode_steps=horizon,
+        kwargs={"task": task},
+    )
+    for task, horizon in (("Lift", 200), ("Stack", 300), ("Push", 200))
+)

@@ -72,6 +72,8 @@ class TransMask(BaseFeaturesExtractor):
         mlp_hidden: Hidden widths of the ``"mlp"`` parameterization (paper: 1024 x 3).
         mlp_input_size: ``k`` for ``"mlp"``; ``None`` means ``k = n`` as in the paper's code.
         init_std: Initial logit noise of the ``"direct"`` parameterization.
+        logit_scale: Learning-rate multiplier of the ``"direct"`` logits under Adam (see
+            :class:`~transmask_gym.masking.parameterization.DirectMaskLogits`).
         max_mask_parameters: Configurations with more mask parameters are refused.
         state_layout: Optional ``StateLayout.to_dict()`` naming groups of the flattened state;
             used by :meth:`element_names` and :meth:`importance_by_group`.
@@ -91,6 +93,7 @@ class TransMask(BaseFeaturesExtractor):
         mlp_hidden: Sequence[int] = (1024, 1024, 1024),
         mlp_input_size: int | None = None,
         init_std: float = 0.01,
+        logit_scale: float = 30.0,
         max_mask_parameters: int = MAX_MASK_PARAMETERS,
         state_layout: Mapping[str, Any] | None = None,
     ) -> None:
@@ -128,6 +131,7 @@ class TransMask(BaseFeaturesExtractor):
             mlp_hidden=mlp_hidden,
             mlp_input_size=mlp_input_size,
             init_std=init_std,
+            logit_scale=logit_scale,
             max_parameters=max_mask_parameters,
         )
 

@@ -53,11 +53,13 @@ class MSELossCalculator:
         predicted = distribution.mode()
         squared_error = 0.5 * torch.sum((predicted - actions.reshape(predicted.shape)) ** 2, dim=-1)
         mse = squared_error.mean()
-        l2_norm = sum(torch.sum(torch.square(w)) for w in policy.parameters()) / 2
-        l2_loss = self.l2_weight * l2_norm
-        with torch.no_grad():
-            log_prob = distribution.log_prob(actions.reshape(predicted.shape))
         zero = torch.zeros((), device=mse.device)
+        l2_loss = zero
+        if self.l2_weight > 0:
+            l2_loss = self.l2_weight * sum(torch.sum(torch.square(w)) for w in policy.parameters()) / 2
+        with torch.no_grad():
+            l2_norm = sum(torch.sum(torch.square(w)) for w in policy.parameters()) / 2
+            log_prob = distribution.log_prob(actions.reshape(predicted.shape))
         return bc.BCTrainingMetrics(
             neglogp=-log_prob.mean(),
             entropy=None,

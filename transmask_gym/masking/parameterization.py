@@ -40,21 +40,30 @@ MAX_MASK_PARAMETERS = 300_000_000
 
 
 class DirectMaskLogits(nn.Module):
-    """An ``n x n`` logit matrix, initialised near zero (near-uniform rows, as the paper's MLP).
+    """An ``n x n`` logit matrix ``logit_scale * P``, initialised near zero (near-uniform rows).
+
+    Adam moves every parameter by about the learning rate per step, whatever its gradient's
+    scale, so ``logit_scale`` acts as a learning-rate multiplier for the mask. It stands in for
+    what the paper's MLP does implicitly: each logit there is a sum over ~1000 last-layer weights,
+    so it moves ~1000 times faster than one directly trained logit.
 
     Args:
         n: State size.
-        init_std: Standard deviation of the random initial logits.
+        init_std: Standard deviation of the random initial logits (independent of the scale).
+        logit_scale: Multiplier between the parameter and the logits.
     """
 
-    def __init__(self, n: int, init_std: float = 0.01) -> None:
+    def __init__(self, n: int, init_std: float = 0.01, logit_scale: float = 30.0) -> None:
         super().__init__()
+        if not logit_scale > 0:
+            raise ValueError(f"logit_scale must be positive, got {logit_scale!r}.")
         self.n = n
-        self.logits = nn.Parameter(torch.randn(n, n) * init_std)
+        self.logit_scale = float(logit_scale)
+        self.weight = nn.Parameter(torch.randn(n, n) * (init_std / self.logit_scale))
 
     def forward(self) -> torch.Tensor:
         """Returns the ``(n, n)`` logits."""
-        return self.logits
+        return self.weight * self.logit_scale
 
 
 class MLPMaskLogits(nn.Module):
@@ -108,6 +117,7 @@ def build_mask_logits(
     mlp_hidden: Sequence[int] = (1024, 1024, 1024),
     mlp_input_size: int | None = None,
     init_std: float = 0.01,
+    logit_scale: float = 30.0,
     max_parameters: int = MAX_MASK_PARAMETERS,
 ) -> nn.Module:
     """Builds the logit module, refusing configurations too large to train.
@@ -118,6 +128,7 @@ def build_mask_logits(
         mlp_hidden: Hidden widths of the MLP.
         mlp_input_size: ``k``; ``None`` means ``k = n`` as in the paper's code.
         init_std: Initial logit noise of the direct parameter.
+        logit_scale: Learning-rate multiplier of the direct parameter (:class:`DirectMaskLogits`).
         max_parameters: Refuse configurations with more trainable parameters than this.
 
     Raises:
@@ -132,5 +143,5 @@ def build_mask_logits(
             "mlp_hidden, or raise max_mask_parameters if you really have the memory."
         )
     if parameterization == "direct":
-        return DirectMaskLogits(n, init_std=init_std)
+        return DirectMaskLogits(n, init_std=init_std, logit_scale=logit_scale)
     return MLPMaskLogits(n, tuple(mlp_hidden), n if mlp_input_size is None else mlp_input_size)

@@ -1,0 +1,70 @@
+"""Shared test set-up: headless rendering and small BC trainers on in-memory data."""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "osmesa")
+os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+
+from typing import Any  # noqa: E402
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+from imitation.algorithms import bc  # noqa: E402
+from imitation.data import types  # noqa: E402
+from stable_baselines3.common.policies import ActorCriticPolicy  # noqa: E402
+
+from transmask_gym.masking import MSELossCalculator  # noqa: E402
+
+
+def box(n: int, low: float = -np.inf, high: float = np.inf) -> gym.spaces.Box:
+    return gym.spaces.Box(low, high, shape=(n,), dtype=np.float32)
+
+
+def bc_trainer(
+    obs: np.ndarray,
+    acts: np.ndarray,
+    extractor_class: type,
+    extractor_kwargs: dict[str, Any] | None = None,
+    *,
+    seed: int = 0,
+    lr: float = 1e-3,
+    net_arch: tuple[int, ...] = (64, 64),
+) -> bc.BC:
+    """imitation's BC with an ActorCriticPolicy and the paper's MSE loss."""
+    torch.manual_seed(seed)
+    observation_space, action_space = box(obs.shape[1]), box(acts.shape[1], -1.0, 1.0)
+    policy = ActorCriticPolicy(
+        observation_space,
+        action_space,
+        lambda _: lr,
+        net_arch=list(net_arch),
+        features_extractor_class=extractor_class,
+        features_extractor_kwargs=extractor_kwargs or {},
+    )
+    transitions = types.Transitions(
+        obs=obs,
+        acts=acts,
+        infos=np.array([{}] * len(obs)),
+        next_obs=obs,
+        dones=np.zeros(len(obs), dtype=bool),
+    )
+    trainer = bc.BC(
+        observation_space=observation_space,
+        action_space=action_space,
+        rng=np.random.default_rng(seed),
+        policy=policy,
+        demonstrations=transitions,
+        batch_size=64,
+        optimizer_kwargs={"lr": lr},
+    )
+    trainer.loss_calculator = MSELossCalculator()
+    return trainer
+
+
+def deterministic_actions(policy: ActorCriticPolicy, obs: np.ndarray) -> np.ndarray:
+    policy.set_training_mode(False)
+    with torch.no_grad():
+        return policy.get_distribution(torch.as_tensor(obs)).mode().cpu().numpy()

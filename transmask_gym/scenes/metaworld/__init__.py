@@ -1,0 +1,1 @@
+"""Meta-World scenes with distractors, table textures and ID/OOD spawn regions."""

@@ -1,0 +1,286 @@
+"""The Meta-World TransMask scene: a gymnasium environment around Meta-World's own task env.
+
+- :class:`MetaWorldScene`: distractors, table textures, ID/OOD spawn discs, privileged state.
+
+Example:
+    >>> env = MetaWorldScene("push-v3", split="ood", distractors=2)
+    >>> obs, info = env.reset(seed=0)
+    >>> obs.shape, info["table"], env.options.spawn_radius
+    ((28,), 'marble', 0.2)
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    >>> bool(info["success"]), env.observation_space.contains(obs)
+    (False, True)
+    >>> env.close()
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+
+from transmask_gym.layout import StateLayout
+from transmask_gym.scenes.metaworld.model import (
+    BLOCK_HALF_SIZE,
+    FRONT_CAMERA,
+    TABLE_MATERIAL,
+    SceneEdit,
+    distractor_name,
+    table_texture_name,
+)
+from transmask_gym.scenes.metaworld.rendering import SceneRenderer
+from transmask_gym.scenes.metaworld.sim import make_metaworld_env
+from transmask_gym.scenes.metaworld.spawn import Placement, SpawnPlan
+from transmask_gym.scenes.metaworld.state import (
+    PrivilegedState,
+    native_space,
+)
+from transmask_gym.scenes.metaworld.tasks import (
+    METAWORLD_PRESETS,
+    METAWORLD_TABLES,
+    get_task,
+)
+from transmask_gym.scenes.options import SceneOptions, resolve_scene_options
+
+__all__ = ["MetaWorldScene"]
+
+_RGB_ROLE = 1  # mjtTextureRole.mjTEXROLE_RGB
+
+
+class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
+    """A Meta-World task with distractors, a chosen table texture and a spawn disc.
+
+    The target, the goal (where the task samples one) and the distractors spawn uniformly in a
+    disc of ``spawn_radius`` around the workspace centre, without overlap
+    (:mod:`~transmask_gym.scenes.metaworld.spawn`). Meta-World's reset, reward and success code run
+    unchanged; ``info["success"]`` is Meta-World's success flag, ``info["table"]`` the texture.
+
+    Observations: ``obs_mode="privileged"`` gives the flat float32 state described by
+    :attr:`state_layout` (:mod:`~transmask_gym.scenes.metaworld.state`); ``"native"`` gives
+    Meta-World's 39-d observation (float32, goal visible).
+
+    Rendering: ``render()`` returns an RGB image of ``camera`` (default: an added front camera;
+    Meta-World's ``corner`` camera is turned right side up); :meth:`render_segmentation` returns
+    per-pixel MuJoCo object ids and :attr:`object_geoms` names the geoms of each object.
+
+    Args:
+        task: Meta-World task, one of ``pick-place-v3``, ``push-v3``, ``dial-turn-v3``.
+        split: ``"id"`` (wood, 0.1 m) or ``"ood"`` (marble, 0.2 m): the preset the other options
+            start from.
+        distractors: Number of distractors, 0 to 8.
+        table: Texture name, or several to draw one per reset; ``None`` keeps the split's.
+        spawn_radius: Spawn disc radius in metres; ``None`` keeps the split's.
+        lookalike: Distractors copy the target's shape and colour.
+        obs_mode: ``"privileged"`` or ``"native"``.
+        render_mode: ``None`` or ``"rgb_array"``.
+        camera: Camera name for ``render()``.
+        width: Render width in pixels.
+        height: Render height in pixels.
+
+    Raises:
+        ValueError: For an unknown task, split, table, observation or render mode, a distractor
+            count out of range, or a spawn radius beyond the robot's reach.
+        SpawnError: If the spawn radius is too small to fit the objects.
+    """
+
+    simulator: ClassVar[str] = "metaworld"
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 80}  # noqa: RUF012
+
+    def __init__(
+        self,
+        task: str = "pick-place-v3",
+        *,
+        split: str = "id",
+        distractors: int = 4,
+        table: str | Sequence[str] | None = None,
+        spawn_radius: float | None = None,
+        lookalike: bool = False,
+        obs_mode: str = "privileged",
+        render_mode: str | None = None,
+        camera: str = FRONT_CAMERA,
+        width: int = 224,
+        height: int = 224,
+    ) -> None:
+        self.task = get_task(task)
+        self.options: SceneOptions = resolve_scene_options(
+            METAWORLD_PRESETS,
+            tuple(METAWORLD_TABLES),
+            split=split,
+            distractors=distractors,
+            table=table,
+            spawn_radius=spawn_radius,
+            lookalike=lookalike,
+            obs_mode=obs_mode,
+        )
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(
+                f"Unknown render_mode {render_mode!r}; choose None or one of "
+                f"{self.metadata['render_modes']}."
+            )
+        self.render_mode = render_mode
+        self._plan = SpawnPlan.for_task(
+            self.task,
+            radius=self.options.spawn_radius,
+            distractors=self.options.distractors,
+            lookalike=self.options.lookalike,
+        )
+        rest_z = self.task.object_z if self.options.lookalike else BLOCK_HALF_SIZE
+        self._rest_z = rest_z
+        self._mw = make_metaworld_env(
+            self.task.name,
+            SceneEdit(
+                distractors=self.options.distractors,
+                lookalike=self.options.lookalike,
+                target_joint=self.task.target_joint,
+                rest_z=rest_z,
+                width=int(width),
+                height=int(height),
+            ),
+        )
+        model = self._mw.model
+        self._table_material = model.material(TABLE_MATERIAL).id
+        self._table_textures = {
+            name: model.texture(table_texture_name(name)).id for name in METAWORLD_TABLES
+        }
+        self._distractor_bodies = [
+            model.body(distractor_name(i)).id for i in range(self.options.distractors)
+        ]
+        self._target_body = int(model.jnt_bodyid[model.joint(self.task.target_joint).id])
+        self._state = PrivilegedState(self._target_body, self._distractor_bodies)
+        self.state_layout: StateLayout = self._state.layout
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
+        self.observation_space: spaces.Box
+        if self.options.obs_mode == "privileged":
+            self.observation_space = self._state.space
+        else:
+            self.observation_space = native_space(self._mw.sawyer_observation_space)
+        self._renderer = SceneRenderer(model, camera=camera, width=int(width), height=int(height))
+        self.table = self.options.tables[0]
+        self.set_table(self.table)
+        self._placement: Placement | None = None
+
+    # -- simulator access ---------------------------------------------------------------------
+
+    @property
+    def model(self) -> Any:
+        """The scene's ``mujoco.MjModel``."""
+        return self._mw.model
+
+    @property
+    def data(self) -> Any:
+        """The scene's ``mujoco.MjData``."""
+        return self._mw.data
+
+    @property
+    def metaworld_env(self) -> Any:
+        """The wrapped Meta-World environment instance."""
+        return self._mw
+
+    @property
+    def placement(self) -> Placement | None:
+        """The positions sampled at the last reset."""
+        return self._placement
+
+    @property
+    def object_geoms(self) -> dict[str, np.ndarray]:
+        """Geom ids per object (``"target"``, ``"distractor_i"``, ``"table"``), for segmentation."""
+        bodies = {
+            "target": self._target_body,
+            **{distractor_name(i): body for i, body in enumerate(self._distractor_bodies)},
+            "table": self.model.body("tablelink").id,
+        }
+        return {
+            name: np.flatnonzero(self.model.geom_bodyid == body) for name, body in bodies.items()
+        }
+
+    # -- table texture ------------------------------------------------------------------------
+
+    def set_table(self, table: str) -> None:
+        """Switches the table texture (a ``mat_texid`` write: no model rebuild, no re-upload).
+
+        Raises:
+            ValueError: For an unknown texture; the message lists the known ones.
+        """
+        if table not in self._table_textures:
+            raise ValueError(
+                f"Unknown table texture {table!r}; known textures: {list(self._table_textures)}."
+            )
+        self.model.mat_texid[self._table_material, _RGB_ROLE] = self._table_textures[table]
+        self.table = table
+
+    # -- gymnasium API ------------------------------------------------------------------------
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Draws a texture and positions from the env's ``np_random`` and resets Meta-World.
+
+        Args:
+            seed: Seeds the scene's generator (and Meta-World's) when given.
+            options: ``{"table": name}`` forces this episode's texture.
+
+        Returns:
+            The first observation and ``info`` with ``"success"`` and ``"table"``.
+        """
+        super().reset(seed=seed)
+        if seed is not None:
+            self._mw.np_random, _ = seeding.np_random(seed)
+        drawn = self.options.choose_table(self.np_random)  # drawn even when forced: same stream
+        self.set_table(str((options or {}).get("table") or drawn))
+        placement = self._plan.sample(self.np_random)
+        self._placement = placement
+        target = np.array([*placement.target_xy, self.task.object_z])
+        rand_vec = (
+            target if placement.goal_xyz is None else np.concatenate((target, placement.goal_xyz))
+        )
+        self._mw._last_rand_vec = rand_vec
+        self._mw.scene_distractor_xyz = np.column_stack(
+            (placement.distractors_xy, np.full(len(placement.distractors_xy), self._rest_z))
+        )
+        native, _ = self._mw.reset()
+        return self._observe(native), {"success": False, "table": self.table}
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Steps Meta-World; never terminates or truncates (gymnasium's ``TimeLimit`` does)."""
+        native, reward, _terminated, _truncated, info = self._mw.step(
+            np.asarray(action, dtype=np.float64)
+        )
+        info = dict(info)
+        info["success"] = bool(info["success"])
+        info["table"] = self.table
+        return self._observe(native), float(reward), False, False, info
+
+    def render(self) -> np.ndarray | None:
+        """An RGB image (H, W, 3) of the camera when ``render_mode="rgb_array"``."""
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "render() was called without a render_mode; make the scene with "
+                'render_mode="rgb_array".'
+            )
+            return None
+        return self._renderer.rgb(self.data)
+
+    def render_segmentation(self, camera: str | None = None) -> np.ndarray:
+        """Per-pixel MuJoCo object ids of the camera's view.
+
+        Returns:
+            ``(H, W, 2)`` int32: channel 0 the object id (a geom id where channel 1 is
+            ``mujoco.mjtObj.mjOBJ_GEOM``), channel 1 the object type; ``-1`` for background.
+            Map geom ids to objects with :attr:`object_geoms`.
+        """
+        return self._renderer.segmentation(self.data, camera=camera)
+
+    def close(self) -> None:
+        """Frees the GL context and Meta-World's renderer."""
+        self._renderer.close()
+        self._mw.close()
+
+    def _observe(self, native: np.ndarray) -> np.ndarray:
+        if self.options.obs_mode == "native":
+            space = self.observation_space
+            return np.clip(np.asarray(native, dtype=np.float32), space.low, space.high)
+        return self._state.build(native, self.data)

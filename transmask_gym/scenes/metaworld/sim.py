@@ -1,0 +1,142 @@
+"""Meta-World's own environment class, extended by the scene's model edit and placement hooks.
+
+- :func:`make_metaworld_env`: an instance of the task's Meta-World class with the scene's edits.
+- :func:`scene_env_class`: the (cached) subclass of the task's Meta-World class.
+- :func:`metaworld_textures_dir`: Meta-World's ``assets/textures`` folder.
+
+The subclass changes three things and keeps Meta-World's reset, reward and success code:
+
+- ``_initialize_simulation`` builds the model through ``mujoco.MjSpec`` with
+  :func:`~transmask_gym.scenes.metaworld.model.edit_spec` (distractors, textures, cameras);
+- ``reset_model`` runs Meta-World's reset (hand, target, goal from the frozen reset vector set by
+  the scene), then moves the distractors to the positions the scene sampled;
+- ``max_path_length`` is unbounded, so that gymnasium's ``TimeLimit`` truncates the episode and
+  Meta-World never raises its "You must reset the env" error first.
+"""
+
+from __future__ import annotations
+
+import functools
+import pickle
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from transmask_gym.scenes.metaworld.model import SceneEdit, distractor_name, edit_spec
+
+__all__ = ["make_metaworld_env", "metaworld_textures_dir", "scene_env_class"]
+
+_UNBOUNDED_PATH_LENGTH = 2**62
+
+
+def _import_metaworld() -> Any:
+    try:
+        import metaworld
+        import metaworld.env_dict
+    except ImportError as error:  # pragma: no cover - metaworld is a declared dependency
+        raise ImportError(
+            "The Meta-World scenes need Meta-World 3.1.1: run `uv sync` or "
+            '`pip install "metaworld==3.1.1"`.'
+        ) from error
+    return metaworld
+
+
+def metaworld_textures_dir() -> Path:
+    """Meta-World's ``assets/textures`` folder."""
+    metaworld = _import_metaworld()
+    return Path(metaworld.__file__).parent / "assets" / "textures"
+
+
+class _SceneHooks:
+    """Mixin put in front of a Meta-World env class (see the module docstring)."""
+
+    _scene_edit: SceneEdit
+    scene_distractor_xyz: np.ndarray
+    model: Any
+    data: Any
+    fullpath: str
+
+    def __init__(self, *, scene_edit: SceneEdit, **kwargs: Any) -> None:
+        self._scene_edit = scene_edit
+        self.scene_distractor_xyz = np.zeros((scene_edit.distractors, 3))
+        super().__init__(**kwargs)
+        self.max_path_length = _UNBOUNDED_PATH_LENGTH
+        model = self.model
+        self.scene_distractor_qpos = np.array(
+            [
+                model.jnt_qposadr[model.joint(f"{distractor_name(i)}_joint").id]
+                for i in range(scene_edit.distractors)
+            ],
+            dtype=np.int64,
+        )
+        self.scene_distractor_qvel = np.array(
+            [
+                model.jnt_dofadr[model.joint(f"{distractor_name(i)}_joint").id]
+                for i in range(scene_edit.distractors)
+            ],
+            dtype=np.int64,
+        )
+
+    def _initialize_simulation(self) -> tuple[Any, Any]:
+        import mujoco
+
+        spec = mujoco.MjSpec.from_file(self.fullpath)
+        edit_spec(spec, self._scene_edit, metaworld_textures_dir())
+        model = spec.compile()
+        return model, mujoco.MjData(model)
+
+    def reset_model(self) -> np.ndarray:
+        import mujoco
+
+        obs: np.ndarray = super().reset_model()  # type: ignore[misc]
+        for index, qpos_start in enumerate(getattr(self, "scene_distractor_qpos", ())):
+            self.data.qpos[qpos_start : qpos_start + 3] = self.scene_distractor_xyz[index]
+            self.data.qpos[qpos_start + 3 : qpos_start + 7] = (1.0, 0.0, 0.0, 0.0)
+            dof = self.scene_distractor_qvel[index]
+            self.data.qvel[dof : dof + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        return obs
+
+
+@functools.cache
+def scene_env_class(task: str) -> type:
+    """The subclass of Meta-World's class for ``task`` with the scene hooks (cached per task)."""
+    _import_metaworld()
+    from metaworld.env_dict import ALL_V3_ENVIRONMENTS
+
+    base = ALL_V3_ENVIRONMENTS[task]
+    return type(f"TransMask{base.__name__}", (_SceneHooks, base), {"__module__": __name__})
+
+
+def make_metaworld_env(task: str, edit: SceneEdit, *, goal_space_unbounded: bool = True) -> Any:
+    """Builds the task's Meta-World env with the scene's edits, ready to reset.
+
+    The task is set through Meta-World's ``set_task`` with a frozen reset vector (the scene
+    replaces it before every reset) and full observability (the goal is in the observation).
+
+    Args:
+        task: Meta-World task name, e.g. ``"pick-place-v3"``.
+        edit: The model edit.
+        goal_space_unbounded: Widen Meta-World's goal space, to which it clips the observation,
+            so that goals sampled in the scene's (possibly wider) disc are observed unclipped.
+
+    Returns:
+        The Meta-World environment instance.
+    """
+    _import_metaworld()
+    from gymnasium.spaces import Box
+    from metaworld.env_dict import ALL_V3_ENVIRONMENTS
+    from metaworld.types import Task
+
+    env = scene_env_class(task)(scene_edit=edit, width=edit.width, height=edit.height)
+    if goal_space_unbounded:
+        env.goal_space = Box(-np.inf, np.inf, shape=(3,), dtype=np.float64)
+    rand_vec = np.asarray(env._random_reset_space.low, dtype=np.float64)
+    data = {
+        "env_cls": ALL_V3_ENVIRONMENTS[task],
+        "rand_vec": rand_vec,
+        "partially_observable": False,
+    }
+    env.set_task(Task(env_name=task, data=pickle.dumps(data)))
+    return env

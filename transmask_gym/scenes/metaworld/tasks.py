@@ -1,0 +1,140 @@
+"""Meta-World task facts, table textures and split presets (data only; imports no simulator).
+
+- :class:`MetaWorldTask`: what the scene needs to know about one Meta-World task.
+- :data:`METAWORLD_TASKS`: the supported tasks, by Meta-World name.
+- :data:`METAWORLD_TABLES`: table texture name -> file under ``metaworld/assets/textures/``.
+- :data:`METAWORLD_PRESETS`: the ``"id"`` and ``"ood"`` split presets.
+- :data:`WORKSPACE_CENTER`: xy centre of every spawn disc.
+- :func:`get_task`: a task by name; an unknown name lists the known ones.
+
+Spawn region. Every object (target, goal, distractors) spawns uniformly in a disc of
+``spawn_radius`` around :data:`WORKSPACE_CENTER` ``(0, 0.7)``, the middle of Meta-World's own
+object and goal ranges. With the OOD radius (0.2 m) the disc spans x in [-0.2, 0.2] and
+y in [0.5, 0.9]: inside the table (x in [-0.7, 0.7], y in [0.2, 1.0]) and inside the hand's
+mocap range of all three tasks (x in [-0.5, 0.5], y in [0.4, 1.0]), so no clipping is needed at
+0.2 m; the scene clips the disc to :data:`REACH_RADIUS` (0.25 m) around the centre so that larger
+user radii stay within the robot's reach and the table's retaining walls.
+
+Example:
+    >>> get_task("pick-place-v3").policy
+    'SawyerPickPlaceV3Policy'
+    >>> sorted(METAWORLD_TABLES)
+    ['darkwood', 'granite', 'marble', 'wood']
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from transmask_gym.scenes.options import SplitPreset
+
+__all__ = [
+    "METAWORLD_PRESETS",
+    "METAWORLD_TABLES",
+    "METAWORLD_TASKS",
+    "REACH_RADIUS",
+    "WORKSPACE_CENTER",
+    "MetaWorldTask",
+    "get_task",
+]
+
+WORKSPACE_CENTER: tuple[float, float] = (0.0, 0.7)
+"""xy centre (metres, world frame) of the spawn discs."""
+
+REACH_RADIUS = 0.25
+"""Largest spawn radius that keeps every object on the table and within the hand's reach."""
+
+
+@dataclass(frozen=True)
+class MetaWorldTask:
+    """What the scene needs to know about one Meta-World task.
+
+    Attributes:
+        name: Meta-World's name, e.g. ``"pick-place-v3"``.
+        policy: Class name of Meta-World's scripted policy in ``metaworld.policies``.
+        target_joint: The joint that moves the target; its body gives the target's quaternion.
+        target_radius: Footprint radius of the target on the table, in metres.
+        goal_sampled: Whether the goal is sampled (pick-place, push) or follows the target (dial).
+        goal_z: ``(low, high)`` goal height range (Meta-World's own); ``None`` keeps the object's z.
+        object_z: Height of the target's rest position in Meta-World's reset vector.
+        min_goal_distance: Meta-World's minimum xy distance between target and goal (its reset
+            loops forever on a closer pair, so the scene never samples one).
+        goal_beyond_target: The goal lies farther from the robot (larger y) than the target, as
+            in Meta-World's own ranges; its scripted policies push and carry away from the robot
+            and fail more often the other way.
+    """
+
+    name: str
+    policy: str
+    target_joint: str
+    target_radius: float
+    goal_sampled: bool
+    goal_z: tuple[float, float] | None
+    object_z: float
+    min_goal_distance: float
+    goal_beyond_target: bool
+
+
+METAWORLD_TASKS: dict[str, MetaWorldTask] = {
+    task.name: task
+    for task in (
+        MetaWorldTask(
+            name="pick-place-v3",
+            policy="SawyerPickPlaceV3Policy",
+            target_joint="objjoint",
+            target_radius=0.02,
+            goal_sampled=True,
+            goal_z=(0.05, 0.3),
+            object_z=0.02,
+            min_goal_distance=0.15,
+            goal_beyond_target=True,
+        ),
+        MetaWorldTask(
+            name="push-v3",
+            policy="SawyerPushV3Policy",
+            target_joint="objjoint",
+            target_radius=0.02,
+            goal_sampled=True,
+            goal_z=None,
+            object_z=0.02,
+            min_goal_distance=0.15,
+            goal_beyond_target=True,
+        ),
+        MetaWorldTask(
+            name="dial-turn-v3",
+            policy="SawyerDialTurnV3Policy",
+            target_joint="knob_Joint_1",
+            target_radius=0.05,
+            goal_sampled=False,
+            goal_z=None,
+            object_z=0.0,
+            min_goal_distance=0.0,
+            goal_beyond_target=False,
+        ),
+    )
+}
+
+METAWORLD_TABLES: dict[str, str] = {
+    "wood": "wood2.png",  # Meta-World's own table texture (T_table)
+    "marble": "marble.png",
+    "granite": "granite.png",
+    "darkwood": "darkwood.png",
+}
+
+METAWORLD_PRESETS: dict[str, SplitPreset] = {
+    "id": SplitPreset(table="wood", spawn_radius=0.1),
+    "ood": SplitPreset(table="marble", spawn_radius=0.2),
+}
+
+
+def get_task(name: str) -> MetaWorldTask:
+    """The task called ``name``.
+
+    Raises:
+        ValueError: For an unknown task; the message lists the known ones.
+    """
+    if name not in METAWORLD_TASKS:
+        raise ValueError(
+            f"Unknown Meta-World task {name!r}; known tasks: {sorted(METAWORLD_TASKS)}."
+        )
+    return METAWORLD_TASKS[name]

@@ -7,16 +7,16 @@ import os
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
 
-from typing import Any  # noqa: E402
+from typing import Any
 
-import gymnasium as gym  # noqa: E402
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
-from imitation.algorithms import bc  # noqa: E402
-from imitation.data import types  # noqa: E402
-from stable_baselines3.common.policies import ActorCriticPolicy  # noqa: E402
+import gymnasium as gym
+import numpy as np
+import torch
+from imitation.algorithms import bc
+from imitation.data import types
+from stable_baselines3.common.policies import ActorCriticPolicy
 
-from transmask_gym.masking import MSELossCalculator  # noqa: E402
+from transmask_gym.masking import MSELossCalculator
 
 
 def box(n: int, low: float = -np.inf, high: float = np.inf) -> gym.spaces.Box:

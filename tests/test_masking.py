@@ -45,8 +45,24 @@ def test_mask_rows_are_distributions_and_features_dim_is_n(normalization, parame
     assert importance.min() >= 0.0
 
 
+def test_mask_cache_without_autograd_follows_optimizer_steps():
+    extractor = TransMask(box(4))
+    optimizer = torch.optim.Adam(extractor.parameters(), lr=0.1)
+    with torch.no_grad():
+        first = extractor.mask()
+        assert extractor.mask() is first
+    extractor(torch.randn(8, 4)).pow(2).sum().backward()
+    optimizer.step()
+    with torch.no_grad():
+        second = extractor.mask()
+    assert not torch.equal(first, second)
+    torch.testing.assert_close(second, extractor.mask().detach())
+
+
 def test_forward_is_mask_times_standardized_state():
-    extractor = TransMask(box(3), standardize="fixed", input_mean=(1.0, 2.0, 3.0), input_std=(2.0, 2.0, 2.0))
+    extractor = TransMask(
+        box(3), standardize="fixed", input_mean=(1.0, 2.0, 3.0), input_std=(2.0, 2.0, 2.0)
+    )
     obs = torch.tensor([[3.0, 2.0, 1.0]])
     expected = torch.tensor([[1.0, 0.0, -1.0]]) @ extractor.mask().T
     torch.testing.assert_close(extractor(obs), expected)
@@ -64,7 +80,12 @@ def test_dict_space_is_flattened_in_key_order_with_names():
     space = gym.spaces.Dict({"robot": box(2), "cube_pos": box(3)})
     extractor = TransMask(space, standardize="none")
     assert extractor.features_dim == 5
-    assert extractor.element_names()[:4] == ["cube_pos[0]", "cube_pos[1]", "cube_pos[2]", "robot[0]"]
+    assert extractor.element_names()[:4] == [
+        "cube_pos[0]",
+        "cube_pos[1]",
+        "cube_pos[2]",
+        "robot[0]",
+    ]
     obs = {"robot": torch.tensor([[10.0, 20.0]]), "cube_pos": torch.tensor([[1.0, 2.0, 3.0]])}
     expected = torch.tensor([[1.0, 2.0, 3.0, 10.0, 20.0]]) @ extractor.mask().T
     torch.testing.assert_close(extractor(obs), expected)
@@ -89,7 +110,10 @@ def test_importance_by_group_uses_the_state_layout():
         (gym.spaces.Discrete(4), "is a Discrete"),
         (gym.spaces.MultiBinary(4), "is a MultiBinary"),
         (gym.spaces.Box(0, 255, shape=(32, 32, 3), dtype=np.uint8), "looks like an image"),
-        (gym.spaces.Dict({"camera": gym.spaces.Box(0, 255, (8, 8, 3), np.uint8)}), "Dict key 'camera'"),
+        (
+            gym.spaces.Dict({"camera": gym.spaces.Box(0, 255, (8, 8, 3), np.uint8)}),
+            "Dict key 'camera'",
+        ),
     ],
 )
 def test_unsupported_spaces_name_what_is_supported(space, message):
@@ -122,7 +146,7 @@ def test_loading_a_mask_of_another_size_names_both_sizes(tmp_path):
     small = TransMask(box(4))
     small.save_mask(tmp_path / "mask.pt")
     big = TransMask(box(6))
-    with pytest.raises(ValueError, match="saved for n=4 .* this extractor has n=6"):
+    with pytest.raises(ValueError, match=r"saved for n=4 .* this extractor has n=6"):
         big.load_mask(tmp_path / "mask.pt")
     same = TransMask(box(4))
     same.load_mask(tmp_path / "mask.pt")
@@ -196,7 +220,11 @@ def test_plot_mask_writes_a_png_labelled_by_group(tmp_path):
 def _actor_extractor(model):
     """PPO shares one extractor; SAC and TD3 give the actor its own."""
     policy = model.policy
-    return policy.features_extractor if isinstance(policy, ActorCriticPolicy) else policy.actor.features_extractor
+    return (
+        policy.features_extractor
+        if isinstance(policy, ActorCriticPolicy)
+        else policy.actor.features_extractor
+    )
 
 
 @pytest.mark.parametrize("algorithm", [PPO, SAC, TD3])

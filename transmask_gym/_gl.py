@@ -15,16 +15,22 @@ def configure_default_gl() -> str | None:
     """Picks a headless GL back end when the user chose none and there is no display.
 
     An explicit ``MUJOCO_GL`` always wins. Without one and without ``DISPLAY``, OSMesa is used
-    where ``libOSMesa`` is installed (CPU rendering), else EGL (GPU, or Mesa's software EGL).
+    where ``libOSMesa`` is installed (CPU rendering), else EGL where ``libEGL`` is (GPU, or
+    Mesa's software EGL). With neither, nothing is set: simulation works, rendering will not.
 
     Returns:
-        The back end now in ``MUJOCO_GL``, or ``None`` when a display is available.
+        The back end now in ``MUJOCO_GL``, or ``None`` when none was chosen.
     """
     if "MUJOCO_GL" in os.environ:
         return os.environ["MUJOCO_GL"]
     if os.environ.get("DISPLAY"):
         return None
-    backend = "osmesa" if ctypes.util.find_library("OSMesa") else "egl"
+    if ctypes.util.find_library("OSMesa"):
+        backend = "osmesa"
+    elif ctypes.util.find_library("EGL"):
+        backend = "egl"
+    else:
+        return None
     os.environ["MUJOCO_GL"] = backend
     os.environ.setdefault("PYOPENGL_PLATFORM", backend)
     return backend

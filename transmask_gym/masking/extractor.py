@@ -125,6 +125,7 @@ class TransMask(BaseFeaturesExtractor):
         self.standardizer = Standardizer(
             n, mode=standardize, mean=input_mean, std=input_std, clip=clip, nonfinite=nonfinite
         )
+        self._mask_cache: tuple[tuple[tuple[int, int], ...], torch.Tensor] | None = None
         self.mask_logits = build_mask_logits(
             parameterization,
             n,
@@ -136,13 +137,23 @@ class TransMask(BaseFeaturesExtractor):
         )
 
     def mask(self) -> torch.Tensor:
-        """The row-normalised ``(n, n)`` mask ``M`` (differentiable)."""
-        return row_normalize(self.mask_logits(), self.normalization, self.temperature)
+        """The row-normalised ``(n, n)`` mask ``M`` (differentiable).
+
+        Without autograd (rollouts, evaluation) ``M`` is computed once and reused until the mask
+        parameters change (an optimiser step or a load bumps their version counters).
+        """
+        if torch.is_grad_enabled():
+            return row_normalize(self.mask_logits(), self.normalization, self.temperature)
+        key = tuple((p.data_ptr(), p._version) for p in self.mask_logits.parameters())
+        if self._mask_cache is None or key != self._mask_cache[0]:
+            mask = row_normalize(self.mask_logits(), self.normalization, self.temperature)
+            self._mask_cache = (key, mask)
+        return self._mask_cache[1]
 
     def forward(self, observations: torch.Tensor | Mapping[str, torch.Tensor]) -> torch.Tensor:
         """Maps a batch of observations to ``z = M s``, shape ``(batch, n)``."""
         state = self.standardizer(flatten_observation(observations, self._keys))
-        return state @ self.mask().T
+        return torch.nn.functional.linear(state, self.mask())
 
     # --- read-out -----------------------------------------------------------------------------
 

@@ -59,4 +59,4 @@ def row_normalize(logits: torch.Tensor, name: str, temperature: float = 1.0) -> 
         raise ValueError(
             f"Unknown normalization {name!r}; choose one of {sorted(ROW_NORMALIZERS)}."
         )
-    return ROW_NORMALIZERS[name](logits / temperature)
+    return ROW_NORMALIZERS[name](logits if temperature == 1.0 else logits / temperature)

@@ -86,8 +86,8 @@ class Standardizer(nn.Module):
         clip: Standardised values are clipped to ``[-clip, clip]``.
         min_std: Floor of the running standard deviation.
         nonfinite: ``"raise"`` (a :class:`NonFiniteObservationError` naming the elements) or
-            ``"zero"`` (non-finite entries become 0 after standardisation, i.e. the mean, and are
-            never folded into the running statistics).
+            ``"zero"`` (non-finite entries are replaced by the mean, i.e. 0 after
+            standardisation, and never folded into the running statistics).
     """
 
     mean: torch.Tensor
@@ -136,8 +136,14 @@ class Standardizer(nn.Module):
         self.register_buffer("mean", mean_tensor)
         self.register_buffer("var", var_tensor)
         self.register_buffer("count", torch.tensor(0.0 if mean is None else 1.0))
+        self._cache_key: tuple[int, ...] | None = None
+        self._cache: tuple[torch.Tensor, torch.Tensor] = (self.var, self.mean)
 
     def _check_finite(self, observations: torch.Tensor) -> torch.Tensor | None:
+        # Fast path: one reduction. A finite sum means every entry is finite (a sum that
+        # overflows to inf only sends a finite batch down the exact check below).
+        if bool(torch.isfinite(observations.sum())):
+            return None
         finite = torch.isfinite(observations)
         if bool(finite.all()):
             return None
@@ -151,22 +157,27 @@ class Standardizer(nn.Module):
 
     @torch.no_grad()
     def _update(self, observations: torch.Tensor) -> None:
+        """Chan's parallel update of mean and variance, in place (a handful of kernels)."""
         batch_count = float(observations.shape[0])
         if batch_count == 0:
             return
-        batch_mean = observations.mean(dim=0)
-        batch_var = observations.var(dim=0, unbiased=False)
-        total = self.count + batch_count
+        count = float(self.count)
+        total = count + batch_count
+        batch_var, batch_mean = torch.var_mean(observations, dim=0, correction=0)
         delta = batch_mean - self.mean
-        new_mean = self.mean + delta * batch_count / total
-        m2 = (
-            self.var * self.count
-            + batch_var * batch_count
-            + delta**2 * self.count * batch_count / total
-        )
-        self.mean.copy_(new_mean)
-        self.var.copy_(m2 / total)
-        self.count.copy_(total)
+        self.mean.add_(delta, alpha=batch_count / total)
+        self.var.mul_(count / total).add_(batch_var, alpha=batch_count / total)
+        self.var.addcmul_(delta, delta, value=count * batch_count / total**2)
+        self.count.fill_(total)
+
+    def _scale_and_shift(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """``1 / std`` and ``-mean / std``, recomputed only when the statistics changed."""
+        key = (self.mean.data_ptr(), self.mean._version, self.var.data_ptr(), self.var._version)
+        if self._cache_key != key:
+            inverse_std = self.var.clamp_min(self.min_std**2).rsqrt()
+            self._cache = (inverse_std, -self.mean * inverse_std)
+            self._cache_key = key
+        return self._cache
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
         """Standardises a ``(batch, n)`` tensor."""
@@ -175,9 +186,8 @@ class Standardizer(nn.Module):
             rows = finite.all(dim=1)
             observations = torch.where(finite, observations, self.mean.expand_as(observations))
         if self.mode == "none":
-            return observations if finite is None else torch.where(finite, observations, 0.0)
+            return observations
         if self.mode == "running" and self.training:
             self._update(observations if finite is None else observations[rows])
-        std = torch.sqrt(self.var).clamp_min(self.min_std)
-        standardized = ((observations - self.mean) / std).clamp(-self.clip, self.clip)
-        return standardized
+        inverse_std, shift = self._scale_and_shift()
+        return torch.addcmul(shift, observations, inverse_std).clamp_(-self.clip, self.clip)

@@ -1,0 +1,31 @@
+# The two Quickstart commands: `make demo` (the main job) and `make test` (the tests).
+# Both bootstrap what they need: uv (from PyPI, if it is not on PATH), the locked environment
+# (uv sync, from uv.lock), and for the tests OSMesa for CPU rendering (apt, when run as root).
+
+UV := $(shell command -v uv 2>/dev/null || echo "python3 -m uv")
+export MUJOCO_GL ?= osmesa
+export PYOPENGL_PLATFORM ?= $(MUJOCO_GL)
+
+.PHONY: demo test test-slow lint bootstrap osmesa
+
+bootstrap:
+	@$(UV) --version >/dev/null 2>&1 || python3 -m pip install -q uv || python3 -m pip install -q --user --break-system-packages uv
+
+osmesa:
+	@ldconfig -p 2>/dev/null | grep -q libOSMesa || { \
+	  if [ "$$(id -u)" = 0 ]; then \
+	    (DEBIAN_FRONTEND=noninteractive apt-get install -y -q libosmesa6 >/dev/null 2>&1 || \
+	     (apt-get update -q >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -q libosmesa6 >/dev/null)); \
+	  else echo "CPU rendering needs OSMesa: sudo apt-get install -y libosmesa6" >&2; exit 1; fi; }
+
+demo: bootstrap
+	$(UV) run transmask-gym demo
+
+test: bootstrap osmesa
+	$(UV) run pytest
+
+test-slow: bootstrap osmesa
+	$(UV) run pytest -m slow
+
+lint: bootstrap
+	$(UV) run ruff check . && $(UV) run ruff format --check . && $(UV) run mypy

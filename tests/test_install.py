@@ -1,0 +1,34 @@
+"""The environment resolves imitation's pins against Meta-World's, and BC needs nothing excluded."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from importlib import metadata
+
+from packaging.version import Version
+
+EXCLUDED = ("sacred", "tensorboard", "huggingface_sb3", "optuna", "datasets", "seals")
+
+
+def test_overridden_versions_are_installed_together():
+    assert Version(metadata.version("imitation")) == Version("1.0.1")
+    assert Version(metadata.version("gymnasium")) >= Version("1.1")
+    assert Version(metadata.version("stable-baselines3")) >= Version("2.4")
+    assert Version(metadata.version("metaworld")) == Version("3.1.1")
+    assert Version(metadata.version("robosuite")) == Version("1.5.2")
+
+
+def test_bc_and_the_package_import_without_the_excluded_dependencies():
+    code = (
+        "import sys, transmask_gym, robosuite.wrappers\n"
+        "from imitation.algorithms import bc\n"
+        "from imitation.data import rollout, types\n"
+        "import metaworld\n"
+        f"loaded = [m for m in {EXCLUDED!r} if m in sys.modules]\n"
+        "print(','.join(loaded))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    )
+    assert result.stdout.strip().splitlines()[-1:] in ([], [""]), result.stdout

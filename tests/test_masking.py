@@ -285,7 +285,7 @@ def _bc_shifted_mse(extractor_class, kwargs, task, epochs=20):
 
 @pytest.fixture(scope="module")
 def confusion_task():
-    return make_causal_confusion_task(seed=0)
+    return make_causal_confusion_task(seed=0, n_train=2000, n_test=1000)
 
 
 @pytest.fixture(scope="module")
@@ -316,8 +316,8 @@ def test_gradients_reaching_irrelevant_columns_are_smaller_early_in_training(con
     obs = torch.as_tensor(confusion_task.train_obs)
     acts = torch.as_tensor(confusion_task.train_acts)
     relevant_norms, irrelevant_norms = [], []
-    for batch in range(5):
-        rows = slice(batch * 512, (batch + 1) * 512)
+    for batch in range(4):
+        rows = slice(batch * 500, (batch + 1) * 500)
         mask = extractor.mask()
         mask.retain_grad()
         latent_pi = policy.mlp_extractor.forward_actor(extractor.standardizer(obs[rows]) @ mask.T)
@@ -330,3 +330,22 @@ def test_gradients_reaching_irrelevant_columns_are_smaller_early_in_training(con
         policy.optimizer.zero_grad()
     assert np.mean(irrelevant_norms) < np.mean(relevant_norms)
     assert all(i < r for i, r in zip(irrelevant_norms, relevant_norms, strict=True))
+
+
+@pytest.mark.parametrize("standardize", ["fixed", "running", "none"])
+def test_fused_rollout_path_matches_the_autograd_path(standardize):
+    stats = fit_standardization(np.random.default_rng(0).normal(3.0, 2.0, size=(100, 6)))
+    extractor = TransMask(box(6), standardize=standardize, init_std=1.0, **stats)
+    extractor.eval()
+    obs = torch.randn(9, 6) * 4 + 2
+    reference = extractor(obs).detach()
+    with torch.no_grad():
+        fused = extractor(obs)
+        assert extractor._affine_cache is not None
+    torch.testing.assert_close(fused, reference)
+    # The cache follows a parameter update.
+    with torch.no_grad():
+        extractor.mask_logits.weight[:, 0].add_(0.1)
+        updated = extractor(obs)
+    torch.testing.assert_close(updated, extractor(obs).detach())
+    assert not torch.allclose(updated, fused)

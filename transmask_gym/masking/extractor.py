@@ -67,7 +67,7 @@ class TransMask(BaseFeaturesExtractor):
             running estimate there.
         input_mean: Per-element means (plain floats, so the policy saves and loads).
         input_std: Per-element standard deviations.
-        clip: Standardised values are clipped to ``[-clip, clip]``.
+        clip: If given, standardised values are clipped to ``[-clip, clip]`` (default: no clip).
         nonfinite: ``"raise"`` on NaN / inf observations (default) or ``"zero"`` to replace them.
         mlp_hidden: Hidden widths of the ``"mlp"`` parameterization (paper: 1024 x 3).
         mlp_input_size: ``k`` for ``"mlp"``; ``None`` means ``k = n`` as in the paper's code.
@@ -88,7 +88,7 @@ class TransMask(BaseFeaturesExtractor):
         standardize: str = "running",
         input_mean: Sequence[float] | None = None,
         input_std: Sequence[float] | None = None,
-        clip: float = 10.0,
+        clip: float | None = None,
         nonfinite: str = "raise",
         mlp_hidden: Sequence[int] = (1024, 1024, 1024),
         mlp_input_size: int | None = None,
@@ -126,6 +126,7 @@ class TransMask(BaseFeaturesExtractor):
             n, mode=standardize, mean=input_mean, std=input_std, clip=clip, nonfinite=nonfinite
         )
         self._mask_cache: tuple[tuple[tuple[int, int], ...], torch.Tensor] | None = None
+        self._affine_cache: tuple[tuple[int, ...], tuple[torch.Tensor, torch.Tensor]] | None = None
         self.mask_logits = build_mask_logits(
             parameterization,
             n,
@@ -152,8 +153,29 @@ class TransMask(BaseFeaturesExtractor):
 
     def forward(self, observations: torch.Tensor | Mapping[str, torch.Tensor]) -> torch.Tensor:
         """Maps a batch of observations to ``z = M s``, shape ``(batch, n)``."""
-        state = self.standardizer(flatten_observation(observations, self._keys))
-        return torch.nn.functional.linear(state, self.mask())
+        state = flatten_observation(observations, self._keys)
+        if self._can_fuse() and self.standardizer.check_finite(state) is None:
+            weight, bias = self._fused_affine()
+            return torch.nn.functional.linear(state, weight, bias)
+        return torch.nn.functional.linear(self.standardizer(state), self.mask())
+
+    def _can_fuse(self) -> bool:
+        # Without autograd, with unclipped and unchanging statistics, z = M ((s - mu) / sigma)
+        # is one affine map: z = (M diag(1/sigma)) s - M (mu / sigma). Rollouts use this path.
+        return (
+            not torch.is_grad_enabled()
+            and self.standardizer.clip is None
+            and not self.standardizer.updates_statistics
+        )
+
+    def _fused_affine(self) -> tuple[torch.Tensor, torch.Tensor]:
+        mask = self.mask()  # without autograd this fills self._mask_cache
+        mask_key = self._mask_cache[0] if self._mask_cache is not None else ()
+        key = (*(v for pair in mask_key for v in pair), *self.standardizer.statistics_key())
+        if self._affine_cache is None or self._affine_cache[0] != key:
+            scale, shift = self.standardizer.scale_and_shift()
+            self._affine_cache = (key, (mask * scale, mask @ shift))
+        return self._affine_cache[1]
 
     # --- read-out -----------------------------------------------------------------------------
 

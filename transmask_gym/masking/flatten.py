@@ -37,7 +37,7 @@ class NormalizedFlattenExtractor(BaseFeaturesExtractor):
             by default; ``"none"`` makes it SB3's ``FlattenExtractor``.
         input_mean: Per-element means.
         input_std: Per-element standard deviations.
-        clip: Standardised values are clipped to ``[-clip, clip]``.
+        clip: If given, standardised values are clipped to ``[-clip, clip]`` (default: no clip).
         nonfinite: ``"raise"`` or ``"zero"``, as for :class:`TransMask`.
     """
 
@@ -47,7 +47,7 @@ class NormalizedFlattenExtractor(BaseFeaturesExtractor):
         standardize: str | None = None,
         input_mean: Sequence[float] | None = None,
         input_std: Sequence[float] | None = None,
-        clip: float = 10.0,
+        clip: float | None = None,
         nonfinite: str = "raise",
     ) -> None:
         n, _ = flat_layout_of_space(observation_space)

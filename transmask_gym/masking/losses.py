@@ -56,9 +56,8 @@ class MSELossCalculator:
         zero = torch.zeros((), device=mse.device)
         l2_loss = zero
         if self.l2_weight > 0:
-            l2_loss = (
-                self.l2_weight * sum(torch.sum(torch.square(w)) for w in policy.parameters()) / 2
-            )
+            squares = torch.stack([torch.sum(torch.square(w)) for w in policy.parameters()])
+            l2_loss = self.l2_weight * squares.sum() / 2
         with torch.no_grad():
             l2_norm = sum(torch.sum(torch.square(w)) for w in policy.parameters()) / 2
             log_prob = distribution.log_prob(actions.reshape(predicted.shape))

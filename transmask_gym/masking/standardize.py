@@ -1,7 +1,7 @@
 """Input standardisation in front of the mask, and the check for non-finite observations.
 
 - :data:`STANDARDIZE_MODES`: ``"running"``, ``"fixed"``, ``"none"``.
-- :class:`Standardizer`: ``(s - mean) / std``, clipped, with fixed or running statistics.
+- :class:`Standardizer`: ``(s - mean) / std`` (optionally clipped), fixed or running statistics.
 - :func:`fit_standardization`: the plain-data statistics of a batch of observations.
 - :class:`NonFiniteObservationError`: raised for NaN / inf observations.
 
@@ -83,7 +83,7 @@ class Standardizer(nn.Module):
         mode: One of :data:`STANDARDIZE_MODES`.
         mean: Fixed means (``"fixed"`` mode, or the running start).
         std: Fixed standard deviations.
-        clip: Standardised values are clipped to ``[-clip, clip]``.
+        clip: If given, standardised values are clipped to ``[-clip, clip]`` (default: no clip).
         min_std: Floor of the running standard deviation.
         nonfinite: ``"raise"`` (a :class:`NonFiniteObservationError` naming the elements) or
             ``"zero"`` (non-finite entries are replaced by the mean, i.e. 0 after
@@ -100,7 +100,7 @@ class Standardizer(nn.Module):
         mode: str = "running",
         mean: Sequence[float] | None = None,
         std: Sequence[float] | None = None,
-        clip: float = 10.0,
+        clip: float | None = None,
         min_std: float = 1e-2,
         nonfinite: str = "raise",
     ) -> None:
@@ -126,7 +126,7 @@ class Standardizer(nn.Module):
         if std is not None and min(std) <= 0:
             raise ValueError("input_std must be positive in every element.")
         self.mode = mode
-        self.clip = float(clip)
+        self.clip = None if clip is None else float(clip)
         self.min_std = float(min_std)
         self.nonfinite = nonfinite
         mean_tensor = torch.zeros(size) if mean is None else torch.tensor(mean, dtype=torch.float32)
@@ -139,7 +139,13 @@ class Standardizer(nn.Module):
         self._cache_key: tuple[int, ...] | None = None
         self._cache: tuple[torch.Tensor, torch.Tensor] = (self.var, self.mean)
 
-    def _check_finite(self, observations: torch.Tensor) -> torch.Tensor | None:
+    @property
+    def updates_statistics(self) -> bool:
+        """Whether the next forward pass changes the statistics (running mode, training)."""
+        return self.mode == "running" and self.training
+
+    def check_finite(self, observations: torch.Tensor) -> torch.Tensor | None:
+        """``None`` when every entry is finite, else the finite-entry mask (or raises)."""
         # Fast path: one reduction. A finite sum means every entry is finite (a sum that
         # overflows to inf only sends a finite batch down the exact check below).
         if bool(torch.isfinite(observations.sum())):
@@ -170,24 +176,32 @@ class Standardizer(nn.Module):
         self.var.addcmul_(delta, delta, value=count * batch_count / total**2)
         self.count.fill_(total)
 
-    def _scale_and_shift(self) -> tuple[torch.Tensor, torch.Tensor]:
-        """``1 / std`` and ``-mean / std``, recomputed only when the statistics changed."""
-        key = (self.mean.data_ptr(), self.mean._version, self.var.data_ptr(), self.var._version)
+    def statistics_key(self) -> tuple[int, ...]:
+        """Changes whenever the statistics change (an update, a load, a device move)."""
+        return (self.mean.data_ptr(), self.mean._version, self.var.data_ptr(), self.var._version)
+
+    def scale_and_shift(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """``1 / std`` and ``-mean / std`` (``1`` and ``0`` in ``"none"`` mode), cached."""
+        key = self.statistics_key()
         if self._cache_key != key:
-            inverse_std = self.var.clamp_min(self.min_std**2).rsqrt()
-            self._cache = (inverse_std, -self.mean * inverse_std)
+            if self.mode == "none":
+                self._cache = (torch.ones_like(self.var), torch.zeros_like(self.mean))
+            else:
+                inverse_std = self.var.clamp_min(self.min_std**2).rsqrt()
+                self._cache = (inverse_std, -self.mean * inverse_std)
             self._cache_key = key
         return self._cache
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
         """Standardises a ``(batch, n)`` tensor."""
-        finite = self._check_finite(observations)
+        finite = self.check_finite(observations)
         if finite is not None:
             rows = finite.all(dim=1)
             observations = torch.where(finite, observations, self.mean.expand_as(observations))
         if self.mode == "none":
             return observations
-        if self.mode == "running" and self.training:
+        if self.updates_statistics:
             self._update(observations if finite is None else observations[rows])
-        inverse_std, shift = self._scale_and_shift()
-        return torch.addcmul(shift, observations, inverse_std).clamp_(-self.clip, self.clip)
+        inverse_std, shift = self.scale_and_shift()
+        standardized = torch.addcmul(shift, observations, inverse_std)
+        return standardized if self.clip is None else standardized.clamp_(-self.clip, self.clip)

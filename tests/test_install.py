@@ -32,3 +32,21 @@ def test_bc_and_the_package_import_without_the_excluded_dependencies():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
     )
     assert result.stdout.strip().splitlines()[-1:] in ([], [""]), result.stdout
+
+
+def test_importing_the_package_imports_no_simulator():
+    code = (
+        "import sys, transmask_gym\n"
+        "print(','.join(m for m in ('metaworld', 'robosuite', 'mujoco') if m in sys.modules))\n"
+    )
+    result = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=300
+    )
+    assert result.stdout.strip() == "", result.stdout
+    import gymnasium
+
+    import transmask_gym
+
+    ids = set(transmask_gym.scene_specs())
+    assert {"TransMask/metaworld-pick-place-v0", "TransMask/robosuite-lift-v0"} <= ids
+    assert ids <= set(gymnasium.registry)

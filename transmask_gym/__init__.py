@@ -9,9 +9,10 @@ Importing the package registers the scenes with gymnasium; the simulators themse
 only when a scene is made.
 """
 
-from transmask_gym._gl import configure_default_gl
+from transmask_gym._gl import configure_default_gl, load_torch_compiler_before_osmesa
 
 configure_default_gl()
+load_torch_compiler_before_osmesa()
 
 from transmask_gym.experts import Expert, make_expert  # noqa: E402
 from transmask_gym.layout import StateGroup, StateLayout  # noqa: E402

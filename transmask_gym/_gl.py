@@ -1,6 +1,7 @@
 """Chooses MuJoCo's OpenGL back end before MuJoCo is imported.
 
 - :func:`configure_default_gl`: sets ``MUJOCO_GL`` / ``PYOPENGL_PLATFORM`` where unset and headless.
+- :func:`load_torch_compiler_before_osmesa`: the load order that keeps OSMesa and torch apart.
 """
 
 from __future__ import annotations
@@ -8,7 +9,7 @@ from __future__ import annotations
 import ctypes.util
 import os
 
-__all__ = ["configure_default_gl"]
+__all__ = ["configure_default_gl", "load_torch_compiler_before_osmesa"]
 
 
 def configure_default_gl() -> str | None:
@@ -34,3 +35,15 @@ def configure_default_gl() -> str | None:
     os.environ["MUJOCO_GL"] = backend
     os.environ.setdefault("PYOPENGL_PLATFORM", backend)
     return backend
+
+
+def load_torch_compiler_before_osmesa() -> None:
+    """Imports ``torch._dynamo`` (and with it Triton's LLVM) before MuJoCo can load OSMesa.
+
+    torch imports its compiler stack on the first ``torch.optim.Adam`` step. If a MuJoCo scene
+    has already loaded Mesa's OSMesa, whose LLVM differs, that import crashes the process with a
+    segmentation fault (seen with Mesa's LLVM 15). Importing it first avoids the clash; it is
+    only done when OSMesa is the back end.
+    """
+    if os.environ.get("MUJOCO_GL") == "osmesa":
+        import torch._dynamo  # noqa: F401

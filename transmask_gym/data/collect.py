@@ -1,0 +1,175 @@
+"""Collecting demonstrations from a scene's scripted expert.
+
+- :class:`CollectConfig`: scene, number of demonstrations, seed, attempt budget.
+- :func:`collect_demonstrations`: runs the expert, keeps only successful episodes.
+- :class:`CollectionError`: the expert failed too often to reach the requested number.
+
+Every episode ``k`` is reset with ``derive_seeds(seed, "demos", ...)[k]``; an episode counts as
+successful when ``info["success"]`` is true at any step (the episode then ends, see
+:class:`~transmask_gym.data.scene_config.StopOnSuccess`). Failed episodes are thrown away and
+counted in the manifest's ``discarded``. Actions are stored clipped to the action space (the
+environment clips them the same way, and a tanh-bounded policy cannot reach beyond it).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import gymnasium
+import numpy as np
+from imitation.data.types import Trajectory
+from tqdm.auto import tqdm
+
+from transmask_gym.data.provenance import package_versions
+from transmask_gym.data.scene_config import SceneConfig, make_scene_env
+from transmask_gym.data.seeding import derive_seeds
+from transmask_gym.data.storage import DemoSet
+from transmask_gym.experts import Expert, make_expert
+
+__all__ = ["CollectConfig", "CollectionError", "collect_demonstrations"]
+
+
+class CollectionError(RuntimeError):
+    """The expert did not produce enough successful episodes within the attempt budget."""
+
+
+@dataclass
+class CollectConfig(SceneConfig):
+    """What to collect.
+
+    Attributes:
+        n_demos: Number of successful demonstrations to keep.
+        seed: Experiment seed; episode seeds are derived from it.
+        split: Scene split the demonstrations come from (the protocol trains on ``id``).
+        max_attempts_factor: Give up after ``ceil(n_demos * factor) + 2`` episodes.
+        cache_dir: Cache directory (default ``$TRANSMASK_GYM_CACHE`` or ``~/.cache/transmask_gym``).
+        refresh: Collect again even when the cache holds the set.
+        progress: Show a progress bar.
+    """
+
+    n_demos: int = field(default=10, metadata={"help": "Number of successful demonstrations."})
+    seed: int = field(default=0, metadata={"help": "Seed; every episode's seed derives from it."})
+    split: str = field(default="id", metadata={"help": "Split the demonstrations come from."})
+    max_attempts_factor: float = field(
+        default=3.0,
+        metadata={"help": "Give up after ceil(n_demos * factor) + 2 episodes."},
+    )
+    cache_dir: str | None = field(
+        default=None,
+        metadata={
+            "help": "Cache directory (default $TRANSMASK_GYM_CACHE or ~/.cache/transmask_gym)."
+        },
+    )
+    refresh: bool = field(
+        default=False, metadata={"help": "Collect again even if the cache holds the set."}
+    )
+    progress: bool = field(default=True, metadata={"help": "Show progress bars."})
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if isinstance(self.n_demos, bool) or int(self.n_demos) < 1:
+            raise ValueError(f"n_demos must be a positive int, got {self.n_demos!r}.")
+        if int(self.seed) < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed!r}.")
+        if not self.max_attempts_factor >= 1.0:
+            raise ValueError(f"max_attempts_factor must be >= 1, got {self.max_attempts_factor}.")
+
+    @property
+    def max_attempts(self) -> int:
+        """The most episodes tried before :class:`CollectionError`."""
+        return math.ceil(self.n_demos * self.max_attempts_factor) + 2
+
+
+def collect_demonstrations(config: CollectConfig) -> DemoSet:
+    """Runs the scene's scripted expert until ``config.n_demos`` episodes succeeded.
+
+    Args:
+        config: What to collect.
+
+    Returns:
+        The successful demonstrations (not yet saved; see
+        :func:`~transmask_gym.data.cache.load_or_collect` for the cached path).
+
+    Raises:
+        CollectionError: If the attempt budget runs out first.
+        ValueError: For an unknown scene or bad scene keywords.
+    """
+    start = time.perf_counter()
+    seeds = derive_seeds(config.seed, "demos", config.max_attempts)
+    env = make_scene_env(config, config.split)
+    trajectories: list[Trajectory] = []
+    kept_seeds: list[int] = []
+    attempts = 0
+    try:
+        expert = make_expert(env)
+        layout = env.get_wrapper_attr("state_layout")
+        low = np.asarray(env.action_space.low, np.float32)  # type: ignore[attr-defined]
+        high = np.asarray(env.action_space.high, np.float32)  # type: ignore[attr-defined]
+        with tqdm(
+            total=config.n_demos,
+            desc=f"collect {config.scene.split('/')[-1]}",
+            unit="demo",
+            disable=not config.progress,
+        ) as bar:
+            for episode_seed in seeds:
+                if len(trajectories) == config.n_demos:
+                    break
+                attempts += 1
+                trajectory, success = _run_expert_episode(env, expert, episode_seed, low, high)
+                if success:
+                    trajectories.append(trajectory)
+                    kept_seeds.append(episode_seed)
+                    bar.update(1)
+                bar.set_postfix(discarded=attempts - len(trajectories))
+    finally:
+        env.close()
+    if len(trajectories) < config.n_demos:
+        raise CollectionError(
+            f"The expert of {config.scene} succeeded in only {len(trajectories)} of {attempts} "
+            f"episodes, short of n_demos={config.n_demos}; raise max_attempts_factor or check the "
+            "scene keywords."
+        )
+    manifest = {
+        "scene": config.scene,
+        "keywords": config.keywords(config.split),
+        "split": config.split,
+        "seed": int(config.seed),
+        "n_demos": int(config.n_demos),
+        "state_layout": layout.to_dict(),
+        "action_space": {"low": low.tolist(), "high": high.tolist()},
+        "expert": f"{type(expert).__module__}.{type(expert).__qualname__}",
+        "attempts": attempts,
+        "discarded": attempts - len(trajectories),
+        "n_transitions": int(sum(len(t) for t in trajectories)),
+        "actions_clipped_to_space": True,
+        "collect_time_s": round(time.perf_counter() - start, 3),
+        "versions": package_versions(),
+        "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    return DemoSet(trajectories=trajectories, manifest=manifest, seeds=kept_seeds)
+
+
+def _run_expert_episode(
+    env: gymnasium.Env, expert: Expert, seed: int, low: np.ndarray, high: np.ndarray
+) -> tuple[Trajectory, bool]:
+    """One expert episode from ``env.reset(seed=seed)``; returns it and whether it succeeded."""
+    obs, _ = env.reset(seed=seed)
+    expert.reset()
+    observations = [np.asarray(obs, np.float32)]
+    actions = []
+    success = terminated = truncated = False
+    while not (terminated or truncated):
+        action = np.clip(np.asarray(expert(obs), np.float32), low, high)
+        obs, _, terminated, truncated, info = env.step(action)
+        observations.append(np.asarray(obs, np.float32))
+        actions.append(action)
+        success = success or bool(info.get("success", False))
+    trajectory = Trajectory(
+        obs=np.stack(observations),
+        acts=np.stack(actions),
+        infos=None,
+        terminal=bool(terminated),
+    )
+    return trajectory, success

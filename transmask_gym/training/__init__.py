@@ -1,0 +1,41 @@
+"""Training and evaluation: BC through imitation, success rates, the experiment cell.
+
+- :data:`METHODS`, :class:`MethodSpec`, :func:`get_method` (:mod:`.methods`).
+- :data:`HEADS`, :class:`TanhActorCriticPolicy`, :func:`build_policy` (:mod:`.policy`).
+- :class:`TrainConfig`, :class:`TrainedPolicy`, :func:`train_bc` (:mod:`.bc_train`).
+- :class:`EvalConfig`, :func:`evaluate_policy_success`, :func:`check_policy_fits_scene`
+  (:mod:`.evaluate`).
+- :func:`mask_summary`, :func:`write_mask_heatmap` (:mod:`.readout`).
+- :class:`ExperimentConfig`, :func:`run_experiment` (:mod:`.experiment`).
+"""
+
+from transmask_gym.training.bc_train import TrainConfig, TrainedPolicy, train_bc
+from transmask_gym.training.evaluate import (
+    EvalConfig,
+    check_policy_fits_scene,
+    evaluate_policy_success,
+)
+from transmask_gym.training.experiment import RESULT_FILE, ExperimentConfig, run_experiment
+from transmask_gym.training.methods import METHODS, MethodSpec, get_method
+from transmask_gym.training.policy import HEADS, TanhActorCriticPolicy, build_policy
+from transmask_gym.training.readout import mask_summary, write_mask_heatmap
+
+__all__ = [
+    "HEADS",
+    "METHODS",
+    "RESULT_FILE",
+    "EvalConfig",
+    "ExperimentConfig",
+    "MethodSpec",
+    "TanhActorCriticPolicy",
+    "TrainConfig",
+    "TrainedPolicy",
+    "build_policy",
+    "check_policy_fits_scene",
+    "evaluate_policy_success",
+    "get_method",
+    "mask_summary",
+    "run_experiment",
+    "train_bc",
+    "write_mask_heatmap",
+]

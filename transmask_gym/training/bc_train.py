@@ -1,0 +1,328 @@
+"""Behaviour cloning with imitation's ``bc.BC``: training, checkpoints, the training curve.
+
+- :class:`TrainConfig`: method, head, epochs and the paper's optimiser defaults.
+- :class:`TrainedPolicy`: a trained policy with its metadata; ``save`` / ``load`` a run directory.
+- :func:`train_bc`: trains a policy on a :class:`~transmask_gym.data.DemoSet`.
+
+Defaults follow the paper's code: MSE on the deterministic (tanh-bounded) action, Adam with
+learning rate 1e-4, batch 64. The observations are standardised with the demonstrations' mean and
+standard deviation, which travel inside the extractor's keywords, so they are saved with the policy.
+
+A run directory holds ``policy.pt`` (``TanhActorCriticPolicy.save``), ``training.json`` (config,
+scene, state layout, demo manifest summary, versions), ``training_curve.csv`` (one row per epoch:
+``epoch, loss, batches, seconds``) and ``checkpoints/epoch_XXXX.pt``.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import tempfile
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from imitation.algorithms import bc
+from imitation.data import rollout
+from imitation.util import logger as imitation_logger
+from stable_baselines3.common.policies import ActorCriticPolicy
+
+from transmask_gym.data.atomic import atomic_path, atomic_write_json, atomic_write_text
+from transmask_gym.data.provenance import package_versions
+from transmask_gym.data.storage import DemoSet
+from transmask_gym.layout import StateLayout
+from transmask_gym.masking import fit_standardization, make_loss_calculator
+from transmask_gym.training.methods import METHODS, get_method
+from transmask_gym.training.policy import (
+    DEFAULT_NET_ARCH,
+    HEADS,
+    TanhActorCriticPolicy,
+    build_policy,
+    check_head,
+)
+
+__all__ = ["POLICY_FILE", "TRAINING_FILE", "TrainConfig", "TrainedPolicy", "train_bc"]
+
+POLICY_FILE = "policy.pt"
+TRAINING_FILE = "training.json"
+CURVE_FILE = "training_curve.csv"
+LOSSES = ("mse", "nll")
+
+
+@dataclass
+class TrainConfig:
+    """How to train.
+
+    Attributes:
+        method: Method name (``bc``, ``transmask``, ``transmask-sparsemax``, ...).
+        head: Policy head (``mlp``).
+        epochs: Passes over the demonstrations.
+        batch_size: Transitions per gradient step.
+        lr: Adam learning rate.
+        loss: ``mse`` (the paper's, on the deterministic action) or ``nll`` (imitation's default).
+        net_arch: Hidden widths of the policy MLP.
+        activation: ``relu`` or ``tanh`` between hidden layers.
+        train_seed: Seed of weight initialisation and batch order.
+        checkpoint_every: Save a checkpoint every this many epochs (0: only the final policy).
+        tensorboard: Also log the curve to TensorBoard (needs the ``tensorboard`` package).
+        torch_threads: ``torch.set_num_threads`` for training (0 keeps torch's default). One
+            thread is fastest for these small networks; with more threads than idle cores,
+            every small op waits on the others (seen here: 10 us vs 560 us per op).
+        progress: Show progress bars.
+    """
+
+    method: str = field(
+        default="transmask", metadata={"help": f"Method: one of {', '.join(sorted(METHODS))}."}
+    )
+    head: str = field(
+        default="mlp", metadata={"help": f"Policy head: one of {', '.join(sorted(HEADS))}."}
+    )
+    epochs: int = field(default=300, metadata={"help": "Passes over the demonstrations."})
+    batch_size: int = field(default=64, metadata={"help": "Transitions per gradient step."})
+    lr: float = field(default=1e-4, metadata={"help": "Adam learning rate."})
+    loss: str = field(
+        default="mse",
+        metadata={"help": "mse (paper: on the deterministic action) or nll (imitation default)."},
+    )
+    net_arch: tuple[int, ...] = field(
+        default=DEFAULT_NET_ARCH, metadata={"help": "Hidden widths of the policy MLP."}
+    )
+    activation: str = field(default="relu", metadata={"help": "relu or tanh between layers."})
+    train_seed: int = field(default=0, metadata={"help": "Seed of initialisation and batch order."})
+    checkpoint_every: int = field(
+        default=0, metadata={"help": "Checkpoint every this many epochs (0: final policy only)."}
+    )
+    tensorboard: bool = field(
+        default=False, metadata={"help": "Also log to TensorBoard (needs `tensorboard`)."}
+    )
+    torch_threads: int = field(
+        default=1, metadata={"help": "torch threads (0: torch's default; 1 is fastest here)."}
+    )
+    progress: bool = field(default=True, metadata={"help": "Show progress bars."})
+
+    def __post_init__(self) -> None:
+        get_method(self.method)
+        check_head(self.head)
+        if self.loss not in LOSSES:
+            raise ValueError(f"Unknown loss {self.loss!r}; choose one of {list(LOSSES)}.")
+        for name in ("epochs", "batch_size"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)!r}.")
+        if not self.lr > 0:
+            raise ValueError(f"lr must be positive, got {self.lr!r}.")
+        if self.checkpoint_every < 0:
+            raise ValueError(f"checkpoint_every must be >= 0, got {self.checkpoint_every}.")
+        self.net_arch = tuple(int(width) for width in self.net_arch)
+
+
+@dataclass
+class TrainedPolicy:
+    """A trained policy and what it was trained on.
+
+    Attributes:
+        policy: The SB3 policy (a :class:`TanhActorCriticPolicy`).
+        metadata: ``training.json``: ``config``, ``scene``, ``keywords``, ``state_layout``,
+            ``demos`` (manifest summary), ``final_loss``, ``train_time_s``, ``versions``.
+        curve: One dict per epoch (``epoch``, ``loss``, ``batches``, ``seconds``).
+    """
+
+    policy: ActorCriticPolicy
+    metadata: dict[str, Any]
+    curve: list[dict[str, float]] = field(default_factory=list)
+
+    @property
+    def layout(self) -> StateLayout:
+        """The state layout of the scene the policy was trained on."""
+        return StateLayout.from_dict(self.metadata["state_layout"])
+
+    @property
+    def method(self) -> str:
+        """The method name."""
+        return str(self.metadata["config"]["method"])
+
+    def save(self, directory: Path | str) -> Path:
+        """Writes ``policy.pt``, ``training.json`` and ``training_curve.csv`` (each atomically)."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        _save_policy(self.policy, directory / POLICY_FILE)
+        atomic_write_json(directory / TRAINING_FILE, self.metadata)
+        atomic_write_text(directory / CURVE_FILE, _curve_csv(self.curve))
+        return directory
+
+    @classmethod
+    def load(cls, directory: Path | str) -> TrainedPolicy:
+        """Reads a run directory written by :meth:`save`.
+
+        Raises:
+            FileNotFoundError: If the directory lacks ``policy.pt`` or ``training.json``.
+        """
+        directory = Path(directory)
+        for name in (POLICY_FILE, TRAINING_FILE):
+            if not (directory / name).is_file():
+                raise FileNotFoundError(
+                    f"{directory} is not a trained-policy directory: {name} is missing. Pass the "
+                    "directory that `transmask-gym train --out DIR` wrote."
+                )
+        metadata = json.loads((directory / TRAINING_FILE).read_text())
+        policy = TanhActorCriticPolicy.load(str(directory / POLICY_FILE), device="cpu")
+        curve: list[dict[str, float]] = []
+        if (directory / CURVE_FILE).is_file():
+            rows = csv.DictReader(io.StringIO((directory / CURVE_FILE).read_text()))
+            curve = [{key: float(value) for key, value in row.items()} for row in rows]
+        return cls(policy=policy, metadata=metadata, curve=curve)
+
+
+def _save_policy(policy: ActorCriticPolicy, path: Path) -> None:
+    with atomic_path(path) as temporary:
+        policy.save(str(temporary))
+
+
+def _curve_csv(curve: list[dict[str, float]]) -> str:
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=["epoch", "loss", "batches", "seconds"])
+    writer.writeheader()
+    writer.writerows(curve)
+    return buffer.getvalue()
+
+
+class _LossRecorder:
+    """Wraps a loss calculator and remembers each batch's loss, for the training curve."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.losses: list[float] = []
+
+    def __call__(self, policy: ActorCriticPolicy, obs: Any, acts: Any) -> bc.BCTrainingMetrics:
+        metrics = self.inner(policy, obs, acts)
+        self.losses.append(float(metrics.loss.detach()))
+        return metrics
+
+    def pop_mean(self) -> tuple[float, int]:
+        mean, count = float(np.mean(self.losses)), len(self.losses)
+        self.losses = []
+        return mean, count
+
+
+def _tensorboard_writer(directory: Path | None) -> Any:
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError as error:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "tensorboard=True needs the tensorboard package: `uv pip install tensorboard`."
+        ) from error
+    return SummaryWriter(log_dir=str(directory / "tensorboard") if directory else None)
+
+
+def train_bc(
+    config: TrainConfig, demos: DemoSet, out_dir: Path | str | None = None
+) -> TrainedPolicy:
+    """Trains ``config.method`` on ``demos`` with imitation's ``bc.BC``.
+
+    Args:
+        config: How to train.
+        demos: The demonstrations (their manifest gives the spaces and the state layout).
+        out_dir: If given, the run directory: checkpoints, the curve and the final policy are
+            written there as training goes.
+
+    Returns:
+        The trained policy with its metadata and curve.
+
+    Raises:
+        ValueError: If there are fewer transitions than one batch.
+    """
+    if demos.n_transitions < config.batch_size:
+        raise ValueError(
+            f"The demonstrations hold {demos.n_transitions} transitions, fewer than one batch "
+            f"(batch_size={config.batch_size}); collect more demos or lower batch_size."
+        )
+    start = time.perf_counter()
+    if config.torch_threads:
+        torch.set_num_threads(config.torch_threads)
+    torch.manual_seed(config.train_seed)
+    method = get_method(config.method)
+    observation_space, action_space = demos.spaces()
+    standardization = fit_standardization(demos.observations())
+    policy = build_policy(
+        method,
+        config.head,
+        observation_space,
+        action_space,
+        standardization,
+        state_layout=demos.manifest["state_layout"],
+        net_arch=config.net_arch,
+        activation=config.activation,
+    )
+    transitions = rollout.flatten_trajectories(demos.trajectories)
+    transitions = dataclasses.replace(
+        transitions, acts=policy.scale_action(transitions.acts).astype(np.float32)
+    )
+    with tempfile.TemporaryDirectory() as log_dir:
+        trainer = bc.BC(
+            observation_space=observation_space,
+            action_space=action_space,
+            rng=np.random.default_rng(config.train_seed),
+            policy=policy,
+            demonstrations=transitions,
+            batch_size=config.batch_size,
+            optimizer_kwargs={"lr": config.lr},
+            device="cpu",
+            custom_logger=imitation_logger.configure(log_dir, format_strs=[]),
+        )
+        recorder = _LossRecorder(make_loss_calculator(config.loss))
+        trainer.loss_calculator = recorder  # type: ignore[assignment]
+        run_dir = Path(out_dir) if out_dir is not None else None
+        writer = _tensorboard_writer(run_dir) if config.tensorboard else None
+        curve: list[dict[str, float]] = []
+        epoch_start = time.perf_counter()
+
+        def on_epoch_end() -> None:
+            nonlocal epoch_start
+            loss, batches = recorder.pop_mean()
+            epoch = len(curve) + 1
+            seconds = time.perf_counter() - epoch_start
+            curve.append({"epoch": epoch, "loss": loss, "batches": batches, "seconds": seconds})
+            epoch_start = time.perf_counter()
+            if writer is not None:
+                writer.add_scalar("bc/loss", loss, epoch)
+            if run_dir is not None:
+                atomic_write_text(run_dir / CURVE_FILE, _curve_csv(curve))
+                if config.checkpoint_every and epoch % config.checkpoint_every == 0:
+                    (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
+                    _save_policy(policy, run_dir / "checkpoints" / f"epoch_{epoch:04d}.pt")
+
+        with warnings.catch_warnings():
+            # imitation logs batch 0's metrics with float() on a tensor that requires grad.
+            warnings.filterwarnings("ignore", message="Converting a tensor with requires_grad")
+            trainer.train(
+                n_epochs=config.epochs,
+                on_epoch_end=on_epoch_end,
+                progress_bar=config.progress,
+                log_interval=10**9,
+            )
+        if writer is not None:
+            writer.close()
+    policy.set_training_mode(False)
+    metadata = {
+        "config": dataclasses.asdict(config),
+        "scene": demos.manifest["scene"],
+        "keywords": demos.manifest["keywords"],
+        "state_layout": demos.manifest["state_layout"],
+        "demos": {
+            key: demos.manifest.get(key)
+            for key in ("n_demos", "seed", "split", "attempts", "discarded", "n_transitions")
+        }
+        | {"path": str(demos.path) if demos.path else None},
+        "final_loss": curve[-1]["loss"] if curve else None,
+        "train_time_s": round(time.perf_counter() - start, 3),
+        "versions": package_versions(),
+    }
+    trained = TrainedPolicy(policy=policy, metadata=metadata, curve=curve)
+    if out_dir is not None:
+        trained.save(out_dir)
+    return trained

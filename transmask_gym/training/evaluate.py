@@ -1,0 +1,191 @@
+"""Success rate of a policy over seeded rollouts in SB3 vectorised environments.
+
+- :class:`EvalConfig`: rollouts per split, splits, seed, number and kind of environments.
+- :func:`evaluate_policy_success`: success rate of one policy on one split of one scene.
+- :func:`check_policy_fits_scene`: a clear error when the policy's ``n`` differs from the scene's.
+- :data:`VEC_ENVS`: ``dummy`` (one process) and ``subproc`` (one process per environment).
+
+Episode ``k`` of a split is reset with ``derive_seeds(seed, "eval/<split>", M)[k]``, whatever the
+number of environments and whichever method is evaluated, so every method meets the same spawns.
+Actions are deterministic (the tanh-bounded mean). An episode succeeds when ``info["success"]``
+is true at any step; it then ends (:class:`~transmask_gym.data.scene_config.StopOnSuccess`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+import numpy as np
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from tqdm.auto import tqdm
+
+from transmask_gym.data.scene_config import SceneConfig, make_scene_env
+from transmask_gym.data.seeding import derive_seeds
+
+__all__ = ["VEC_ENVS", "EvalConfig", "check_policy_fits_scene", "evaluate_policy_success"]
+
+VEC_ENVS = ("dummy", "subproc")
+
+
+@dataclass
+class EvalConfig:
+    """How to evaluate.
+
+    Attributes:
+        n_rollouts: Episodes per split.
+        splits: Scene splits to evaluate on.
+        eval_seed: Seed of the evaluation episodes (the same for every method).
+        n_envs: Environments stepped together.
+        vec_env: ``dummy`` (one process) or ``subproc`` (a process per environment).
+        progress: Show progress bars.
+    """
+
+    n_rollouts: int = field(default=20, metadata={"help": "Episodes per split."})
+    splits: tuple[str, ...] = field(default=("id", "ood"), metadata={"help": "Splits to evaluate."})
+    eval_seed: int = field(default=0, metadata={"help": "Seed of the evaluation episodes."})
+    n_envs: int = field(default=4, metadata={"help": "Environments stepped together."})
+    vec_env: str = field(
+        default="dummy", metadata={"help": "dummy (one process) or subproc (one per env)."}
+    )
+    progress: bool = field(default=True, metadata={"help": "Show progress bars."})
+
+    def __post_init__(self) -> None:
+        if int(self.n_rollouts) < 1:
+            raise ValueError(f"n_rollouts must be >= 1, got {self.n_rollouts!r}.")
+        if int(self.n_envs) < 1:
+            raise ValueError(f"n_envs must be >= 1, got {self.n_envs!r}.")
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"Unknown vec_env {self.vec_env!r}; choose one of {list(VEC_ENVS)}.")
+        self.splits = tuple(self.splits)
+        if not self.splits:
+            raise ValueError("splits must name at least one split, e.g. id ood.")
+
+
+class _SeedQueue(gymnasium.Wrapper):
+    """Resets with the next seed of a fixed list; after the list, repeats the last one."""
+
+    def __init__(self, env: gymnasium.Env, seeds: list[int]) -> None:
+        super().__init__(env)
+        self._seeds = list(seeds)
+        self._next = 0
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        """Resets with the queue's next seed (an explicit ``seed`` is ignored)."""
+        index = min(self._next, len(self._seeds) - 1)
+        self._next += 1
+        return self.env.reset(seed=self._seeds[index], options=options)
+
+
+def _env_factory(scene: SceneConfig, split: str, seeds: list[int]) -> Callable[[], gymnasium.Env]:
+    def make() -> gymnasium.Env:
+        return _SeedQueue(make_scene_env(scene, split), seeds)
+
+    return make
+
+
+def check_policy_fits_scene(
+    policy: BasePolicy, observation_space: gymnasium.Space, scene: str
+) -> None:
+    """Raises ``ValueError`` when the policy's observation size differs from the scene's.
+
+    Args:
+        policy: A trained SB3 policy.
+        observation_space: The scene's observation space.
+        scene: The scene id, for the message.
+    """
+    expected = policy.observation_space.shape or ()
+    actual = observation_space.shape or ()
+    if expected != actual:
+        raise ValueError(
+            f"The policy was trained on states of n={int(np.prod(expected))} elements but {scene} "
+            f"with these keywords gives n={int(np.prod(actual))}. Evaluate on the scene and "
+            "distractor count the policy was trained on."
+        )
+
+
+def evaluate_policy_success(
+    policy: BasePolicy,
+    scene: SceneConfig,
+    split: str,
+    n_rollouts: int,
+    seed: int = 0,
+    n_envs: int = 4,
+    vec_env: str = "dummy",
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Runs ``n_rollouts`` seeded episodes with deterministic actions and counts successes.
+
+    Args:
+        policy: A trained SB3 policy (``predict(obs, deterministic=True)`` is used).
+        scene: The scene and its keywords.
+        split: The split to evaluate on (``"id"`` or ``"ood"``).
+        n_rollouts: Number of episodes.
+        seed: Evaluation seed; episode seeds derive from it and ``split``.
+        n_envs: Environments stepped together (capped at ``n_rollouts``).
+        vec_env: ``"dummy"`` or ``"subproc"``.
+        progress: Show a progress bar.
+
+    Returns:
+        ``{"success_rate", "successes", "episodes", "mean_steps", "outcomes"}`` where
+        ``outcomes`` lists ``{"seed", "success", "steps"}`` in episode order.
+    """
+    if vec_env not in VEC_ENVS:
+        raise ValueError(f"Unknown vec_env {vec_env!r}; choose one of {list(VEC_ENVS)}.")
+    seeds = derive_seeds(seed, f"eval/{split}", n_rollouts)
+    n_envs = max(1, min(int(n_envs), n_rollouts))
+    queues = [seeds[j::n_envs] for j in range(n_envs)]
+    factories = [_env_factory(scene, split, queue) for queue in queues]
+    venv: VecEnv = DummyVecEnv(factories) if vec_env == "dummy" else SubprocVecEnv(factories)
+    try:
+        check_policy_fits_scene(policy, venv.observation_space, scene.scene)
+        outcomes = _run_episodes(policy, venv, queues, progress, desc=f"eval {split}")
+    finally:
+        venv.close()
+    ordered = [
+        outcomes[j][i] for i in range(len(queues[0])) for j in range(n_envs) if i < len(queues[j])
+    ]
+    successes = int(sum(outcome["success"] for outcome in ordered))
+    return {
+        "success_rate": successes / n_rollouts,
+        "successes": successes,
+        "episodes": n_rollouts,
+        "mean_steps": float(np.mean([outcome["steps"] for outcome in ordered])),
+        "outcomes": ordered,
+    }
+
+
+def _run_episodes(
+    policy: BasePolicy, venv: VecEnv, queues: list[list[int]], progress: bool, desc: str
+) -> list[list[dict[str, Any]]]:
+    """Steps ``venv`` until every environment has finished the episodes of its queue."""
+    n_envs = len(queues)
+    outcomes: list[list[dict[str, Any]]] = [[] for _ in range(n_envs)]
+    succeeded = np.zeros(n_envs, dtype=bool)
+    steps = np.zeros(n_envs, dtype=np.int64)
+    observations = venv.reset()
+    total = sum(len(queue) for queue in queues)
+    with tqdm(total=total, desc=desc, unit="episode", disable=not progress) as bar:
+        while any(len(outcomes[j]) < len(queues[j]) for j in range(n_envs)):
+            actions, _ = policy.predict(observations, deterministic=True)  # type: ignore[arg-type]
+            observations, _, dones, infos = venv.step(actions)
+            steps += 1
+            for j in range(n_envs):
+                succeeded[j] |= bool(infos[j].get("success", False))
+                if dones[j]:
+                    if len(outcomes[j]) < len(queues[j]):
+                        index = len(outcomes[j])
+                        outcomes[j].append(
+                            {
+                                "seed": queues[j][index],
+                                "success": bool(succeeded[j]),
+                                "steps": int(steps[j]),
+                            }
+                        )
+                        bar.update(1)
+                    succeeded[j] = False
+                    steps[j] = 0
+    return outcomes

@@ -1,0 +1,189 @@
+"""One experiment cell: collect (cached) -> train -> evaluate each split -> ``result.json``.
+
+- :class:`ExperimentConfig`: scene, method, head, sizes and seed of one cell (flat, plain data).
+- :func:`run_experiment`: runs the cell and writes ``result.json`` atomically into ``out_dir``.
+- :data:`RESULT_FILE`.
+
+The result (also returned) is::
+
+    {"config": {...ExperimentConfig fields...},
+     "splits": {"id": {"success_rate", "successes", "episodes", "mean_steps", "outcomes"}, ...},
+     "importance": {group: value} | None,   # masked methods only
+     "auroc": float | None,                  # importance vs the layout's relevant groups
+     "collapse": {...} | None,               # effective rank, distinct columns, ...
+     "demos": {"cache_hit", "path", "attempts", "discarded", "n_transitions"},
+     "train": {"final_loss", "train_time_s", "epochs"},
+     "heatmap": "mask.png" | None,
+     "versions": {...},
+     "wall_time_s": float}
+
+``out_dir`` also receives ``policy/`` (the trained-policy run directory) and, for masked
+methods, ``mask.png``. The seed drives the demonstrations, the training and the evaluation
+episodes; the evaluation episodes of a seed are the same for every method.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from transmask_gym.data.atomic import atomic_write_json
+from transmask_gym.data.cache import load_or_collect
+from transmask_gym.data.collect import CollectConfig
+from transmask_gym.data.provenance import package_versions
+from transmask_gym.data.scene_config import SceneConfig
+from transmask_gym.training.bc_train import TrainConfig, train_bc
+from transmask_gym.training.evaluate import VEC_ENVS, evaluate_policy_success
+from transmask_gym.training.methods import METHODS, get_method
+from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS, check_head
+from transmask_gym.training.readout import mask_summary, write_mask_heatmap
+
+__all__ = ["RESULT_FILE", "ExperimentConfig", "run_experiment"]
+
+RESULT_FILE = "result.json"
+
+
+@dataclass
+class ExperimentConfig(SceneConfig):
+    """One cell of an experiment grid.
+
+    Attributes:
+        method: Method name (see ``transmask_gym.training.METHODS``).
+        head: Policy head (``mlp``; later work adds a diffusion head).
+        n_demos: Successful demonstrations to train on (collected from split ``id``).
+        seed: Seed of the demonstrations, the training and the evaluation episodes.
+        epochs: Training epochs.
+        n_rollouts: Evaluation episodes per split.
+        splits: Splits to evaluate on.
+        batch_size: Transitions per gradient step.
+        lr: Adam learning rate.
+        loss: ``mse`` or ``nll``.
+        net_arch: Hidden widths of the policy MLP.
+        n_envs: Evaluation environments stepped together.
+        vec_env: ``dummy`` or ``subproc``.
+        cache_dir: Demonstration cache (default ``$TRANSMASK_GYM_CACHE`` or ``~/.cache/...``).
+        progress: Show progress bars.
+    """
+
+    method: str = field(
+        default="transmask", metadata={"help": f"Method: one of {', '.join(sorted(METHODS))}."}
+    )
+    head: str = field(
+        default="mlp", metadata={"help": f"Policy head: one of {', '.join(sorted(HEADS))}."}
+    )
+    n_demos: int = field(default=100, metadata={"help": "Demonstrations to train on."})
+    seed: int = field(default=0, metadata={"help": "Seed of demos, training and evaluation."})
+    epochs: int = field(default=300, metadata={"help": "Training epochs."})
+    n_rollouts: int = field(default=100, metadata={"help": "Evaluation episodes per split."})
+    splits: tuple[str, ...] = field(default=("id", "ood"), metadata={"help": "Splits to evaluate."})
+    batch_size: int = field(default=64, metadata={"help": "Transitions per gradient step."})
+    lr: float = field(default=1e-4, metadata={"help": "Adam learning rate."})
+    loss: str = field(default="mse", metadata={"help": "Imitation loss: mse or nll."})
+    net_arch: tuple[int, ...] = field(
+        default=DEFAULT_NET_ARCH, metadata={"help": "Hidden widths of the policy MLP."}
+    )
+    n_envs: int = field(default=4, metadata={"help": "Evaluation environments stepped together."})
+    vec_env: str = field(default="dummy", metadata={"help": "dummy or subproc environments."})
+    cache_dir: str | None = field(default=None, metadata={"help": "Demonstration cache directory."})
+    progress: bool = field(default=True, metadata={"help": "Show progress bars."})
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        get_method(self.method)
+        check_head(self.head)
+        if self.vec_env not in VEC_ENVS:
+            raise ValueError(f"Unknown vec_env {self.vec_env!r}; choose one of {list(VEC_ENVS)}.")
+        self.splits = tuple(self.splits)
+        self.net_arch = tuple(int(width) for width in self.net_arch)
+        for name in ("n_demos", "epochs", "n_rollouts", "n_envs"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be >= 1, got {getattr(self, name)!r}.")
+
+    def scene_config(self) -> SceneConfig:
+        """The scene part of the config."""
+        names = [f.name for f in dataclasses.fields(SceneConfig)]
+        return SceneConfig(**{name: getattr(self, name) for name in names})
+
+    def collect_config(self) -> CollectConfig:
+        """The collection config (training demos come from split ``id``)."""
+        return CollectConfig(
+            **dataclasses.asdict(self.scene_config()),
+            n_demos=self.n_demos,
+            seed=self.seed,
+            split="id",
+            cache_dir=self.cache_dir,
+            progress=self.progress,
+        )
+
+    def train_config(self) -> TrainConfig:
+        """The training config."""
+        return TrainConfig(
+            method=self.method,
+            head=self.head,
+            epochs=self.epochs,
+            batch_size=self.batch_size,
+            lr=self.lr,
+            loss=self.loss,
+            net_arch=self.net_arch,
+            train_seed=self.seed,
+            progress=self.progress,
+        )
+
+
+def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, Any]:
+    """Runs one cell and writes ``out_dir/result.json`` (atomically); returns the same dict.
+
+    Args:
+        config: The cell.
+        out_dir: Directory for ``result.json``, ``policy/`` and ``mask.png``.
+
+    Returns:
+        The result (see the module docstring).
+    """
+    start = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    demos, cache_hit = load_or_collect(config.collect_config())
+    trained = train_bc(config.train_config(), demos, out / "policy")
+    splits = {
+        split: evaluate_policy_success(
+            trained.policy,
+            config.scene_config(),
+            split,
+            config.n_rollouts,
+            seed=config.seed,
+            n_envs=config.n_envs,
+            vec_env=config.vec_env,
+            progress=config.progress,
+        )
+        for split in config.splits
+    }
+    summary = mask_summary(trained.policy, demos.layout)
+    heatmap = write_mask_heatmap(
+        trained.policy, demos.layout, out / "mask.png", title=f"{config.method} on {config.scene}"
+    )
+    result: dict[str, Any] = {
+        "config": dataclasses.asdict(config),
+        "splits": splits,
+        "importance": summary["importance"] if summary else None,
+        "auroc": summary["auroc"] if summary else None,
+        "collapse": summary["collapse"] if summary else None,
+        "demos": {
+            "cache_hit": cache_hit,
+            "path": str(demos.path) if demos.path else None,
+            **{key: demos.manifest.get(key) for key in ("attempts", "discarded", "n_transitions")},
+        },
+        "train": {
+            "final_loss": trained.metadata["final_loss"],
+            "train_time_s": trained.metadata["train_time_s"],
+            "epochs": config.epochs,
+        },
+        "heatmap": heatmap.name if heatmap else None,
+        "versions": package_versions(),
+        "wall_time_s": round(time.perf_counter() - start, 3),
+    }
+    atomic_write_json(out / RESULT_FILE, result)
+    return result

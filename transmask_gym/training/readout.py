@@ -1,0 +1,75 @@
+"""What a trained policy's mask says: importance per group, AUROC, collapse, the heat-map.
+
+- :func:`mask_extractor`: the policy's TransMask extractor, or ``None`` for unmasked methods.
+- :func:`mask_summary`: importance per state group, AUROC against the layout's ground truth and
+  the collapse diagnostics (plain data, for results JSON).
+- :func:`write_mask_heatmap`: the mask heat-map and importance bars as a PNG.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any
+
+from stable_baselines3.common.policies import BasePolicy
+
+from transmask_gym.layout import StateLayout
+from transmask_gym.masking import (
+    MaskCollapseWarning,
+    TransMask,
+    collapse_diagnostics,
+    column_importance,
+    importance_auroc,
+    importance_by_group,
+)
+
+__all__ = ["mask_extractor", "mask_summary", "write_mask_heatmap"]
+
+
+def mask_extractor(policy: BasePolicy) -> TransMask | None:
+    """The policy's :class:`~transmask_gym.TransMask`, or ``None`` when it has no mask."""
+    extractor = getattr(policy, "features_extractor", None)
+    return extractor if isinstance(extractor, TransMask) else None
+
+
+def mask_summary(policy: BasePolicy, layout: StateLayout) -> dict[str, Any] | None:
+    """Importance per group, AUROC and collapse diagnostics of the policy's mask.
+
+    Args:
+        policy: A trained policy.
+        layout: The scene's state layout (its ``relevant`` flags are the ground truth).
+
+    Returns:
+        ``{"importance": {group: value}, "auroc": float, "collapse": {...}}``, or ``None`` for a
+        policy without a mask. Importance is the paper's column read-out, averaged per group.
+    """
+    extractor = mask_extractor(policy)
+    if extractor is None:
+        return None
+    mask = extractor.mask().detach()
+    importance = column_importance(mask)
+    diagnostics = collapse_diagnostics(mask)
+    if diagnostics.collapsed:
+        warnings.warn(
+            f"The mask collapsed (effective rank {diagnostics.effective_rank:.2f}).",
+            MaskCollapseWarning,
+            stacklevel=2,
+        )
+    return {
+        "importance": importance_by_group(importance, layout),
+        "auroc": float(importance_auroc(importance, layout.relevant_mask())),
+        "collapse": diagnostics.to_dict(),
+    }
+
+
+def write_mask_heatmap(
+    policy: BasePolicy, layout: StateLayout, path: Path | str, title: str = "TransMask"
+) -> Path | None:
+    """Writes the mask heat-map PNG; returns its path, or ``None`` for a policy without a mask."""
+    extractor = mask_extractor(policy)
+    if extractor is None:
+        return None
+    from transmask_gym.masking.plotting import plot_mask
+
+    return plot_mask(extractor, path, layout=layout, title=title)

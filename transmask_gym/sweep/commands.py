@@ -1,0 +1,142 @@
+"""The ``sweep`` and ``report`` subcommands of ``transmask-gym``: their options and what they run.
+
+- :class:`SweepArgs` / :func:`run_sweep_args`: ``transmask-gym sweep FILE --out DIR``.
+- :class:`ReportArgs` / :func:`run_report_args`: ``transmask-gym report DIR``.
+- :func:`sweep_main` / :func:`report_main`: the same from Python (``argv`` without the name).
+
+The options are generated from the dataclasses by :mod:`transmask_gym.cli` like every other
+subcommand's. Errors a user can fix (a bad sweep file, a missing directory, no Ray) are raised as
+``ValueError`` / ``FileNotFoundError``, which the command prints as one line with status 2;
+failed cells give status 1 (their tracebacks are in ``cells/<cell_id>/error.json``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+__all__ = [
+    "ReportArgs",
+    "SweepArgs",
+    "report_main",
+    "run_report_args",
+    "run_sweep_args",
+    "sweep_main",
+]
+
+
+@dataclass
+class SweepArgs:
+    """Options of ``transmask-gym sweep``.
+
+    Attributes:
+        file: The YAML sweep file.
+        out: The sweep directory (default ``results/<sweep name>``).
+        workers: Cells run at once by the local backend (1: in this process).
+        backend: ``local`` or ``ray``.
+        address: Ray cluster address for ``ray.init(address=...)``.
+        set: ``KEY.PATH=VALUE`` overrides of the sweep file.
+        max_cells: Run at most this many cells now.
+        progress: Show the progress bar across cells.
+        report: Write the report when the sweep ends.
+    """
+
+    file: str = field(
+        default="",
+        metadata={"help": "The YAML sweep file (see benchmarks/sweeps/).", "positional": True},
+    )
+    out: str | None = field(
+        default=None,
+        metadata={"help": "The sweep directory: cells/, sweep.json, report/ (results/<name>)."},
+    )
+    workers: int = field(default=1, metadata={"help": "Cells run at once by the local backend."})
+    backend: str = field(default="local", metadata={"help": "Where cells run: local or ray."})
+    address: str | None = field(
+        default=None,
+        metadata={"help": "Ray cluster address, e.g. auto or ray://host:10001 (a local Ray)."},
+    )
+    set: tuple[str, ...] = field(
+        default=(),
+        metadata={
+            "help": "Overrides of the sweep file, YAML values: --set settings.epochs=20 "
+            "'grid.seeds=[0]'."
+        },
+    )
+    max_cells: int | None = field(
+        default=None, metadata={"help": "Run at most this many cells now (the rest stay pending)."}
+    )
+    progress: bool = field(default=True, metadata={"help": "Show the progress bar across cells."})
+    report: bool = field(default=False, metadata={"help": "Write the report when the sweep ends."})
+
+
+@dataclass
+class ReportArgs:
+    """Options of ``transmask-gym report``.
+
+    Attributes:
+        directory: A sweep directory.
+        out: Where to write the report (default ``DIR/report``).
+    """
+
+    directory: str = field(
+        default="",
+        metadata={"help": "A sweep directory (--out of transmask-gym sweep).", "positional": True},
+    )
+    out: str | None = field(default=None, metadata={"help": "Where to write (DIR/report)."})
+
+
+def run_sweep_args(args: SweepArgs) -> int:
+    """Runs the sweep; returns 0, or 1 when a cell failed.
+
+    Raises:
+        ValueError: For a bad sweep file or option, or a Ray backend without Ray installed.
+    """
+    from transmask_gym.sweep.runner import run_sweep
+    from transmask_gym.sweep.spec import load_sweep
+
+    spec = load_sweep(args.file, args.set)
+    out = args.out if args.out is not None else f"results/{spec.name}"
+    try:
+        summary = run_sweep(
+            spec,
+            out,
+            workers=args.workers,
+            backend=args.backend,
+            address=args.address,
+            max_cells=args.max_cells,
+            progress=args.progress,
+        )
+    except ImportError as error:
+        raise ValueError(str(error)) from error
+    print(f"{summary.describe()} -> {out}")
+    if args.report:
+        run_report_args(ReportArgs(directory=out))
+    return 1 if summary.failed else 0
+
+
+def run_report_args(args: ReportArgs) -> int:
+    """Writes the report of a sweep directory; returns 0.
+
+    Raises:
+        FileNotFoundError: When the directory holds no sweep.
+        ValueError: When no cell has finished.
+    """
+    from transmask_gym.sweep.report import write_report
+
+    files = write_report(args.directory, args.out)
+    print(f"report -> {files.markdown} ({files.csv.name} and {len(files.figures)} figures)")
+    return 0
+
+
+def sweep_main(argv: Sequence[str] = ()) -> int:
+    """``transmask-gym sweep ARGV...``; returns the exit status."""
+    from transmask_gym.cli import main
+
+    return main(["sweep", *argv])
+
+
+def report_main(argv: Sequence[str] = ()) -> int:
+    """``transmask-gym report ARGV...``; returns the exit status."""
+    from transmask_gym.cli import main
+
+    return main(["report", *argv])

@@ -1,0 +1,186 @@
+"""A sweep directory's results as tables (pandas), for the report.
+
+- :class:`SweepResults`: the spec, every cell's status, and the finished cells' results.
+- :func:`load_results`: reads ``sweep.json`` and ``cells/*/result.json`` of a sweep directory.
+- :func:`success_frame`: one row per finished cell x split (success rate, AUROC, wall time, ...).
+- :func:`importance_frame`: one row per finished cell x state group (the mask's importance).
+- :func:`task_name`: ``"TransMask/metaworld-pick-place-v0"`` -> ``"metaworld-pick-place"``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from transmask_gym.sweep.cells import CELLS_DIR, RESULT_FILE, Cell, CellState, CellStatus, read_json
+from transmask_gym.sweep.runner import SPEC_FILE, plan_sweep
+from transmask_gym.sweep.spec import SweepSpec, SweepSpecError, parse_sweep
+
+__all__ = ["SweepResults", "importance_frame", "load_results", "success_frame", "task_name"]
+
+CELL_COLUMNS = ("cell_id", "scene", "task", "method", "head", "state_type", "n_demos", "seed")
+
+
+def task_name(scene: str) -> str:
+    """A short task label for tables and plots.
+
+    Example:
+        >>> task_name("TransMask/robosuite-lift-v0")
+        'robosuite-lift'
+    """
+    name = scene.split("/")[-1]
+    head, sep, version = name.rpartition("-v")
+    return head if sep and version.isdigit() else name
+
+
+@dataclass(frozen=True)
+class SweepResults:
+    """What a sweep directory holds.
+
+    Attributes:
+        directory: The sweep directory.
+        spec: The sweep it ran (from ``sweep.json``).
+        statuses: Every cell of the grid and its state.
+        results: Cell id to the parsed ``result.json`` of each finished cell.
+    """
+
+    directory: Path
+    spec: SweepSpec
+    statuses: tuple[CellStatus, ...]
+    results: Mapping[str, Mapping[str, Any]]
+
+    @property
+    def done(self) -> list[Cell]:
+        """The finished cells, in grid order."""
+        return [s.cell for s in self.statuses if s.state is CellState.DONE]
+
+
+def load_results(directory: str | Path) -> SweepResults:
+    """Reads a sweep directory written by :func:`~transmask_gym.sweep.runner.run_sweep`.
+
+    Args:
+        directory: The sweep directory (``--out`` of ``transmask-gym sweep``).
+
+    Returns:
+        The spec, statuses and results.
+
+    Raises:
+        FileNotFoundError: When ``directory`` holds no ``sweep.json`` (no sweep ran there).
+        SweepSpecError: When ``sweep.json`` does not validate.
+    """
+    directory = Path(directory)
+    spec_path = directory / SPEC_FILE
+    if not spec_path.exists():
+        raise FileNotFoundError(
+            f"{directory} is not a sweep directory: {SPEC_FILE} is missing. Run "
+            f"`transmask-gym sweep FILE --out {directory}` first."
+        )
+    try:
+        spec = parse_sweep(read_json(spec_path), source=str(spec_path))
+    except ValueError as error:
+        raise SweepSpecError(str(error)) from error
+    statuses = tuple(plan_sweep(spec, directory))
+    results = {
+        s.cell.cell_id: read_json(directory / CELLS_DIR / s.cell.cell_id / RESULT_FILE)
+        for s in statuses
+        if s.state is CellState.DONE
+    }
+    return SweepResults(directory=directory, spec=spec, statuses=statuses, results=results)
+
+
+def _cell_row(cell: Cell) -> dict[str, Any]:
+    return {
+        "cell_id": cell.cell_id,
+        "scene": cell.scene,
+        "task": task_name(cell.scene),
+        "method": cell.method,
+        "head": cell.head,
+        "state_type": cell.state_type,
+        "n_demos": cell.n_demos,
+        "seed": cell.seed,
+    }
+
+
+def _scalars(prefix: str, data: Any) -> dict[str, Any]:
+    """Flattens the scalar entries of a mapping into ``prefix.key`` columns."""
+    if not isinstance(data, Mapping):
+        return {}
+    return {
+        f"{prefix}.{key}": value
+        for key, value in data.items()
+        if isinstance(value, (int, float, bool, str)) or value is None
+    }
+
+
+def success_frame(results: SweepResults) -> pd.DataFrame:
+    """One row per finished cell and split.
+
+    Columns: the cell's axes (:data:`CELL_COLUMNS`), ``split``, ``success_rate``, ``successes``,
+    ``episodes``, ``auroc``, ``wall_time_s``, and the scalar ``collapse.*`` diagnostics.
+    """
+    rows = []
+    for cell in results.done:
+        result = results.results[cell.cell_id]
+        for split in cell.splits:
+            scores = result["splits"][split]
+            rows.append(
+                {
+                    **_cell_row(cell),
+                    "split": split,
+                    "success_rate": float(scores["success_rate"]),
+                    "successes": int(scores["successes"]),
+                    "episodes": int(scores["episodes"]),
+                    "auroc": result.get("auroc"),
+                    "wall_time_s": float(result["wall_time_s"]),
+                    **_scalars("collapse", result.get("collapse")),
+                }
+            )
+    columns = [*CELL_COLUMNS, "split", "success_rate", "successes", "episodes"]
+    return pd.DataFrame(rows, columns=None if rows else columns)
+
+
+def importance_frame(results: SweepResults) -> pd.DataFrame:
+    """One row per finished cell with a mask and per state group: ``group``, ``importance``.
+
+    Cells without a read-out (``importance`` null, e.g. plain BC) give no rows. ``relevant`` is
+    the group's ground truth and ``order`` its position in the state when the result carries its
+    state layout; else ``relevant`` is missing and ``order`` follows the file.
+    """
+    rows = []
+    for cell in results.done:
+        result = results.results[cell.cell_id]
+        importance = result.get("importance")
+        if not isinstance(importance, Mapping):
+            continue
+        relevance = _relevance(result)
+        # Result files sort their keys; the layout keeps the state's order of the groups.
+        position = {name: i for i, name in enumerate(relevance)}
+        for fallback, (group, value) in enumerate(importance.items()):
+            rows.append(
+                {
+                    **_cell_row(cell),
+                    "group": group,
+                    "order": position.get(group, len(position) + fallback),
+                    "importance": float(value),
+                    "relevant": relevance.get(group),
+                }
+            )
+    columns = [*CELL_COLUMNS, "group", "order", "importance", "relevant"]
+    return pd.DataFrame(rows, columns=columns)
+
+
+def _relevance(result: Mapping[str, Any]) -> dict[str, bool]:
+    """Group name to relevance, from a ``state_layout`` (``StateLayout.to_dict``) in the result."""
+    for key in ("state_layout", "layout"):
+        layout = result.get(key)
+        if isinstance(layout, Mapping) and isinstance(layout.get("groups"), list):
+            return {
+                str(g["name"]): bool(g["relevant"])
+                for g in layout["groups"]
+                if isinstance(g, Mapping) and "name" in g and "relevant" in g
+            }
+    return {}

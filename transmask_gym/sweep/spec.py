@@ -1,0 +1,431 @@
+"""The sweep file: a YAML grid and its shared settings, validated into frozen dataclasses.
+
+- :class:`SweepSpecError`: a bad sweep file; the message names the key path and what is allowed.
+- :class:`GridSpec`: the axes of the grid (scenes x methods x heads x demo counts x seeds).
+- :class:`SettingsSpec`: what every cell shares (epochs, rollouts, splits, scene keywords, ...).
+- :class:`SweepSpec`: a whole sweep file.
+- :func:`parse_sweep`: a mapping (parsed YAML) -> :class:`SweepSpec`.
+- :func:`load_sweep`: a YAML file -> :class:`SweepSpec`, with ``--set key.path=value`` overrides.
+- :func:`apply_overrides`: applies ``key.path=value`` strings to a parsed mapping.
+
+A sweep file looks like this (every key of ``settings`` but ``epochs`` and ``n_rollouts`` may be
+left out)::
+
+    name: tiny
+    grid:
+      scenes: [TransMask/metaworld-pick-place-v0]
+      methods: [bc, transmask]
+      heads: [mlp]
+      n_demos: [2]
+      seeds: [0]
+    settings:
+      epochs: 1
+      n_rollouts: 2
+      splits: [id, ood]
+      scene_kwargs: {distractors: 4, obs_mode: privileged}
+      scene_overrides:
+        TransMask/robosuite-lift-v0: {distractors: 2}
+      experiment: {}          # further ExperimentConfig fields, e.g. batch_size
+
+Names are checked against the real registries (scenes, methods, heads), so a typo fails before
+anything runs.
+
+Example:
+    >>> spec = parse_sweep({
+    ...     "grid": {"scenes": ["TransMask/metaworld-pick-place-v0"], "methods": ["bc"],
+    ...              "heads": ["mlp"], "n_demos": [2], "seeds": [0, 1]},
+    ...     "settings": {"epochs": 1, "n_rollouts": 2}})
+    >>> spec.grid.seeds, spec.settings.splits
+    ((0, 1), ('id', 'ood'))
+    >>> parse_sweep({"grid": {}, "settings": {}, "extra": 1})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    transmask_gym.sweep.spec.SweepSpecError: <sweep>: unknown key 'extra'; allowed keys: [...].
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+
+__all__ = [
+    "GridSpec",
+    "SettingsSpec",
+    "SweepSpec",
+    "SweepSpecError",
+    "apply_overrides",
+    "load_sweep",
+    "parse_sweep",
+]
+
+_T = TypeVar("_T")
+
+# Keywords a sweep may pass to a scene; ``split`` is set by the runner per evaluation split.
+_RESERVED_SCENE_KWARGS = ("split",)
+
+
+class SweepSpecError(ValueError):
+    """A sweep file that does not validate; the message starts with the bad key's path."""
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """The axes of the grid; every combination is one cell.
+
+    Attributes:
+        scenes: Gymnasium ids of TransMask scenes.
+        methods: Method names of the methods registry (``"bc"``, ``"transmask"``, ...).
+        heads: Policy head names (``"mlp"``, ...).
+        n_demos: Numbers of training demonstrations.
+        seeds: Random seeds (one per repetition).
+    """
+
+    scenes: tuple[str, ...]
+    methods: tuple[str, ...]
+    heads: tuple[str, ...]
+    n_demos: tuple[int, ...]
+    seeds: tuple[int, ...]
+
+
+@dataclass(frozen=True)
+class SettingsSpec:
+    """What every cell of the sweep shares.
+
+    Attributes:
+        epochs: Training epochs per cell.
+        n_rollouts: Evaluation rollouts per split.
+        splits: Evaluation splits, e.g. ``("id", "ood")``.
+        scene_kwargs: Scene keywords for every scene (``distractors``, ``obs_mode``, ...).
+        scene_overrides: Per scene id, keywords that replace those of ``scene_kwargs``.
+        experiment: Further :class:`~transmask_gym.training.experiment.ExperimentConfig` fields
+            shared by every cell (e.g. a batch size or a cache directory).
+    """
+
+    epochs: int
+    n_rollouts: int
+    splits: tuple[str, ...] = ("id", "ood")
+    scene_kwargs: Mapping[str, Any] = field(default_factory=dict)
+    scene_overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    experiment: Mapping[str, Any] = field(default_factory=dict)
+
+    def kwargs_for(self, scene: str) -> dict[str, Any]:
+        """The scene keywords of one scene: the shared ones updated by its override."""
+        return {**self.scene_kwargs, **self.scene_overrides.get(scene, {})}
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep file.
+
+    Attributes:
+        name: A short name for the sweep (used in report titles).
+        grid: The axes of the grid.
+        settings: What every cell shares.
+    """
+
+    name: str
+    grid: GridSpec
+    settings: SettingsSpec
+
+    def to_dict(self) -> dict[str, Any]:
+        """A YAML/JSON-ready mapping that :func:`parse_sweep` reads back into an equal spec."""
+
+        def plain(value: Any) -> Any:
+            if isinstance(value, Mapping):
+                return {str(k): plain(v) for k, v in value.items()}
+            if isinstance(value, (list, tuple)):
+                return [plain(v) for v in value]
+            return value
+
+        return {
+            "name": self.name,
+            "grid": plain(asdict(self.grid)),
+            "settings": plain(asdict(self.settings)),
+        }
+
+
+# --------------------------------------------------------------------------- registries
+
+
+def _known_scenes() -> list[str]:
+    from transmask_gym.scenes import scene_specs
+
+    return sorted(scene_specs())
+
+
+def _known_methods() -> list[str]:
+    from transmask_gym.training.methods import METHODS
+
+    return list(METHODS)
+
+
+def _known_heads() -> list[str]:
+    from transmask_gym.training.policy import HEADS
+
+    return list(HEADS)
+
+
+def _allowed_scene_kwargs() -> list[str]:
+    from transmask_gym.scenes.options import resolve_scene_options
+
+    params = inspect.signature(resolve_scene_options).parameters.values()
+    return sorted(
+        p.name
+        for p in params
+        if p.kind is inspect.Parameter.KEYWORD_ONLY and p.name not in _RESERVED_SCENE_KWARGS
+    )
+
+
+def _experiment_fields() -> list[str]:
+    from transmask_gym.training.experiment import ExperimentConfig
+
+    return sorted(f.name for f in dataclasses.fields(ExperimentConfig))
+
+
+# --------------------------------------------------------------------------- checkers
+
+
+def _type_name(value: Any) -> str:
+    return type(value).__name__
+
+
+def _check_keys(data: Any, path: str, required: Iterable[str], optional: Iterable[str]) -> None:
+    if not isinstance(data, Mapping):
+        raise SweepSpecError(f"{path}: expected a mapping, actual type: {_type_name(data)}.")
+    allowed = sorted({*required, *optional})
+    for key in data:
+        if key not in allowed:
+            raise SweepSpecError(f"{path}: unknown key {key!r}; allowed keys: {allowed}.")
+    for key in required:
+        if key not in data:
+            raise SweepSpecError(f"{path}: missing key {key!r}; required keys: {sorted(required)}.")
+
+
+def _int(value: Any, path: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise SweepSpecError(f"{path}: expected an int, actual type: {_type_name(value)}.")
+    if value < minimum:
+        raise SweepSpecError(f"{path}: must be >= {minimum}, got {value}.")
+    return value
+
+
+def _str(value: Any, path: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise SweepSpecError(
+            f"{path}: expected a non-empty string, actual value: {value!r} ({_type_name(value)})."
+        )
+    return value
+
+
+def _list(
+    value: Any, path: str, item: Callable[[Any, str], _T], *, unique: bool = True
+) -> tuple[_T, ...]:
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+        raise SweepSpecError(f"{path}: expected a list, actual type: {_type_name(value)}.")
+    if not value:
+        raise SweepSpecError(f"{path}: must list at least one value.")
+    items = tuple(item(v, f"{path}[{i}]") for i, v in enumerate(value))
+    if unique:
+        for i, v in enumerate(items):
+            if v in items[:i]:
+                raise SweepSpecError(f"{path}[{i}]: {v!r} is listed twice.")
+    return items
+
+
+def _name_in(known: Callable[[], list[str]], what: str) -> Callable[[Any, str], str]:
+    def check(value: Any, path: str) -> str:
+        name = _str(value, path)
+        names = known()
+        if name not in names:
+            raise SweepSpecError(f"{path}: unknown {what} {name!r}; known: {names}.")
+        return name
+
+    return check
+
+
+def _scene_kwargs(value: Any, path: str) -> dict[str, Any]:
+    from transmask_gym.scenes.options import OBS_MODES
+
+    allowed = _allowed_scene_kwargs()
+    _check_keys(value, path, (), allowed)
+    kwargs = dict(value)
+    if "obs_mode" in kwargs and kwargs["obs_mode"] not in OBS_MODES:
+        raise SweepSpecError(
+            f"{path}.obs_mode: unknown observation mode {kwargs['obs_mode']!r}; "
+            f"known: {list(OBS_MODES)}."
+        )
+    if "distractors" in kwargs:
+        _int(kwargs["distractors"], f"{path}.distractors", 0)
+    return kwargs
+
+
+def _parse_grid(data: Any, path: str) -> GridSpec:
+    _check_keys(data, path, ("scenes", "methods", "heads", "n_demos", "seeds"), ())
+    return GridSpec(
+        scenes=_list(data["scenes"], f"{path}.scenes", _name_in(_known_scenes, "scene")),
+        methods=_list(data["methods"], f"{path}.methods", _name_in(_known_methods, "method")),
+        heads=_list(data["heads"], f"{path}.heads", _name_in(_known_heads, "head")),
+        n_demos=_list(data["n_demos"], f"{path}.n_demos", lambda v, p: _int(v, p, 1)),
+        seeds=_list(data["seeds"], f"{path}.seeds", lambda v, p: _int(v, p, 0)),
+    )
+
+
+def _parse_settings(data: Any, path: str, scenes: Sequence[str]) -> SettingsSpec:
+    optional = ("splits", "scene_kwargs", "scene_overrides", "experiment")
+    _check_keys(data, path, ("epochs", "n_rollouts"), optional)
+    splits: tuple[str, ...] = ("id", "ood")
+    if "splits" in data:
+        splits = _list(data["splits"], f"{path}.splits", _str)
+    scene_kwargs = _scene_kwargs(data.get("scene_kwargs", {}), f"{path}.scene_kwargs")
+    overrides_data = data.get("scene_overrides", {})
+    _check_keys(overrides_data, f"{path}.scene_overrides", (), scenes)
+    overrides = {
+        scene: _scene_kwargs(kwargs, f"{path}.scene_overrides.{scene}")
+        for scene, kwargs in overrides_data.items()
+    }
+    experiment_data = data.get("experiment", {})
+    if experiment_data:
+        from transmask_gym.data.scene_config import SceneConfig
+
+        # Set by the grid, the settings above, or (scene fields) through ``scene_kwargs``.
+        reserved = {f.name for f in dataclasses.fields(SceneConfig)}
+        reserved |= {"method", "head", "n_demos", "seed", "epochs", "n_rollouts", "splits"}
+        for key in experiment_data if isinstance(experiment_data, Mapping) else ():
+            if key in reserved:
+                raise SweepSpecError(
+                    f"{path}.experiment.{key}: set by the grid, the settings or scene_kwargs, "
+                    "not here."
+                )
+        allowed = [name for name in _experiment_fields() if name not in reserved]
+        _check_keys(experiment_data, f"{path}.experiment", (), allowed)
+    return SettingsSpec(
+        epochs=_int(data["epochs"], f"{path}.epochs", 0),
+        n_rollouts=_int(data["n_rollouts"], f"{path}.n_rollouts", 1),
+        splits=splits,
+        scene_kwargs=scene_kwargs,
+        scene_overrides=overrides,
+        experiment=dict(experiment_data),
+    )
+
+
+def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
+    """Validates a parsed sweep file.
+
+    Args:
+        data: The mapping read from YAML.
+        source: Where the data came from (the file name), used as the root of key paths.
+
+    Returns:
+        The validated spec.
+
+    Raises:
+        SweepSpecError: With the path of the first bad key (``grid.methods[1]: unknown method
+            'vae'; known: [...]``) and what is allowed there.
+    """
+    _check_keys(data, source, ("grid", "settings"), ("name",))
+    grid = _parse_grid(data["grid"], "grid")
+    settings = _parse_settings(data["settings"], "settings", grid.scenes)
+    name = _str(data.get("name", Path(source).stem if source != "<sweep>" else "sweep"), "name")
+    spec = SweepSpec(name=name, grid=grid, settings=settings)
+    _check_configs(spec)
+    return spec
+
+
+def _check_configs(spec: SweepSpec) -> None:
+    """Builds one experiment config per scene so that bad settings fail before anything runs."""
+    from transmask_gym.sweep.cells import expand_cells
+
+    checked: set[str] = set()
+    for cell in expand_cells(spec):
+        if cell.scene in checked:
+            continue
+        checked.add(cell.scene)
+        try:
+            cell.experiment_config()
+        except (TypeError, ValueError) as error:
+            raise SweepSpecError(f"settings (for {cell.scene}): {error}") from error
+
+
+def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
+    """Applies ``key.path=value`` overrides (values parsed as YAML) to a sweep mapping.
+
+    Args:
+        data: The parsed sweep file (not modified).
+        overrides: Strings such as ``"grid.seeds=[0]"`` or ``"settings.epochs=20"``.
+
+    Returns:
+        A new mapping with the overrides applied.
+
+    Raises:
+        SweepSpecError: For an override without ``=`` or whose path crosses a non-mapping.
+
+    Example:
+        >>> apply_overrides({"settings": {"epochs": 500}}, ["settings.epochs=20"])
+        {'settings': {'epochs': 20}}
+    """
+    import copy
+
+    result: dict[str, Any] = copy.deepcopy(dict(data))
+    for override in overrides:
+        key, sep, raw = override.partition("=")
+        if not sep or not key:
+            raise SweepSpecError(
+                f"override {override!r}: expected KEY.PATH=VALUE, e.g. settings.epochs=20."
+            )
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError as error:
+            raise SweepSpecError(
+                f"override {override!r}: the value is not valid YAML: {error}"
+            ) from error
+        parts = key.split(".")
+        node: Any = result
+        for depth, part in enumerate(parts[:-1]):
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                where = ".".join(parts[: depth + 1])
+                raise SweepSpecError(f"override {override!r}: {where} is not a mapping.")
+            node = child
+        node[parts[-1]] = value
+    return result
+
+
+def load_sweep(path: str | Path, overrides: Sequence[str] = ()) -> SweepSpec:
+    """Reads and validates a YAML sweep file.
+
+    Args:
+        path: The YAML file.
+        overrides: ``key.path=value`` strings applied before validation (see
+            :func:`apply_overrides`), e.g. to run a paper sweep at a smaller size.
+
+    Returns:
+        The validated spec.
+
+    Raises:
+        SweepSpecError: When the file is missing, is not valid YAML, or does not validate.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as error:
+        raise SweepSpecError(f"{path}: cannot read the sweep file: {error}") from error
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise SweepSpecError(f"{path}: not valid YAML: {error}") from error
+    if overrides:
+        if not isinstance(data, Mapping):
+            raise SweepSpecError(f"{path}: expected a mapping, actual type: {_type_name(data)}.")
+        data = apply_overrides(data, overrides)
+    try:
+        return parse_sweep(data, source=str(path))
+    except SweepSpecError as error:
+        if str(error).startswith(str(path)):
+            raise
+        raise SweepSpecError(f"{path}: {error}") from None

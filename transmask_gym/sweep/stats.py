@@ -1,0 +1,184 @@
+"""Statistics of a sweep: mean ± std over seeds with a t confidence interval, and the ANOVA.
+
+- :class:`Summary`: mean, standard deviation, t-interval and count of some values.
+- :func:`summarize`: a :class:`Summary` of values (one per seed).
+- :func:`seed_means`: success per seed, averaged over the tasks (the paper's Table 1 protocol).
+- :class:`AnovaResult` / :func:`repeated_measures_anova`: statsmodels ``AnovaRM`` across methods,
+  subjects = (task, seed) pairs, or the reason it could not be run.
+
+Example:
+    >>> s = summarize([0.2, 0.4, 0.6])
+    >>> round(s.mean, 3), round(s.std, 3), s.n
+    (0.4, 0.2, 3)
+    >>> round(s.ci_low, 3), round(s.ci_high, 3)
+    (-0.097, 0.897)
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+__all__ = [
+    "AnovaResult",
+    "Summary",
+    "repeated_measures_anova",
+    "seed_means",
+    "summarize",
+]
+
+
+@dataclass(frozen=True)
+class Summary:
+    """Mean ± sample standard deviation and a t-distribution confidence interval.
+
+    Attributes:
+        mean: The mean.
+        std: Sample standard deviation (``ddof=1``); ``nan`` for a single value.
+        ci_low: Lower end of the confidence interval (``nan`` for a single value).
+        ci_high: Upper end.
+        n: Number of values.
+        confidence: Level of the interval.
+    """
+
+    mean: float
+    std: float
+    ci_low: float
+    ci_high: float
+    n: int
+    confidence: float = 0.95
+
+    def format(self, digits: int = 2, bounds: tuple[float, float] | None = None) -> str:
+        """``"0.53 ± 0.19 [0.06, 1.00]"``; a single value shows as ``"0.53 (1 seed)"``.
+
+        Args:
+            digits: Decimals.
+            bounds: Clip the interval to these (e.g. ``(0, 1)`` for a rate).
+        """
+        if self.n < 2:
+            return f"{self.mean:.{digits}f} (1 seed)"
+        low, high = self.ci_low, self.ci_high
+        if bounds is not None:
+            low, high = max(low, bounds[0]), min(high, bounds[1])
+        spread = f"{self.std:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
+        return f"{self.mean:.{digits}f} ± {spread}"
+
+
+def summarize(values: Sequence[float] | np.ndarray, confidence: float = 0.95) -> Summary:
+    """Mean, std and the t-interval ``mean ± t_{(1+c)/2, n-1} · std / sqrt(n)`` of ``values``.
+
+    Raises:
+        ValueError: For no values or a confidence outside (0, 1).
+    """
+    from scipy import stats
+
+    array = np.asarray(values, dtype=np.float64)
+    if array.size == 0:
+        raise ValueError("summarize needs at least one value.")
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}.")
+    mean = float(array.mean())
+    if array.size < 2:
+        return Summary(mean, math.nan, math.nan, math.nan, 1, confidence)
+    std = float(array.std(ddof=1))
+    quantile = float(stats.t.ppf((1.0 + confidence) / 2.0, array.size - 1))
+    half = quantile * std / math.sqrt(array.size)
+    return Summary(mean, std, mean - half, mean + half, int(array.size), confidence)
+
+
+def seed_means(frame: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
+    """Success rate per seed, averaged over the tasks, for each group of ``by``.
+
+    The paper's Table 1 reports the success "averaged across all the tasks" as mean ± std over
+    seeds: for every seed the tasks' success rates are averaged first.
+
+    Args:
+        frame: :func:`~transmask_gym.sweep.results.success_frame` rows.
+        by: Grouping columns (e.g. method, head, state type, demo count, split).
+
+    Returns:
+        Columns ``by + ["seed", "success_rate", "tasks"]``.
+    """
+    grouped = frame.groupby([*by, "seed"], sort=False)["success_rate"]
+    means = grouped.agg(success_rate="mean", tasks="count")
+    return means.reset_index()
+
+
+@dataclass(frozen=True)
+class AnovaResult:
+    """A repeated-measures ANOVA across methods, or why it was skipped.
+
+    Attributes:
+        f_value: The F statistic (``nan`` when skipped).
+        df_num: Numerator degrees of freedom (methods - 1).
+        df_den: Denominator degrees of freedom ((methods - 1)(subjects - 1)).
+        p_value: The p-value (``nan`` when skipped).
+        n_subjects: Subjects (task, seed pairs) with a result for every method.
+        methods: The methods compared.
+        skipped: Why no test was run (empty when it ran).
+    """
+
+    f_value: float
+    df_num: float
+    df_den: float
+    p_value: float
+    n_subjects: int
+    methods: tuple[str, ...]
+    skipped: str = ""
+
+    def format(self) -> str:
+        """``"F(2, 16) = 9.516, p = 0.0019"`` or ``"skipped: ..."``."""
+        if self.skipped:
+            return f"skipped: {self.skipped}"
+        return f"F({self.df_num:g}, {self.df_den:g}) = {self.f_value:.3f}, p = {self.p_value:.4g}"
+
+
+def repeated_measures_anova(frame: pd.DataFrame) -> AnovaResult:
+    """Runs statsmodels' ``AnovaRM``: success rate ~ method, within subjects = (task, seed) pairs.
+
+    Subjects that lack a result for some method are dropped (the design must be balanced).
+
+    Args:
+        frame: Success rows of one split, state type, head and demo count, with the columns
+            ``task``, ``seed``, ``method`` and ``success_rate``.
+
+    Returns:
+        The test, or an :class:`AnovaResult` whose ``skipped`` says why it could not run (fewer
+        than two methods or two complete subjects, or no variance within subjects).
+    """
+    methods = tuple(dict.fromkeys(frame["method"]))
+    data = frame.assign(subject=frame["task"].astype(str) + "/seed" + frame["seed"].astype(str))
+    counts = data.groupby("subject")["method"].nunique()
+    complete = counts[counts == len(methods)].index
+    data = data[data["subject"].isin(complete)]
+    n_subjects = len(complete)
+
+    def skip(reason: str) -> AnovaResult:
+        return AnovaResult(math.nan, math.nan, math.nan, math.nan, n_subjects, methods, reason)
+
+    if len(methods) < 2:
+        return skip(f"needs at least 2 methods, the sweep has {len(methods)}")
+    if n_subjects < 2:
+        return skip(f"needs at least 2 (task, seed) subjects with every method, found {n_subjects}")
+    residual = data["success_rate"] - data.groupby("subject")["success_rate"].transform("mean")
+    if np.allclose(residual, 0.0):
+        return skip("no variance within subjects (every method scored the same)")
+    from statsmodels.stats.anova import AnovaRM
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        table = AnovaRM(data, depvar="success_rate", subject="subject", within=["method"]).fit()
+    row = table.anova_table.loc["method"]
+    return AnovaResult(
+        f_value=float(row["F Value"]),
+        df_num=float(row["Num DF"]),
+        df_den=float(row["Den DF"]),
+        p_value=float(row["Pr > F"]),
+        n_subjects=n_subjects,
+        methods=methods,
+    )

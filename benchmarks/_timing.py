@@ -11,8 +11,6 @@
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
@@ -20,6 +18,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from transmask_gym.atomic import atomic_write_json
 
 __all__ = ["Timing", "interleaved", "summarize", "time_call", "write_results"]
 
@@ -89,11 +89,4 @@ def write_results(path: Path, section: str, payload: Mapping[str, Any]) -> None:
         except json.JSONDecodeError:
             data = {}
     data[section] = payload
-    handle, temp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as stream:
-            json.dump(data, stream, indent=2, sort_keys=True)
-        os.replace(temp, path)
-    except BaseException:
-        Path(temp).unlink(missing_ok=True)
-        raise
+    atomic_write_json(path, dict(sorted(data.items())))

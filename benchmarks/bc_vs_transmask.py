@@ -20,7 +20,7 @@ from pathlib import Path
 
 from rich.console import Console
 
-from transmask_gym.data.atomic import atomic_write_json
+from transmask_gym.atomic import atomic_write_json
 from transmask_gym.training.demo import results_table, summarize
 from transmask_gym.training.experiment import ExperimentConfig, run_experiment
 

@@ -14,8 +14,8 @@ import os
 import time
 from pathlib import Path
 
+from transmask_gym.atomic import atomic_write_json
 from transmask_gym.data import CollectConfig, SceneConfig, load_or_collect
-from transmask_gym.data.atomic import atomic_write_json
 from transmask_gym.training import TrainConfig, evaluate_policy_success, train_bc
 
 OUT = Path(__file__).parent / "out"

@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from transmask_gym.atomic import atomic_write_json
 from transmask_gym.data import (
     CollectConfig,
     CollectionError,
@@ -40,7 +41,6 @@ from transmask_gym.data import (
     load_demoset,
     load_or_collect,
 )
-from transmask_gym.data.atomic import atomic_write_json
 from transmask_gym.sweep.commands import ReportArgs, SweepArgs, run_report_args, run_sweep_args
 from transmask_gym.training import (
     EvalConfig,

@@ -43,7 +43,7 @@ import gymnasium
 import numpy as np
 from imitation.data.types import Trajectory
 
-from transmask_gym.data.atomic import atomic_write_json
+from transmask_gym.atomic import atomic_write_json
 from transmask_gym.layout import StateLayout
 
 __all__ = [

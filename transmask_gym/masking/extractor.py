@@ -30,6 +30,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
+from transmask_gym.atomic import atomic_path
 from transmask_gym.layout import StateLayout
 from transmask_gym.masking.normalizers import ROW_NORMALIZERS, row_normalize
 from transmask_gym.masking.parameterization import MAX_MASK_PARAMETERS, build_mask_logits
@@ -223,17 +224,15 @@ class TransMask(BaseFeaturesExtractor):
 
     def save_mask(self, path: str | Path) -> None:
         """Saves the mask module's weights and ``n`` to ``path`` (atomically)."""
-        target = Path(path)
-        temporary = target.with_name(target.name + ".tmp")
-        torch.save(
-            {
-                "n": self.n,
-                "parameterization": self.parameterization,
-                "state_dict": self.mask_logits.state_dict(),
-            },
-            temporary,
-        )
-        temporary.replace(target)
+        with atomic_path(path) as temporary:
+            torch.save(
+                {
+                    "n": self.n,
+                    "parameterization": self.parameterization,
+                    "state_dict": self.mask_logits.state_dict(),
+                },
+                temporary,
+            )
 
     def load_mask(self, path: str | Path) -> None:
         """Loads weights saved by :meth:`save_mask`; a mask of another size names both sizes."""

@@ -13,6 +13,7 @@ import numpy as np
 import torch
 from matplotlib.figure import Figure
 
+from transmask_gym.atomic import atomic_path
 from transmask_gym.layout import StateLayout
 from transmask_gym.masking.readout import column_importance
 
@@ -28,12 +29,9 @@ def write_figure_atomically(figure: Figure, path: str | Path, dpi: int = 120) ->
     Figures are built with :class:`matplotlib.figure.Figure` directly (no pyplot), so no global
     backend is touched and nothing needs closing.
     """
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    temporary = target.with_name(f".{target.name}.tmp")
-    figure.savefig(temporary, dpi=dpi, format="png", bbox_inches="tight")
-    temporary.replace(target)
-    return target
+    with atomic_path(path) as temporary:
+        figure.savefig(temporary, dpi=dpi, format="png", bbox_inches="tight")
+    return Path(path)
 
 
 def plot_mask(

@@ -18,7 +18,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from transmask_gym.data.atomic import atomic_path
+from transmask_gym.atomic import atomic_path
 from transmask_gym.sweep.cells import RESULT_FILE, Cell
 from transmask_gym.sweep.runner import (
     CellOutcome,

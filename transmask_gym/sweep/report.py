@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from transmask_gym.data.atomic import atomic_write_text
+from transmask_gym.atomic import atomic_write_text
 from transmask_gym.sweep.cells import CellState
 from transmask_gym.sweep.plots import plot_importance_heatmap, plot_success_bars
 from transmask_gym.sweep.results import (

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from transmask_gym.data.atomic import atomic_write_json
+from transmask_gym.atomic import atomic_write_json
 from transmask_gym.sweep.cells import (
     CELLS_DIR,
     ERROR_FILE,

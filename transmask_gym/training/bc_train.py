@@ -33,7 +33,7 @@ from imitation.data import rollout
 from imitation.util import logger as imitation_logger
 from stable_baselines3.common.policies import ActorCriticPolicy
 
-from transmask_gym.data.atomic import atomic_path, atomic_write_json, atomic_write_text
+from transmask_gym.atomic import atomic_path, atomic_write_json, atomic_write_text
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.layout import StateLayout

@@ -23,7 +23,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from transmask_gym.data.atomic import atomic_write_json
+from transmask_gym.atomic import atomic_write_json
 from transmask_gym.training.experiment import ExperimentConfig, run_experiment
 from transmask_gym.training.methods import METHODS, get_method
 

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from transmask_gym.data.atomic import atomic_write_json
+from transmask_gym.atomic import atomic_write_json
 from transmask_gym.data.cache import load_or_collect
 from transmask_gym.data.collect import CollectConfig
 from transmask_gym.data.provenance import package_versions

@@ -205,9 +205,10 @@ def bench_robosuite_task(
     scene_id = f"TransMask/robosuite-{task.lower()}-v0"
     raw = make_raw_robosuite(task, hard_reset=False)
     raw_hard = make_raw_robosuite(task, hard_reset=True)  # robosuite's default
-    scene = RobosuiteScene(task, distractors=4)
-    bare = RobosuiteScene(task, distractors=0)  # same objects as the raw env
-    made = gymnasium.make(scene_id, distractors=4)
+    endless = 10**9  # timed batches step past the task's horizon, like the raw env
+    scene = RobosuiteScene(task, distractors=4, max_episode_steps=endless)
+    bare = RobosuiteScene(task, distractors=0, max_episode_steps=endless)  # the raw env's objects
+    made = gymnasium.make(scene_id, distractors=4, max_episode_steps=endless)
     scene_hard = RobosuiteScene(task, distractors=4, hard_reset=True)
     for env in (scene, bare, made, scene_hard):
         env.reset(seed=0)

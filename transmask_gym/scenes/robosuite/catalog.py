@@ -1,4 +1,8 @@
-"""The robosuite scenes' ids (data only; imports no simulator)."""
+"""The robosuite scenes' ids (data only; imports no simulator).
+
+Horizons at 20 Hz control: Lift 200 steps (10 s), Stack and Push 300 (15 s; a push across the
+0.2 m OOD disc can need to re-approach the cube).
+"""
 
 from __future__ import annotations
 
@@ -17,5 +21,5 @@ ROBOSUITE_SCENES: tuple[SceneSpec, ...] = tuple(
         max_episode_steps=horizon,
         kwargs={"task": task},
     )
-    for task, horizon in (("Lift", 200), ("Stack", 300), ("Push", 200))
+    for task, horizon in (("Lift", 200), ("Stack", 300), ("Push", 300))
 )

@@ -1,0 +1,154 @@
+"""A robosuite placement sampler for a spawn disc.
+
+- :class:`DiscSampler`: a robosuite ``ObjectPositionSampler`` that draws object centres uniformly
+  in a disc, keeps every pair of objects apart by the sum of their horizontal radii plus a
+  clearance (room for the open fingers between neighbours) and draws a random yaw per object;
+  a pass that jams is restarted.
+  Objects without joints (visual markers such as a goal) take part in the placement, so that
+  nothing spawns on them, and are returned apart in :attr:`DiscSampler.markers`. A placement that
+  does not fit raises :class:`~transmask_gym.scenes.sampling.SpawnError`.
+
+robosuite is imported by this module: import it only where robosuite is used.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from robosuite.utils.placement_samplers import ObjectPositionSampler
+
+from transmask_gym.scenes.sampling import SpawnError
+
+__all__ = ["DEFAULT_CLEARANCE", "DiscSampler"]
+
+DEFAULT_CLEARANCE = 0.015
+_BATCH = 32  # candidate points drawn at once
+Placement = tuple[Any, Any, Any]
+
+
+class DiscSampler(ObjectPositionSampler):
+    """Places robosuite objects uniformly in a disc on the table, apart from each other.
+
+    Args:
+        name: Sampler name.
+        mujoco_objects: Objects in placement order (earlier ones are placed first).
+        center: xy centre of the disc (world frame).
+        radius: Disc radius in metres (object centres lie inside it).
+        table_height: z of the table top.
+        rng: The generator every draw comes from; replace :attr:`rng` to reseed.
+        clearance: Free gap between the footprints (horizontal radii) of any two objects.
+        z_offset: Height above the table at which objects are dropped.
+        max_tries: Draws per object before a placement pass gives up.
+        restarts: Placement passes before raising (sequential placement can jam).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        mujoco_objects: Sequence[Any],
+        *,
+        center: Sequence[float],
+        radius: float,
+        table_height: float,
+        rng: np.random.Generator,
+        clearance: float = DEFAULT_CLEARANCE,
+        z_offset: float = 0.01,
+        max_tries: int = 256,
+        restarts: int = 50,
+    ) -> None:
+        super().__init__(
+            name=name,
+            mujoco_objects=list(mujoco_objects),
+            ensure_object_boundary_in_range=False,
+            ensure_valid_placement=True,
+            reference_pos=(float(center[0]), float(center[1]), float(table_height)),
+            z_offset=z_offset,
+            rng=rng,
+        )
+        self.radius = float(radius)
+        self.clearance = float(clearance)
+        self.max_tries = int(max_tries)
+        self.restarts = int(restarts)
+        self.markers: dict[str, Placement] = {}
+
+    def _draw_xy(self, count: int) -> np.ndarray:
+        """``count`` points uniformly in the disc, shape ``(count, 2)``."""
+        r = self.radius * np.sqrt(self.rng.uniform(size=count))
+        theta = self.rng.uniform(0.0, 2.0 * np.pi, size=count)
+        offsets = np.stack([r * np.cos(theta), r * np.sin(theta)], axis=1)
+        return np.asarray(self.reference_pos[:2]) + offsets
+
+    def _place_all(self, placed: dict[str, Placement]) -> dict[str, Placement] | None:
+        """One pass of sequential rejection sampling; ``None`` when an object did not fit.
+
+        Two objects keep their footprints (horizontal radii) plus the clearance apart; an object
+        and a marker only their footprints.
+        """
+        centres = [np.asarray(pos[:2], dtype=np.float64) for pos, _, _ in placed.values()]
+        radii = [float(other.horizontal_radius) for _, _, other in placed.values()]
+        movable = [bool(other.joints) for _, _, other in placed.values()]
+        for obj in self.mujoco_objects:
+            radius, moves = float(obj.horizontal_radius), bool(obj.joints)
+            gaps = np.array(
+                [
+                    radius + r + (self.clearance if moves and m else 0.0)
+                    for r, m in zip(radii, movable, strict=True)
+                ]
+            )
+            xy = None
+            for _ in range(max(1, self.max_tries // _BATCH)):
+                candidates = self._draw_xy(_BATCH)
+                if centres:
+                    distance = np.linalg.norm(
+                        candidates[:, None] - np.array(centres)[None], axis=-1
+                    )
+                    valid = np.flatnonzero(np.all(distance >= gaps, axis=1))
+                else:
+                    valid = np.arange(_BATCH)
+                if valid.size:
+                    xy = candidates[valid[0]]
+                    break
+            if xy is None:
+                return None
+            z = self.reference_pos[2] + self.z_offset - obj.bottom_offset[-1]
+            yaw = self.rng.uniform(0.0, 2.0 * np.pi)
+            quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
+            placed[obj.name] = ((float(xy[0]), float(xy[1]), float(z)), quat, obj)
+            centres.append(xy)
+            radii.append(radius)
+            movable.append(moves)
+        return placed
+
+    def sample(
+        self,
+        fixtures: dict[str, Placement] | None = None,
+        reference: Any = None,
+        on_top: bool = True,
+    ) -> dict[str, Placement]:
+        """Places every object; returns those with joints and keeps markers in :attr:`markers`.
+
+        Args:
+            fixtures: Placements already made (name to ``(pos, quat, object)``); kept clear of.
+            reference: Unused (the disc's centre is the reference).
+            on_top: Unused (objects rest on the table).
+
+        Returns:
+            Object name to ``(pos, quat (w, x, y, z), object)`` for the objects with joints.
+
+        Raises:
+            SpawnError: If the objects cannot be placed apart in the disc.
+        """
+        for _ in range(self.restarts):
+            placed = self._place_all(dict(fixtures or {}))
+            if placed is not None:
+                break
+        else:
+            raise SpawnError(
+                f"A spawn radius of {self.radius:.3f} m is too small to place "
+                f"{len(self.mujoco_objects)} objects {self.clearance:.3f} m apart; use a larger "
+                "spawn_radius or fewer distractors."
+            )
+        self.markers = {name: p for name, p in placed.items() if not p[2].joints}
+        return {name: p for name, p in placed.items() if p[2].joints}

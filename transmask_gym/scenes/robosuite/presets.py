@@ -1,0 +1,70 @@
+"""robosuite scene data: table textures, split presets, task constants (imports no simulator).
+
+- :data:`TABLE_TEXTURES`: table texture names, spelled as the file stems robosuite ships.
+- :data:`ROBOSUITE_PRESETS`: the ``"id"`` / ``"ood"`` split presets.
+- :data:`TASKS`: the task names a :class:`~transmask_gym.scenes.robosuite.scene.RobosuiteScene`
+  accepts.
+- :data:`SPAWN_CENTER`: xy centre of the spawn disc (robosuite's world frame: 5 cm from the
+  table's centre towards the robot, so that the 0.2 m OOD disc stays within the Panda's reach).
+- :data:`LIFT_HEIGHT`: how far above its start the Lift goal lies.
+
+Example:
+    >>> ROBOSUITE_PRESETS["id"].table, ROBOSUITE_PRESETS["ood"].spawn_radius
+    ('light-wood', 0.2)
+"""
+
+from __future__ import annotations
+
+from transmask_gym.scenes.options import SplitPreset
+
+__all__ = [
+    "CUBE_HALF_SIZE",
+    "LIFT_HEIGHT",
+    "ROBOSUITE_PRESETS",
+    "SPAWN_CENTER",
+    "TABLE_TEXTURES",
+    "TASKS",
+]
+
+# robosuite/models/assets/textures/<name>.png; the object textures (bread, can, cereal, lemon,
+# soda) are left out.
+TABLE_TEXTURES: tuple[str, ...] = (
+    "ceramic",
+    "light-wood",
+    "dark-wood",
+    "blue-wood",
+    "red-wood",
+    "green-wood",
+    "gray-woodgrain",
+    "wood-tiles",
+    "wood-varnished-panels",
+    "gray-felt",
+    "white-plaster",
+    "cream-plaster",
+    "gray-plaster",
+    "light-gray-plaster",
+    "pink-plaster",
+    "yellow-plaster",
+    "white-bricks",
+    "light-gray-floor-tile",
+    "steel-brushed",
+    "steel-scratched",
+    "brass-ambra",
+    "metal",
+    "clay",
+    "dirt",
+    "glass",
+)
+
+# ID: a wooden table, 0.1 m; OOD: robosuite's white ceramic (marble-like) table, 0.2 m, as in the
+# paper's protocol (wood for training, marble for OOD).
+ROBOSUITE_PRESETS: dict[str, SplitPreset] = {
+    "id": SplitPreset(table="light-wood", spawn_radius=0.1),
+    "ood": SplitPreset(table="ceramic", spawn_radius=0.2),
+}
+
+TASKS: tuple[str, ...] = ("Lift", "Stack", "Push")
+
+SPAWN_CENTER: tuple[float, float] = (-0.05, 0.0)
+LIFT_HEIGHT = 0.10
+CUBE_HALF_SIZE = 0.02

@@ -1,0 +1,295 @@
+"""The robosuite scene: a Gymnasium env around a TransMask robosuite task.
+
+- :class:`RobosuiteScene`: Panda arm, OSC_POSE controller, tasks ``Lift`` / ``Stack`` / ``Push``
+  with distractors, switchable table textures, ID/OOD spawn discs and a privileged state with a
+  :class:`~transmask_gym.layout.StateLayout`.
+- :func:`osc_pose_config`: robosuite's BASIC composite controller config for the Panda's arm.
+
+The model is built once and reset softly (``hard_reset=False``): every reset places the objects
+anew through the sampler and switches the table texture on the live model, in milliseconds.
+
+Privileged observation (float32, positions in robosuite's world frame, metres; quaternions scalar
+first with a non-negative scalar part):
+
+- ``robot`` (relevant, 9): end-effector xyz, end-effector quaternion, the two finger joints.
+- ``target_pose`` (relevant, 7): the manipulated cube's xyz and quaternion (Stack: cube A).
+- ``distractor_<i>`` (irrelevant, 7 each): each distractor's xyz and quaternion.
+- ``goal`` (relevant, 3): Lift: the cube's start xy at ``LIFT_HEIGHT`` above the table;
+  Stack: the base cube B's centre; Push: the goal marker's centre on the table.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from transmask_gym.layout import StateLayout
+from transmask_gym.scenes.common import canonical_quat, upright
+from transmask_gym.scenes.options import resolve_scene_options
+from transmask_gym.scenes.robosuite.catalog import ROBOSUITE_SCENES
+from transmask_gym.scenes.robosuite.presets import ROBOSUITE_PRESETS, TABLE_TEXTURES, TASKS
+
+try:
+    import robosuite
+    from robosuite.controllers import load_composite_controller_config
+except ImportError as _error:  # pragma: no cover - robosuite is a declared dependency
+    raise ImportError(
+        "The robosuite scenes need robosuite 1.5: run `pip install robosuite==1.5.2 h5py`."
+    ) from _error
+
+from transmask_gym.scenes.robosuite.tasks import TASK_CLASSES
+
+__all__ = ["RobosuiteScene", "osc_pose_config"]
+
+RENDER_MODES = ("rgb_array",)
+_MJOBJ_GEOM = 5  # mujoco.mjtObj.mjOBJ_GEOM
+_HORIZONS = {spec.task: spec.max_episode_steps for spec in ROBOSUITE_SCENES}
+
+
+def osc_pose_config() -> dict[str, Any]:
+    """The BASIC composite controller config: OSC_POSE on the Panda's single (right) arm."""
+    robosuite.ROBOSUITE_DEFAULT_LOGGER.setLevel("ERROR")  # it logs every file it loads
+    config: dict[str, Any] = load_composite_controller_config(controller="BASIC", robot="Panda")
+    config["body_parts"] = {"right": config["body_parts"]["right"]}
+    return config
+
+
+class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
+    """A robosuite task with distractors, table textures and ID/OOD spawn regions.
+
+    Args:
+        task: ``"Lift"``, ``"Stack"`` or ``"Push"``.
+        split: ``"id"`` (light-wood table, 0.1 m disc) or ``"ood"`` (ceramic table, 0.2 m).
+        distractors: Number of distractor boxes (0 to 8).
+        table: A texture name (a robosuite texture file stem, see
+            :data:`~transmask_gym.scenes.robosuite.presets.TABLE_TEXTURES`), or several to draw
+            one per reset; ``None`` keeps the split's.
+        spawn_radius: Spawn disc radius in metres; ``None`` keeps the split's.
+        lookalike: Distractors look like the target (red-wood cubes of its size).
+        obs_mode: ``"privileged"`` (flat state, :attr:`state_layout`) or ``"native"``
+            (robosuite's ``object-state`` and ``robot0_proprio-state``, which omit distractors).
+        render_mode: ``"rgb_array"`` or ``None``.
+        camera: robosuite camera name for :meth:`render`.
+        width: Render width in pixels.
+        height: Render height in pixels.
+        max_episode_steps: Steps after which the scene itself truncates an episode; ``None``
+            (default): never, and ``gymnasium.make`` adds its time limit (the registered horizon
+            of the task, or its own ``max_episode_steps``), as for any gymnasium env.
+        hard_reset: Rebuild the model at every reset (robosuite's default; slow, for comparison).
+
+    Example:
+        >>> env = RobosuiteScene("Lift", distractors=2)
+        >>> obs, info = env.reset(seed=0)
+        >>> obs.dtype, obs.shape == env.observation_space.shape, info["table"]
+        (dtype('float32'), True, 'light-wood')
+        >>> env.state_layout.names
+        ['robot', 'target_pose', 'distractor_0', 'distractor_1', 'goal']
+        >>> env.close()
+    """
+
+    metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 20}  # noqa: RUF012
+    simulator = "robosuite"
+
+    def __init__(
+        self,
+        task: str = "Lift",
+        *,
+        split: str = "id",
+        distractors: int = 4,
+        table: str | tuple[str, ...] | list[str] | None = None,
+        spawn_radius: float | None = None,
+        lookalike: bool = False,
+        obs_mode: str = "privileged",
+        render_mode: str | None = None,
+        camera: str = "agentview",
+        width: int = 128,
+        height: int = 128,
+        max_episode_steps: int | None = None,
+        hard_reset: bool = False,
+    ) -> None:
+        if task not in TASK_CLASSES:
+            raise ValueError(f"Unknown robosuite task {task!r}; known tasks: {list(TASKS)}.")
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ValueError(
+                f"Unknown render_mode {render_mode!r}; choose one of {list(RENDER_MODES)} or None."
+            )
+        if int(width) <= 0 or int(height) <= 0:
+            raise ValueError(f"width and height must be positive, got {width}x{height}.")
+        self.options = resolve_scene_options(
+            ROBOSUITE_PRESETS,
+            TABLE_TEXTURES,
+            split=split,
+            distractors=distractors,
+            table=table,
+            spawn_radius=spawn_radius,
+            lookalike=lookalike,
+            obs_mode=obs_mode,
+        )
+        self.task = task
+        self.render_mode = render_mode
+        self.camera = camera
+        self.width, self.height = int(width), int(height)
+        self.max_episode_steps = max_episode_steps
+        declared = tuple(dict.fromkeys(self.options.tables))
+        task_class: Any = TASK_CLASSES[task]  # a robosuite env class with the scene mixin
+        self._env: Any = task_class(
+            distractors=self.options.distractors,
+            lookalike=self.options.lookalike,
+            tables=declared,
+            spawn_radius=self.options.spawn_radius,
+            robots="Panda",
+            controller_configs=osc_pose_config(),
+            has_renderer=False,
+            has_offscreen_renderer=render_mode is not None,
+            use_camera_obs=False,
+            use_object_obs=True,
+            reward_shaping=True,
+            ignore_done=True,
+            hard_reset=bool(hard_reset),
+            horizon=_HORIZONS[task],  # unused: ignore_done=True, the time limit truncates
+            control_freq=20,
+            seed=0,
+        )
+        if render_mode is not None and camera not in self._env.sim.model.camera_names:
+            cameras = list(self._env.sim.model.camera_names)
+            self._env.close()
+            raise ValueError(f"Unknown camera {camera!r}; known cameras: {cameras}.")
+        low, high = self._env.action_spec
+        self._action_low = np.asarray(low, np.float32)
+        self._action_high = np.asarray(high, np.float32)
+        self.action_space = spaces.Box(self._action_low, self._action_high, dtype=np.float32)
+        self.state_layout = self._make_layout()
+        self.observation_space = spaces.Box(
+            -np.inf, np.inf, shape=(self.state_layout.size,), dtype=np.float32
+        )
+        self._steps = 0
+        self._needs_reset = True
+        self._bind_ids()
+
+    # --- layout and observation -----------------------------------------------------------------
+    def _make_layout(self) -> StateLayout:
+        if self.options.obs_mode == "native":
+            native = self._env._get_observations(force_update=True)
+            return StateLayout.from_sizes(
+                [
+                    ("object-state", np.size(native["object-state"]), True),
+                    ("robot0_proprio-state", np.size(native["robot0_proprio-state"]), True),
+                ]
+            )
+        sizes = [("robot", 9, True), ("target_pose", 7, True)]
+        sizes += [(f"distractor_{i}", 7, False) for i in range(self.options.distractors)]
+        sizes.append(("goal", 3, True))
+        return StateLayout.from_sizes(sizes)
+
+    def _bind_ids(self) -> None:
+        """Caches the model ids the observation reads (again after a hard reset)."""
+        env = self._env
+        robot = env.robots[0]
+        self._eef_site = int(robot.eef_site_id["right"])
+        self._finger_qpos = np.asarray(robot._ref_gripper_joint_pos_indexes["right"])
+        self._object_bodies = [env.target_body_id(), *env.distractor_body_ids]
+
+    def _observation(self) -> np.ndarray:
+        data = self._env.sim.data._data
+        if self.options.obs_mode == "native":
+            native = self._env._get_observations()
+            return np.concatenate([native["object-state"], native["robot0_proprio-state"]]).astype(
+                np.float32
+            )
+        import mujoco
+
+        eef_quat = np.empty(4)
+        mujoco.mju_mat2Quat(eef_quat, data.site_xmat[self._eef_site])
+        parts = [
+            data.site_xpos[self._eef_site],
+            canonical_quat(eef_quat),
+            data.qpos[self._finger_qpos],
+        ]
+        for body in self._object_bodies:
+            parts += [data.xpos[body], canonical_quat(data.xquat[body])]
+        parts.append(self._env.goal_position())
+        return np.concatenate(parts).astype(np.float32)
+
+    def _info(self) -> dict[str, Any]:
+        return {"success": bool(self._env._check_success()), "table": self._env.table}
+
+    # --- gymnasium API --------------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Starts an episode: new object placement, robot noise and table texture from the seed."""
+        super().reset(seed=seed)
+        self._env.rng = np.random.default_rng(int(self.np_random.integers(2**63)))
+        self._env.table = self.options.choose_table(self.np_random)
+        self._env.reset()
+        if self._env.hard_reset:
+            self._bind_ids()
+        self._steps = 0
+        self._needs_reset = False
+        return self._observation(), self._info()
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """One control step (20 Hz), the action clipped to the action space.
+
+        ``terminated`` is always ``False`` (the tasks have no terminal state); ``truncated`` is
+        ``True`` at ``max_episode_steps`` (gymnasium's time limit, or the scene's own limit when
+        one was given); ``info["success"]`` is the task's success flag.
+        """
+        if self._needs_reset:
+            raise RuntimeError("Call reset() before step() (and again after an episode ends).")
+        array = np.asarray(action, dtype=np.float64)
+        if array.shape != self.action_space.shape:
+            raise ValueError(
+                f"Expected an action of shape {self.action_space.shape} (OSC_POSE deltas and "
+                f"gripper), actual shape: {array.shape}."
+            )
+        array = np.clip(array, self._action_low, self._action_high)
+        _, reward, _, _ = self._env.step(array)
+        self._steps += 1
+        truncated = self.max_episode_steps is not None and self._steps >= self.max_episode_steps
+        self._needs_reset = truncated
+        return self._observation(), float(reward), False, truncated, self._info()
+
+    def set_table(self, table: str) -> None:
+        """Shows table texture ``table`` (one of :attr:`options` ``.tables``) until the next reset.
+
+        The switch changes one texture id of the live model; nothing is rebuilt.
+        """
+        self._env.set_table(table)
+
+    def render(self) -> np.ndarray | None:
+        """An RGB image (height, width, 3, uint8) of :attr:`camera`, right side up."""
+        if self.render_mode is None:
+            return None
+        image = self._env.sim.render(width=self.width, height=self.height, camera_name=self.camera)
+        return upright(image)
+
+    def render_segmentation(self) -> np.ndarray:
+        """Geom id per pixel (height, width, int32; -1 where no geom) of :attr:`camera`, upright.
+
+        Raises:
+            RuntimeError: If the scene was made without ``render_mode="rgb_array"``.
+        """
+        if self.render_mode is None:
+            raise RuntimeError(
+                "render_segmentation needs a scene made with render_mode='rgb_array'."
+            )
+        ids = self._env.sim.render(
+            width=self.width, height=self.height, camera_name=self.camera, segmentation=True
+        )
+        geom = np.where(ids[..., 0] == _MJOBJ_GEOM, ids[..., 1], -1).astype(np.int32)
+        return upright(geom)
+
+    @property
+    def robosuite_env(self) -> Any:
+        """The underlying robosuite environment (a :mod:`.tasks` task instance)."""
+        return self._env
+
+    def close(self) -> None:
+        """Frees the simulator and its renderer."""
+        if getattr(self, "_env", None) is not None:
+            self._env.close()
+            self._env = None

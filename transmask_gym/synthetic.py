@@ -12,8 +12,8 @@ Example:
     >>> task = make_causal_confusion_task(seed=0, n_train=100, n_test=50)
     >>> task.train_obs.shape, task.train_acts.shape, task.test_obs.shape
     ((100, 16), (100, 2), (50, 16))
-    >>> task.layout.relevant_mask().sum()
-    np.int64(4)
+    >>> int(task.layout.relevant_mask().sum())
+    4
 """
 
 from __future__ import annotations

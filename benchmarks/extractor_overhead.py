@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import platform
 import warnings
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -61,19 +62,26 @@ class RandomStateEnv(gym.Env):
         return obs, -float(np.square(action).sum()), False, self._steps >= 200, {}
 
 
-def _extractor(kind: str, parameterization: str) -> tuple[type, dict[str, Any]]:
+def _extractor(
+    kind: str, n: int, parameterization: str, standardize: str
+) -> tuple[type, dict[str, Any]]:
     if kind == "flatten":
         return FlattenExtractor, {}
-    return TransMask, {"parameterization": parameterization}
+    kwargs: dict[str, Any] = {"parameterization": parameterization}
+    if standardize != "running":  # "running" is the extractor's default
+        kwargs["standardize"] = standardize
+    if standardize == "fixed":
+        kwargs.update(input_mean=(0.0,) * n, input_std=(1.0,) * n)
+    return TransMask, kwargs
 
 
-def _bc_epoch(n: int, kind: str, parameterization: str) -> list[float]:
+def _bc_epoch(n: int, kind: str, parameterization: str, standardize: str) -> list[float]:
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(BATCH * BATCHES_PER_EPOCH, n)).astype(np.float32)
     acts = np.tanh(obs[:, :4]).astype(np.float32)
     space = gym.spaces.Box(-np.inf, np.inf, (n,), np.float32)
     action_space = gym.spaces.Box(-1.0, 1.0, (4,), np.float32)
-    extractor_class, extractor_kwargs = _extractor(kind, parameterization)
+    extractor_class, extractor_kwargs = _extractor(kind, n, parameterization, standardize)
     policy = ActorCriticPolicy(
         space,
         action_space,
@@ -102,8 +110,10 @@ def _bc_epoch(n: int, kind: str, parameterization: str) -> list[float]:
     return [time_call(lambda: trainer.train(n_epochs=1, progress_bar=False, log_interval=10**9))]
 
 
-def _ppo_steps(n: int, kind: str, parameterization: str, steps: int = 1024) -> list[float]:
-    extractor_class, extractor_kwargs = _extractor(kind, parameterization)
+def _ppo_steps(
+    n: int, kind: str, parameterization: str, standardize: str, steps: int = 1024
+) -> list[float]:
+    extractor_class, extractor_kwargs = _extractor(kind, n, parameterization, standardize)
     model = PPO(
         "MlpPolicy",
         RandomStateEnv(n),
@@ -130,11 +140,14 @@ def _mask_memory(n: int, parameterization: str) -> dict[str, Any]:
     }
 
 
-def bench(sizes: list[int], rounds: int, parameterizations: list[str]) -> dict[str, Any]:
+def bench(
+    sizes: list[int], rounds: int, parameterizations: list[str], standardize: str
+) -> dict[str, Any]:
     torch.set_num_threads(1)
     results: dict[str, Any] = {
         "machine": platform.platform(),
         "torch_threads": 1,
+        "standardize": standardize,
         "batch": BATCH,
         "batches_per_epoch": BATCHES_PER_EPOCH,
         "cases": [],
@@ -153,10 +166,9 @@ def bench(sizes: list[int], rounds: int, parameterizations: list[str]) -> dict[s
             timings = interleaved(
                 rounds,
                 {
-                    "bc_flatten": lambda n=n, p=parameterization: _bc_epoch(n, "flatten", p),
-                    "bc_transmask": lambda n=n, p=parameterization: _bc_epoch(n, "transmask", p),
-                    "ppo_flatten": lambda n=n, p=parameterization: _ppo_steps(n, "flatten", p),
-                    "ppo_transmask": lambda n=n, p=parameterization: _ppo_steps(n, "transmask", p),
+                    f"{task}_{kind}": partial(measure, n, kind, parameterization, standardize)
+                    for task, measure in (("bc", _bc_epoch), ("ppo", _ppo_steps))
+                    for kind in ("flatten", "transmask")
                 },
             )
             bc_ratio = timings["bc_transmask"].median_ms / timings["bc_flatten"].median_ms
@@ -196,11 +208,19 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[64, 256, 1024])
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument(
+        "--standardize",
+        default="running",
+        choices=["running", "fixed", "none"],
+        help="TransMask's input standardisation (default: running, the extractor's default; "
+        "the BC pipeline uses fixed statistics from the demonstrations)",
+    )
+    parser.add_argument(
         "--parameterizations", nargs="+", default=["direct", "mlp"], choices=["direct", "mlp"]
     )
     args = parser.parse_args()
     warnings.filterwarnings("ignore", category=UserWarning)
-    write_results(OUT, "extractor_overhead", bench(args.sizes, args.rounds, args.parameterizations))
+    results = bench(args.sizes, args.rounds, args.parameterizations, args.standardize)
+    write_results(OUT, f"extractor_overhead_{args.standardize}", results)
     print(f"wrote {OUT}")
 
 

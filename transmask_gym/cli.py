@@ -46,7 +46,7 @@ from transmask_gym.training import (
     EvalConfig,
     TrainConfig,
     TrainedPolicy,
-    evaluate_policy_success,
+    evaluate_splits,
     mask_summary,
     train_bc,
 )
@@ -255,19 +255,16 @@ def _run_evaluate(target: EvaluateTarget, evaluation: EvalConfig) -> int:
     scene = SceneConfig(
         scene=target.scene or trained.metadata["scene"], scene_kwargs=keywords, **base
     )
-    splits = {
-        split: evaluate_policy_success(
-            trained.policy,
-            scene,
-            split,
-            evaluation.n_rollouts,
-            seed=evaluation.eval_seed,
-            n_envs=evaluation.n_envs,
-            vec_env=evaluation.vec_env,
-            progress=evaluation.progress,
-        )
-        for split in evaluation.splits
-    }
+    splits = evaluate_splits(
+        trained.policy,
+        scene,
+        evaluation.splits,
+        evaluation.n_rollouts,
+        seed=evaluation.eval_seed,
+        n_envs=evaluation.n_envs,
+        vec_env=evaluation.vec_env,
+        progress=evaluation.progress,
+    )
     summary = mask_summary(trained.policy, trained.layout)
     result = {
         "policy": target.policy,

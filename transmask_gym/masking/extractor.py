@@ -127,6 +127,7 @@ class TransMask(BaseFeaturesExtractor):
             n, mode=standardize, mean=input_mean, std=input_std, clip=clip, nonfinite=nonfinite
         )
         self._mask_cache: tuple[tuple[tuple[int, int], ...], torch.Tensor] | None = None
+        self._mask_parameters: list[torch.nn.Parameter] = []
         self._affine_cache: tuple[tuple[int, ...], tuple[torch.Tensor, torch.Tensor]] | None = None
         self.mask_logits = build_mask_logits(
             parameterization,
@@ -137,6 +138,7 @@ class TransMask(BaseFeaturesExtractor):
             logit_scale=logit_scale,
             max_parameters=max_mask_parameters,
         )
+        self._mask_parameters = list(self.mask_logits.parameters())
 
     def mask(self) -> torch.Tensor:
         """The row-normalised ``(n, n)`` mask ``M`` (differentiable).
@@ -146,7 +148,7 @@ class TransMask(BaseFeaturesExtractor):
         """
         if torch.is_grad_enabled():
             return row_normalize(self.mask_logits(), self.normalization, self.temperature)
-        key = tuple((p.data_ptr(), p._version) for p in self.mask_logits.parameters())
+        key = tuple((p.data_ptr(), p._version) for p in self._mask_parameters)
         if self._mask_cache is None or key != self._mask_cache[0]:
             mask = row_normalize(self.mask_logits(), self.normalization, self.temperature)
             self._mask_cache = (key, mask)

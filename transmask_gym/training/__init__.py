@@ -3,7 +3,8 @@
 - :data:`METHODS`, :class:`MethodSpec`, :func:`get_method` (:mod:`.methods`).
 - :data:`HEADS`, :class:`TanhActorCriticPolicy`, :func:`build_policy` (:mod:`.policy`).
 - :class:`TrainConfig`, :class:`TrainedPolicy`, :func:`train_bc` (:mod:`.bc_train`).
-- :class:`EvalConfig`, :func:`evaluate_policy_success`, :func:`check_policy_fits_scene`
+- :class:`EvalConfig`, :func:`evaluate_policy_success`, :func:`evaluate_splits`,
+  :func:`check_policy_fits_scene`
   (:mod:`.evaluate`).
 - :func:`mask_summary`, :func:`write_mask_heatmap` (:mod:`.readout`).
 - :class:`ExperimentConfig`, :func:`run_experiment` (:mod:`.experiment`).
@@ -14,6 +15,7 @@ from transmask_gym.training.evaluate import (
     EvalConfig,
     check_policy_fits_scene,
     evaluate_policy_success,
+    evaluate_splits,
 )
 from transmask_gym.training.experiment import RESULT_FILE, ExperimentConfig, run_experiment
 from transmask_gym.training.methods import METHODS, MethodSpec, get_method
@@ -33,6 +35,7 @@ __all__ = [
     "build_policy",
     "check_policy_fits_scene",
     "evaluate_policy_success",
+    "evaluate_splits",
     "get_method",
     "mask_summary",
     "run_experiment",

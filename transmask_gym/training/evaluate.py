@@ -13,7 +13,7 @@ is true at any step; it then ends (:class:`~transmask_gym.data.scene_config.Stop
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -26,7 +26,13 @@ from tqdm.auto import tqdm
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
 
-__all__ = ["VEC_ENVS", "EvalConfig", "check_policy_fits_scene", "evaluate_policy_success"]
+__all__ = [
+    "VEC_ENVS",
+    "EvalConfig",
+    "check_policy_fits_scene",
+    "evaluate_policy_success",
+    "evaluate_splits",
+]
 
 VEC_ENVS = ("dummy", "subproc")
 
@@ -189,3 +195,29 @@ def _run_episodes(
                     succeeded[j] = False
                     steps[j] = 0
     return outcomes
+
+
+def evaluate_splits(
+    policy: BasePolicy,
+    scene: SceneConfig,
+    splits: Sequence[str],
+    n_rollouts: int,
+    seed: int = 0,
+    n_envs: int = 4,
+    vec_env: str = "dummy",
+    progress: bool = True,
+) -> dict[str, dict[str, Any]]:
+    """:func:`evaluate_policy_success` on each split, by split name."""
+    return {
+        split: evaluate_policy_success(
+            policy,
+            scene,
+            split,
+            n_rollouts,
+            seed=seed,
+            n_envs=n_envs,
+            vec_env=vec_env,
+            progress=progress,
+        )
+        for split in splits
+    }

@@ -36,7 +36,7 @@ from transmask_gym.data.collect import CollectConfig
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig
 from transmask_gym.training.bc_train import TrainConfig, train_bc
-from transmask_gym.training.evaluate import VEC_ENVS, evaluate_policy_success
+from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits
 from transmask_gym.training.methods import METHODS, get_method
 from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS, check_head
 from transmask_gym.training.readout import mask_summary, write_mask_heatmap
@@ -148,19 +148,16 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
     out.mkdir(parents=True, exist_ok=True)
     demos, cache_hit = load_or_collect(config.collect_config())
     trained = train_bc(config.train_config(), demos, out / "policy")
-    splits = {
-        split: evaluate_policy_success(
-            trained.policy,
-            config.scene_config(),
-            split,
-            config.n_rollouts,
-            seed=config.seed,
-            n_envs=config.n_envs,
-            vec_env=config.vec_env,
-            progress=config.progress,
-        )
-        for split in config.splits
-    }
+    splits = evaluate_splits(
+        trained.policy,
+        config.scene_config(),
+        config.splits,
+        config.n_rollouts,
+        seed=config.seed,
+        n_envs=config.n_envs,
+        vec_env=config.vec_env,
+        progress=config.progress,
+    )
     summary = mask_summary(trained.policy, demos.layout)
     heatmap = write_mask_heatmap(
         trained.policy, demos.layout, out / "mask.png", title=f"{config.method} on {config.scene}"

@@ -65,7 +65,7 @@ def plot_mask(
     if layout is not None and layout.size != n:
         raise ValueError(f"layout describes {layout.size} elements but the mask has n={n}.")
     importance = column_importance(mask)
-    figure = Figure(figsize=(max(6.0, n * 0.18), max(7.0, n * 0.22)))
+    figure = Figure(figsize=(max(6.0, n * 0.18), max(7.0, n * 0.22)), layout="constrained")
     heat_axis, bar_axis = figure.subplots(2, 1, height_ratios=(3, 1))
     image = heat_axis.imshow(mask, cmap="viridis", aspect="auto", interpolation="nearest")
     figure.colorbar(image, ax=heat_axis, fraction=0.03, label="M[i, j]")

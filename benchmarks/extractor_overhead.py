@@ -28,13 +28,13 @@ import gymnasium as gym
 import numpy as np
 import torch
 from imitation.algorithms import bc
-from imitation.data import types
 from stable_baselines3 import PPO
 from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.torch_layers import FlattenExtractor
 
 from benchmarks._timing import interleaved, time_call, write_results
 from transmask_gym import TransMask
+from transmask_gym.data.arrays import transitions_from_arrays
 from transmask_gym.masking import MSELossCalculator
 from transmask_gym.masking.parameterization import MAX_MASK_PARAMETERS, mask_parameter_count
 
@@ -90,13 +90,7 @@ def _bc_epoch(n: int, kind: str, parameterization: str, standardize: str) -> lis
         features_extractor_class=extractor_class,
         features_extractor_kwargs=extractor_kwargs,
     )
-    transitions = types.Transitions(
-        obs=obs,
-        acts=acts,
-        infos=np.array([{}] * len(obs)),
-        next_obs=obs,
-        dones=np.zeros(len(obs), dtype=bool),
-    )
+    transitions = transitions_from_arrays(obs, acts)
     trainer = bc.BC(
         observation_space=space,
         action_space=action_space,

@@ -13,9 +13,9 @@ import gymnasium as gym
 import numpy as np
 import torch
 from imitation.algorithms import bc
-from imitation.data import types
 from stable_baselines3.common.policies import ActorCriticPolicy
 
+from transmask_gym.data.arrays import transitions_from_arrays
 from transmask_gym.masking import MSELossCalculator
 
 
@@ -44,13 +44,7 @@ def bc_trainer(
         features_extractor_class=extractor_class,
         features_extractor_kwargs=extractor_kwargs or {},
     )
-    transitions = types.Transitions(
-        obs=obs,
-        acts=acts,
-        infos=np.array([{}] * len(obs)),
-        next_obs=obs,
-        dones=np.zeros(len(obs), dtype=bool),
-    )
+    transitions = transitions_from_arrays(obs, acts)
     trainer = bc.BC(
         observation_space=observation_space,
         action_space=action_space,

@@ -9,7 +9,7 @@
 #   transmask-gym sweep benchmarks/sweeps/paper_privileged.yaml --out results/paper_privileged
 #   transmask-gym report results/paper_privileged
 #
-# A smaller run of the same grid: --set 'grid.seeds=[0]' --set settings.epochs=20 ...
+# A smaller run of the same grid (one --set, several key=value pairs): --set 'grid.seeds=[0]' settings.epochs=20
 name: paper_privileged
 grid:
   scenes:

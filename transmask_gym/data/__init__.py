@@ -6,9 +6,11 @@
 - :class:`DemoSet`, :func:`save_demoset`, :func:`load_demoset`, :class:`DemoFileError`
   (:mod:`.storage`, which documents the on-disk format).
 - :func:`load_or_collect`, :func:`cache_key`, :func:`default_cache_dir` (:mod:`.cache`).
+- :func:`transitions_from_arrays` (:mod:`.arrays`), for BC on plain arrays.
 - :func:`derive_seeds` (:mod:`.seeding`), :func:`package_versions` (:mod:`.provenance`).
 """
 
+from transmask_gym.data.arrays import transitions_from_arrays
 from transmask_gym.data.cache import cache_key, default_cache_dir, load_or_collect
 from transmask_gym.data.collect import CollectConfig, CollectionError, collect_demonstrations
 from transmask_gym.data.provenance import package_versions
@@ -32,4 +34,5 @@ __all__ = [
     "make_scene_env",
     "package_versions",
     "save_demoset",
+    "transitions_from_arrays",
 ]

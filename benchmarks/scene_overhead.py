@@ -27,7 +27,7 @@ from __future__ import annotations
 import argparse
 import platform
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -85,6 +85,31 @@ def expert_success(scene_id: str, split: str, episodes: int, seed: int) -> dict[
     }
 
 
+def expert_rates(scene_id: str, episodes: int) -> dict[str, dict[str, float]]:
+    """The expert's success on ID and OOD, each split with its own seed range."""
+    return {
+        split: expert_success(scene_id, split, episodes, seed)
+        for split, seed in (("id", 0), ("ood", 100_000))
+    }
+
+
+def bench_tasks(
+    tasks: Sequence[str],
+    action_dim: int,
+    args: argparse.Namespace,
+    bench_task: Callable[[str, argparse.Namespace, np.ndarray], dict[str, Any]],
+    report: Callable[[str, dict[str, Any]], None],
+) -> dict[str, Any]:
+    """Runs ``bench_task`` for every task with the same seeded random actions, printing each."""
+    rng = np.random.default_rng(0)
+    results: dict[str, Any] = {}
+    for task in tasks:
+        actions = rng.uniform(-1.0, 1.0, size=(args.steps_per_round, action_dim))
+        results[task] = bench_task(task, args, actions.astype(np.float32))
+        report(task, results[task])
+    return results
+
+
 def make_raw_metaworld(task: str) -> Any:
     """Meta-World's own env for ``task``, with a task from its MT1 benchmark set."""
     import metaworld
@@ -138,10 +163,7 @@ def bench_metaworld_task(
         "step_ratio_0_distractors": ratio(steps["scene_0_distractors"], steps["raw"]),
         "reset_ratio": ratio(resets["scene"], resets["raw"]),
         "texture_swap": swap.to_dict(),
-        "expert": {
-            split: expert_success(scene_id, split, args.episodes, seed)
-            for split, seed in (("id", 0), ("ood", 100_000))
-        },
+        "expert": expert_rates(scene_id, args.episodes),
     }
     for env in (raw, scene, bare, made):
         env.close()
@@ -150,12 +172,7 @@ def bench_metaworld_task(
 
 def bench_metaworld(args: argparse.Namespace) -> dict[str, Any]:
     """Times every Meta-World scene against the raw env and measures expert success."""
-    rng = np.random.default_rng(0)
-    results: dict[str, Any] = {}
-    for task in METAWORLD_TASKS:
-        actions = rng.uniform(-1.0, 1.0, size=(args.steps_per_round, 4)).astype(np.float32)
-        results[task] = bench_metaworld_task(task, args, actions)
-        print_task(task, results[task])
+    results = bench_tasks(METAWORLD_TASKS, 4, args, bench_metaworld_task, print_task)
     return {
         "baseline": "Meta-World's own env class (metaworld.MT1 task), same process, interleaved",
         "goals": {"step_ratio": STEP_GOAL, "texture_swap_ms": SWAP_GOAL_MS},
@@ -246,10 +263,7 @@ def bench_robosuite_task(
         "reset_hard_over_soft": ratio(resets["scene_hard"], resets["scene"]),
         "texture_swap": swap.to_dict(),
         "table_textures_available": len(TABLE_TEXTURES),
-        "expert": {
-            split: expert_success(scene_id, split, args.episodes, seed)
-            for split, seed in (("id", 0), ("ood", 100_000))
-        },
+        "expert": expert_rates(scene_id, args.episodes),
     }
     for env in (raw, raw_hard, scene, bare, made, scene_hard, swapper):
         env.close()
@@ -258,12 +272,7 @@ def bench_robosuite_task(
 
 def bench_robosuite(args: argparse.Namespace) -> dict[str, Any]:
     """Times every robosuite scene against robosuite's own env and measures expert success."""
-    rng = np.random.default_rng(0)
-    results: dict[str, Any] = {}
-    for task in ROBOSUITE_TASKS:
-        actions = rng.uniform(-1.0, 1.0, size=(args.steps_per_round, 7)).astype(np.float32)
-        results[task] = bench_robosuite_task(task, args, actions)
-        print_robosuite_task(task, results[task])
+    results = bench_tasks(ROBOSUITE_TASKS, 7, args, bench_robosuite_task, print_robosuite_task)
     return {
         "baseline": "robosuite's own env (Lift / Stack; Lift for Push), Panda, OSC_POSE, "
         "hard_reset=False, no cameras, same process, interleaved",

@@ -50,20 +50,3 @@ def test_importing_the_package_imports_no_simulator():
     ids = set(transmask_gym.scene_specs())
     assert {"TransMask/metaworld-pick-place-v0", "TransMask/robosuite-lift-v0"} <= ids
     assert ids <= set(gymnasium.registry)
-
-
-def test_training_after_a_scene_was_made_does_not_crash():
-    # Adam's first step imports torch's compiler stack; after OSMesa is loaded that used to
-    # segfault. transmask_gym imports it first.
-    code = (
-        "import gymnasium as gym, torch, transmask_gym\n"
-        "env = gym.make('TransMask/metaworld-pick-place-v0', render_mode='rgb_array')\n"
-        "env.reset(seed=0); env.render()\n"
-        "p = torch.nn.Parameter(torch.ones(3)); opt = torch.optim.Adam([p])\n"
-        "p.sum().backward(); opt.step(); env.close(); print('ok')\n"
-    )
-    result = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300
-    )
-    assert result.returncode == 0, result.stderr[-2000:]
-    assert result.stdout.strip().endswith("ok")

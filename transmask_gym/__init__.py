@@ -6,13 +6,17 @@
 - :func:`make_scene` / :func:`scene_specs`: the registered ``TransMask/...`` gymnasium scenes.
 
 Importing the package registers the scenes with gymnasium; the simulators themselves are imported
-only when a scene is made.
+only when a scene is made. It also picks a headless OpenGL back end that loads (or switches
+rendering off, with the reason, where none does) and, on a machine without CUDA, keeps Triton from
+being imported (its LLVM crashes beside Mesa's): see :mod:`transmask_gym._gl`.
 """
 
-from transmask_gym._gl import configure_default_gl, load_torch_compiler_before_osmesa
+from transmask_gym._gl import block_triton_without_cuda, configure_default_gl
 
+# Before anything imports MuJoCo or torch's compiler: keep Mesa's LLVM and Triton's apart, and
+# make sure `import mujoco` cannot fail on a missing GL library (see transmask_gym/_gl.py).
+block_triton_without_cuda()
 configure_default_gl()
-load_torch_compiler_before_osmesa()
 
 from transmask_gym.experts import Expert, make_expert  # noqa: E402
 from transmask_gym.layout import StateGroup, StateLayout  # noqa: E402

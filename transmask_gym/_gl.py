@@ -1,49 +1,190 @@
-"""Chooses MuJoCo's OpenGL back end before MuJoCo is imported.
+"""Chooses MuJoCo's OpenGL back end before MuJoCo is imported, and keeps Triton out of the way.
 
-- :func:`configure_default_gl`: sets ``MUJOCO_GL`` / ``PYOPENGL_PLATFORM`` where unset and headless.
-- :func:`load_torch_compiler_before_osmesa`: the load order that keeps OSMesa and torch apart.
+- :func:`configure_default_gl`: picks a headless back end where none was chosen, and checks that
+  the chosen one can load; when it cannot, rendering is switched off with a clear reason.
+- :func:`gl_unavailable_reason`: why rendering is off (``None`` when it is available).
+- :func:`require_gl`: raises :class:`RenderingUnavailableError` (what to install, which
+  ``MUJOCO_GL`` to pick) before anything tries to render without a back end.
+- :func:`block_triton_without_cuda`: keeps Triton from being imported on a machine without CUDA.
+- :class:`RenderingUnavailableError`.
+
+Why the back end is checked. ``import mujoco`` imports the back end that ``MUJOCO_GL`` names,
+and with ``MUJOCO_GL=osmesa`` on a machine without ``libOSMesa`` it fails deep in PyOpenGL
+(``'NoneType' object has no attribute 'glGetError'``), even for a scene that never renders. The
+library is loaded here the way PyOpenGL loads it; when that fails, ``MUJOCO_GL`` is set to
+``disable`` (simulation works, rendering does not) and the reason is kept in the environment
+variable ``TRANSMASK_GYM_GL_UNAVAILABLE``, so worker processes know it too.
+
+Why Triton is blocked. Mesa's OSMesa and software EGL load Mesa's LLVM; Triton, which torch
+imports with ``torch._dynamo`` (on the first optimiser step), loads its own LLVM. In one process
+the second to load crashes with a segmentation fault, whichever comes first. Triton is of no use
+without a CUDA device, so there ``sys.modules["triton"]`` is set to ``None``: ``import triton``
+raises ``ImportError`` and ``importlib.util.find_spec("triton")`` returns ``None``, which torch
+treats as "Triton is not installed". ``TRANSMASK_GYM_ALLOW_TRITON=1`` keeps Triton importable.
 """
 
 from __future__ import annotations
 
+import ctypes
 import ctypes.util
 import os
+import sys
 
-__all__ = ["configure_default_gl", "load_torch_compiler_before_osmesa"]
+__all__ = [
+    "GL_UNAVAILABLE_VARIABLE",
+    "RenderingUnavailableError",
+    "block_triton_without_cuda",
+    "configure_default_gl",
+    "gl_unavailable_reason",
+    "require_gl",
+]
+
+GL_UNAVAILABLE_VARIABLE = "TRANSMASK_GYM_GL_UNAVAILABLE"
+"""Environment variable with the reason rendering is off (set by :func:`configure_default_gl`)."""
+
+_DISABLED = ("disable", "disabled", "off", "false", "0")
+
+# Back end -> (library PyOpenGL loads, what provides it on Debian/Ubuntu).
+_HEADLESS_LIBRARIES: dict[str, tuple[str, str]] = {
+    "osmesa": ("OSMesa", "apt-get install libosmesa6"),
+    "egl": ("EGL", "apt-get install libegl1 (with a GPU driver, or libegl-mesa0 for CPU)"),
+}
+
+
+class RenderingUnavailableError(RuntimeError):
+    """Rendering was asked for, but no OpenGL back end could be loaded."""
+
+
+def _library_loads(name: str) -> bool:
+    """Whether the library ``lib<name>.so`` loads, looked up the way PyOpenGL looks it up.
+
+    Once Triton is imported, loading Mesa would crash the process (see the module docstring), so
+    then the library is only looked up, not loaded.
+    """
+    found = ctypes.util.find_library(name)
+    if sys.modules.get("triton") is not None:
+        return found is not None
+    candidates = [f"lib{name}.so"]
+    if found:
+        candidates.append(found)
+    candidates += [f"lib{name}.so.{version}" for version in range(12, 0, -1)]
+    for candidate in candidates:
+        try:
+            ctypes.CDLL(candidate, mode=ctypes.RTLD_GLOBAL)
+        except OSError:
+            continue
+        return True
+    return False
+
+
+def _mujoco_imported() -> bool:
+    return "mujoco" in sys.modules
 
 
 def configure_default_gl() -> str | None:
-    """Picks a headless GL back end when the user chose none and there is no display.
+    """Picks a headless GL back end when none was chosen, and checks that it loads.
 
-    An explicit ``MUJOCO_GL`` always wins. Without one and without ``DISPLAY``, OSMesa is used
-    where ``libOSMesa`` is installed (CPU rendering), else EGL where ``libEGL`` is (GPU, or
-    Mesa's software EGL). With neither, nothing is set: simulation works, rendering will not.
+    An explicit ``MUJOCO_GL`` is kept when its library loads. Without one and without
+    ``DISPLAY``, OSMesa is used where it loads (CPU rendering), else EGL (GPU, or Mesa's
+    software EGL). When the chosen back end cannot load, or none can, ``MUJOCO_GL`` becomes
+    ``disable`` so that MuJoCo, Meta-World and robosuite import and simulate, and
+    :func:`require_gl` explains what to install when something asks to render. Nothing changes
+    once MuJoCo has been imported (its back end is fixed then).
 
     Returns:
-        The back end now in ``MUJOCO_GL``, or ``None`` when none was chosen.
+        The back end now in ``MUJOCO_GL`` (``"disable"`` when none loads), or ``None`` when
+        ``DISPLAY`` is set and nothing was chosen (MuJoCo's own default, GLFW, applies).
     """
-    if "MUJOCO_GL" in os.environ:
-        return os.environ["MUJOCO_GL"]
+    requested = os.environ.get("MUJOCO_GL", "").strip().lower()
+    if requested in _DISABLED:
+        return requested
+    if _mujoco_imported():
+        return requested or None
+    if requested:
+        if requested not in _HEADLESS_LIBRARIES:
+            return requested  # glfw, glx, ...: a display back end, MuJoCo checks it
+        library, package = _HEADLESS_LIBRARIES[requested]
+        if _library_loads(library):
+            return requested
+        _disable_rendering(
+            f"MUJOCO_GL={requested} was chosen, but lib{library} cannot be loaded: {package}, "
+            f"or choose another back end ({_other_backends(requested)})."
+        )
+        return "disable"
     if os.environ.get("DISPLAY"):
         return None
-    if ctypes.util.find_library("OSMesa"):
-        backend = "osmesa"
-    elif ctypes.util.find_library("EGL"):
-        backend = "egl"
-    else:
-        return None
-    os.environ["MUJOCO_GL"] = backend
-    os.environ.setdefault("PYOPENGL_PLATFORM", backend)
-    return backend
+    platform = os.environ.get("PYOPENGL_PLATFORM", "").strip().lower()
+    order = sorted(_HEADLESS_LIBRARIES, key=lambda backend: backend != platform)
+    for backend in order:
+        library = _HEADLESS_LIBRARIES[backend][0]
+        if _library_loads(library):
+            os.environ["MUJOCO_GL"] = backend
+            os.environ["PYOPENGL_PLATFORM"] = backend
+            return backend
+    _disable_rendering(
+        "No headless OpenGL back end loads on this machine: install OSMesa for CPU rendering "
+        "(apt-get install libosmesa6, then MUJOCO_GL=osmesa) or EGL for a GPU (MUJOCO_GL=egl)."
+    )
+    return "disable"
 
 
-def load_torch_compiler_before_osmesa() -> None:
-    """Imports ``torch._dynamo`` (and with it Triton's LLVM) before MuJoCo can load OSMesa.
+def _other_backends(backend: str) -> str:
+    others = [f"MUJOCO_GL={name}" for name in _HEADLESS_LIBRARIES if name != backend]
+    return ", ".join(others)
 
-    torch imports its compiler stack on the first ``torch.optim.Adam`` step. If a MuJoCo scene
-    has already loaded Mesa's OSMesa, whose LLVM differs, that import crashes the process with a
-    segmentation fault (seen with Mesa's LLVM 15). Importing it first avoids the clash; it is
-    only done when OSMesa is the back end.
+
+def _disable_rendering(reason: str) -> None:
+    os.environ["MUJOCO_GL"] = "disable"
+    os.environ.pop("PYOPENGL_PLATFORM", None)
+    os.environ[GL_UNAVAILABLE_VARIABLE] = reason
+
+
+def gl_unavailable_reason() -> str | None:
+    """Why rendering is switched off in this process, or ``None`` when a back end is set."""
+    reason = os.environ.get(GL_UNAVAILABLE_VARIABLE)
+    if reason:
+        return reason
+    if os.environ.get("MUJOCO_GL", "").strip().lower() in _DISABLED:
+        return "MUJOCO_GL disables rendering; set MUJOCO_GL=osmesa (CPU) or MUJOCO_GL=egl (GPU)."
+    return None
+
+
+def require_gl(what: str = "Rendering") -> None:
+    """Raises :class:`RenderingUnavailableError` when no back end can render.
+
+    Args:
+        what: What needs rendering, for the message (e.g. ``"render_mode='rgb_array'"``).
+
+    Raises:
+        RenderingUnavailableError: With the reason and the fix.
     """
-    if os.environ.get("MUJOCO_GL") == "osmesa":
-        import torch._dynamo  # noqa: F401
+    reason = gl_unavailable_reason()
+    if reason is not None:
+        raise RenderingUnavailableError(f"{what} needs OpenGL. {reason}")
+
+
+def _cuda_available() -> bool:
+    try:
+        import torch
+    except ImportError:  # pragma: no cover - torch is a dependency
+        return False
+    return bool(torch.cuda.is_available())
+
+
+def block_triton_without_cuda() -> bool:
+    """Makes ``import triton`` fail on a machine without a CUDA device (see the module docstring).
+
+    Nothing happens when Triton is already imported, when ``TRANSMASK_GYM_ALLOW_TRITON=1``, or
+    when CUDA is available.
+
+    Returns:
+        Whether Triton is blocked in this process.
+    """
+    if sys.modules.get("triton", ...) is None:
+        return True
+    if "triton" in sys.modules or os.environ.get("TRANSMASK_GYM_ALLOW_TRITON") == "1":
+        return False
+    if _cuda_available():
+        return False
+    sys.modules["triton"] = None  # type: ignore[assignment]
+    return True

@@ -272,7 +272,10 @@ def _run_evaluate(target: EvaluateTarget, evaluation: EvalConfig) -> int:
         "scene": dataclasses.asdict(scene),
         "evaluation": dataclasses.asdict(evaluation),
         "splits": splits,
-        **(summary or {"importance": None, "auroc": None, "collapse": None}),
+        **(
+            summary
+            or {"importance": None, "auroc": None, "auroc_undefined": None, "collapse": None}
+        ),
     }
     out = Path(target.out) if target.out else Path(target.policy) / "evaluation.json"
     atomic_write_json(out, result)

@@ -27,6 +27,7 @@ from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.experts import Expert, make_expert
+from transmask_gym.progress import bars_enabled, phase_done
 
 __all__ = ["CollectConfig", "CollectionError", "collect_demonstrations"]
 
@@ -111,7 +112,7 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
             total=config.n_demos,
             desc=f"collect {config.scene.split('/')[-1]}",
             unit="demo",
-            disable=not config.progress,
+            disable=not bars_enabled(config.progress),
         ) as bar:
             for episode_seed in seeds:
                 if len(trajectories) == config.n_demos:
@@ -131,6 +132,11 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
             f"episodes, short of n_demos={config.n_demos}; raise max_attempts_factor or check the "
             "scene keywords."
         )
+    phase_done(
+        config.progress,
+        f"collect {config.scene.split('/')[-1]}: {len(trajectories)} demos from {attempts} "
+        f"episodes in {time.perf_counter() - start:.1f} s",
+    )
     manifest = {
         "scene": config.scene,
         "keywords": config.keywords(config.split),

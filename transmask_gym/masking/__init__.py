@@ -4,8 +4,9 @@
 - :class:`NormalizedFlattenExtractor`: the plain-BC baseline with the same standardisation.
 - :func:`fit_standardization`: plain-data input statistics for either extractor.
 - :class:`MSELossCalculator`: the paper's MSE loss for imitation's ``bc.BC``.
-- Read-out: :func:`column_importance`, :func:`importance_by_group`, :func:`importance_auroc`,
-  :func:`collapse_diagnostics`; figures: :func:`plot_mask` (in :mod:`.plotting`).
+- Read-out: :func:`column_importance`, :func:`importance_by_group`, :func:`importance_auroc`
+  (:func:`auroc_undefined_reason` where it does not exist), :func:`collapse_diagnostics`;
+  figures: :func:`plot_mask` (in :mod:`.plotting`).
 """
 
 from transmask_gym.masking.extractor import TransMask
@@ -18,6 +19,8 @@ from transmask_gym.masking.losses import (
 from transmask_gym.masking.readout import (
     CollapseDiagnostics,
     MaskCollapseWarning,
+    UndefinedAUROCError,
+    auroc_undefined_reason,
     collapse_diagnostics,
     column_importance,
     importance_auroc,
@@ -32,6 +35,8 @@ __all__ = [
     "NonFiniteObservationError",
     "NormalizedFlattenExtractor",
     "TransMask",
+    "UndefinedAUROCError",
+    "auroc_undefined_reason",
     "collapse_diagnostics",
     "column_importance",
     "fit_standardization",

@@ -3,6 +3,8 @@
 - :func:`column_importance`: the paper's read-out, column sums of ``M`` rescaled to ``[0, 1]``.
 - :func:`importance_by_group`: one value per named group of a :class:`~transmask_gym.StateLayout`.
 - :func:`importance_auroc`: how well the importance ranks the truly relevant elements first.
+- :func:`auroc_undefined_reason`: why no AUROC exists for a labelling (``None`` when it does).
+- :class:`UndefinedAUROCError`: raised by :func:`importance_auroc` when one class is empty.
 - :class:`CollapseDiagnostics` / :func:`collapse_diagnostics`: effective rank of ``M`` and how many
   distinct columns its rows use; a collapsed mask feeds the policy a single feature.
 - :class:`MaskCollapseWarning`.
@@ -14,6 +16,8 @@ Example:
     [1.0, 0.5, 0.0]
     >>> importance_auroc(column_importance(mask), np.array([True, True, False]))
     1.0
+    >>> auroc_undefined_reason(np.array([True, True, True]))
+    'every state element is relevant (no irrelevant element to rank below them)'
     >>> collapse_diagnostics(np.tile([1.0, 0.0, 0.0], (3, 1))).collapsed
     True
 """
@@ -31,6 +35,8 @@ from transmask_gym.layout import StateLayout
 __all__ = [
     "CollapseDiagnostics",
     "MaskCollapseWarning",
+    "UndefinedAUROCError",
+    "auroc_undefined_reason",
     "collapse_diagnostics",
     "column_importance",
     "importance_auroc",
@@ -40,6 +46,10 @@ __all__ = [
 
 class MaskCollapseWarning(UserWarning):
     """The mask's rows all select (nearly) the same column."""
+
+
+class UndefinedAUROCError(ValueError):
+    """AUROC was asked for a labelling without a relevant or without an irrelevant element."""
 
 
 def _as_array(mask: np.ndarray | torch.Tensor) -> np.ndarray:
@@ -81,17 +91,40 @@ def importance_auroc(importance: np.ndarray, relevant: np.ndarray) -> float:
     Args:
         importance: Shape ``(n,)``.
         relevant: Boolean shape ``(n,)``; needs at least one relevant and one irrelevant element.
+
+    Raises:
+        UndefinedAUROCError: When every element is relevant, or none is (e.g. a scene without
+            distractors); :func:`auroc_undefined_reason` says which without raising.
     """
     scores = np.asarray(importance, dtype=np.float64)
     labels = np.asarray(relevant, dtype=bool)
     if scores.shape != labels.shape:
         raise ValueError(f"importance {scores.shape} and relevant {labels.shape} differ in shape.")
+    reason = auroc_undefined_reason(labels)
+    if reason is not None:
+        raise UndefinedAUROCError(
+            f"AUROC needs at least one relevant and one irrelevant element, but {reason}."
+        )
     positives, negatives = scores[labels], scores[~labels]
-    if positives.size == 0 or negatives.size == 0:
-        raise ValueError("AUROC needs at least one relevant and one irrelevant element.")
     greater = (positives[:, None] > negatives[None, :]).sum()
     ties = (positives[:, None] == negatives[None, :]).sum()
     return float((greater + 0.5 * ties) / (positives.size * negatives.size))
+
+
+def auroc_undefined_reason(relevant: np.ndarray) -> str | None:
+    """Why the AUROC of ``relevant`` is undefined, or ``None`` when it is defined.
+
+    Args:
+        relevant: Boolean shape ``(n,)``: the ground-truth relevant elements.
+    """
+    labels = np.asarray(relevant, dtype=bool)
+    if labels.size == 0:
+        return "the state has no elements"
+    if labels.all():
+        return "every state element is relevant (no irrelevant element to rank below them)"
+    if not labels.any():
+        return "no state element is relevant"
+    return None
 
 
 @dataclass(frozen=True)

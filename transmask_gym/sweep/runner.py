@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from transmask_gym.atomic import atomic_write_json
+from transmask_gym.progress import bars_enabled
 from transmask_gym.sweep.cells import (
     CELLS_DIR,
     ERROR_FILE,
@@ -321,7 +322,7 @@ def run_sweep(
         outcomes = _run_local(todo, cells_dir, workers)
     from transmask_gym.sweep.progress import cell_progress
 
-    with cell_progress(len(todo), enabled=progress) as advance:
+    with cell_progress(len(todo), enabled=bars_enabled(progress)) as advance:
         try:
             for outcome in outcomes:
                 summary.outcomes.append(outcome)

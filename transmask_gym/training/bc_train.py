@@ -38,6 +38,7 @@ from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.layout import StateLayout
 from transmask_gym.masking import fit_standardization, make_loss_calculator
+from transmask_gym.progress import bars_enabled, phase_done
 from transmask_gym.training.methods import METHODS, get_method
 from transmask_gym.training.policy import (
     DEFAULT_NET_ARCH,
@@ -302,12 +303,19 @@ def train_bc(
             trainer.train(
                 n_epochs=config.epochs,
                 on_epoch_end=on_epoch_end,
-                progress_bar=config.progress,
+                progress_bar=bars_enabled(config.progress),
                 log_interval=10**9,
             )
         if writer is not None:
             writer.close()
     policy.set_training_mode(False)
+    final_loss = curve[-1]["loss"] if curve else None
+    loss_text = "n/a" if final_loss is None else f"{final_loss:.4g}"
+    phase_done(
+        config.progress,
+        f"train {config.method}/{config.head}: {len(curve)} epochs, final loss {loss_text}, "
+        f"{time.perf_counter() - start:.1f} s",
+    )
     metadata = {
         "config": dataclasses.asdict(config),
         "scene": demos.manifest["scene"],
@@ -318,7 +326,7 @@ def train_bc(
             for key in ("n_demos", "seed", "split", "attempts", "discarded", "n_transitions")
         }
         | {"path": str(demos.path) if demos.path else None},
-        "final_loss": curve[-1]["loss"] if curve else None,
+        "final_loss": final_loss,
         "train_time_s": round(time.perf_counter() - start, 3),
         "versions": package_versions(),
     }

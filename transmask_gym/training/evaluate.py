@@ -13,6 +13,7 @@ is true at any step; it then ends (:class:`~transmask_gym.data.scene_config.Stop
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -25,6 +26,7 @@ from tqdm.auto import tqdm
 
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
+from transmask_gym.progress import bars_enabled, phase_done
 
 __all__ = [
     "VEC_ENVS",
@@ -141,6 +143,7 @@ def evaluate_policy_success(
     """
     if vec_env not in VEC_ENVS:
         raise ValueError(f"Unknown vec_env {vec_env!r}; choose one of {list(VEC_ENVS)}.")
+    start = time.perf_counter()
     seeds = derive_seeds(seed, f"eval/{split}", n_rollouts)
     n_envs = max(1, min(int(n_envs), n_rollouts))
     queues = [seeds[j::n_envs] for j in range(n_envs)]
@@ -155,6 +158,10 @@ def evaluate_policy_success(
         outcomes[j][i] for i in range(len(queues[0])) for j in range(n_envs) if i < len(queues[j])
     ]
     successes = int(sum(outcome["success"] for outcome in ordered))
+    phase_done(
+        progress,
+        f"eval {split}: {successes}/{n_rollouts} successes in {time.perf_counter() - start:.1f} s",
+    )
     return {
         "success_rate": successes / n_rollouts,
         "successes": successes,
@@ -174,7 +181,7 @@ def _run_episodes(
     steps = np.zeros(n_envs, dtype=np.int64)
     observations = venv.reset()
     total = sum(len(queue) for queue in queues)
-    with tqdm(total=total, desc=desc, unit="episode", disable=not progress) as bar:
+    with tqdm(total=total, desc=desc, unit="episode", disable=not bars_enabled(progress)) as bar:
         while any(len(outcomes[j]) < len(queues[j]) for j in range(n_envs)):
             actions, _ = policy.predict(observations, deterministic=True)  # type: ignore[arg-type]
             observations, _, dones, infos = venv.step(actions)

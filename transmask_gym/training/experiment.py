@@ -10,6 +10,7 @@ The result (also returned) is::
      "splits": {"id": {"success_rate", "successes", "episodes", "mean_steps", "outcomes"}, ...},
      "importance": {group: value} | None,   # masked methods only
      "auroc": float | None,                  # importance vs the layout's relevant groups
+     "auroc_undefined": str | None,          # why auroc is None for a masked method
      "collapse": {...} | None,               # effective rank, distinct columns, ...
      "demos": {"cache_hit", "path", "attempts", "discarded", "n_transitions"},
      "train": {"final_loss", "train_time_s", "epochs"},
@@ -167,6 +168,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
         "splits": splits,
         "importance": summary["importance"] if summary else None,
         "auroc": summary["auroc"] if summary else None,
+        "auroc_undefined": summary["auroc_undefined"] if summary else None,
         "collapse": summary["collapse"] if summary else None,
         "demos": {
             "cache_hit": cache_hit,

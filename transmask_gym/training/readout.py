@@ -18,6 +18,7 @@ from transmask_gym.layout import StateLayout
 from transmask_gym.masking import (
     MaskCollapseWarning,
     TransMask,
+    auroc_undefined_reason,
     collapse_diagnostics,
     column_importance,
     importance_auroc,
@@ -41,8 +42,11 @@ def mask_summary(policy: BasePolicy, layout: StateLayout) -> dict[str, Any] | No
         layout: The scene's state layout (its ``relevant`` flags are the ground truth).
 
     Returns:
-        ``{"importance": {group: value}, "auroc": float, "collapse": {...}}``, or ``None`` for a
-        policy without a mask. Importance is the paper's column read-out, averaged per group.
+        ``{"importance": {group: value}, "auroc": float | None, "auroc_undefined": str | None,
+        "collapse": {...}}``, or ``None`` for a policy without a mask. Importance is the paper's
+        column read-out, averaged per group. Where the layout has no irrelevant (or no relevant)
+        element, e.g. a scene without distractors, ``auroc`` is ``None`` and ``auroc_undefined``
+        says why; otherwise ``auroc_undefined`` is ``None``.
     """
     extractor = mask_extractor(policy)
     if extractor is None:
@@ -56,9 +60,12 @@ def mask_summary(policy: BasePolicy, layout: StateLayout) -> dict[str, Any] | No
             MaskCollapseWarning,
             stacklevel=2,
         )
+    relevant = layout.relevant_mask()
+    undefined = auroc_undefined_reason(relevant)
     return {
         "importance": importance_by_group(importance, layout),
-        "auroc": float(importance_auroc(importance, layout.relevant_mask())),
+        "auroc": None if undefined else float(importance_auroc(importance, relevant)),
+        "auroc_undefined": undefined,
         "collapse": diagnostics.to_dict(),
     }
 

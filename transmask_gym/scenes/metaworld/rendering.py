@@ -50,6 +50,10 @@ class SceneRenderer:
         if self._renderer is None:
             import mujoco
 
+            from transmask_gym._gl import require_gl
+
+            require_gl("Rendering a Meta-World scene")
+
             self._renderer = mujoco.Renderer(self._model, height=self.height, width=self.width)
         # mujoco.Renderer exposes no public handle on its MjrContext.
         context = self._renderer._mjr_context

@@ -26,6 +26,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from transmask_gym._gl import require_gl
 from transmask_gym.layout import StateLayout
 from transmask_gym.scenes.common import canonical_quat, upright
 from transmask_gym.scenes.options import resolve_scene_options
@@ -118,6 +119,8 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
             )
         if int(width) <= 0 or int(height) <= 0:
             raise ValueError(f"width and height must be positive, got {width}x{height}.")
+        if render_mode is not None:
+            require_gl(f"A robosuite scene with render_mode={render_mode!r}")
         self.options = resolve_scene_options(
             ROBOSUITE_PRESETS,
             TABLE_TEXTURES,

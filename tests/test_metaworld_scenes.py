@@ -53,7 +53,8 @@ def test_observations_lie_in_space_and_layout_covers_vector(scene_id: str) -> No
     assert layout.size == obs.shape[0] == 14 + 7 * 4
     assert np.all(covered == 1)
     relevant = {g.name for g in layout.groups if g.relevant}
-    assert relevant == {"robot", "target_pose", "goal"}
+    target = {"target_pose"} if env.get_wrapper_attr("task").target_relevant else set()
+    assert relevant == {"robot", "goal"} | target
     for _ in range(20):
         obs, _, terminated, truncated, info = env.step(env.action_space.sample())
         assert env.observation_space.contains(obs)
@@ -210,7 +211,7 @@ def test_time_limit_truncates_and_metaworld_never_raises() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"task": "reach-v3"}, "known tasks"),
+        ({"task": "window-open-v3"}, "known tasks"),
         ({"table": "oak"}, "known textures"),
         ({"distractors": 9}, "0 to 8"),
         ({"spawn_radius": 0.05}, "too small"),

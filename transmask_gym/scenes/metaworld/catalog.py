@@ -1,4 +1,9 @@
-"""The Meta-World scenes' ids (data only; imports no simulator)."""
+"""The Meta-World scenes' ids (data only; imports no simulator).
+
+``TransMask/metaworld-reach-v0`` is the small task of the RL tests and examples: the hand reaches
+a sampled goal; Meta-World's puck stays in the scene as an irrelevant object (see
+:class:`~transmask_gym.scenes.metaworld.tasks.MetaWorldTask`'s ``target_relevant``).
+"""
 
 from __future__ import annotations
 
@@ -17,5 +22,5 @@ METAWORLD_SCENES: tuple[SceneSpec, ...] = tuple(
         max_episode_steps=500,
         kwargs={"task": task},
     )
-    for task in ("pick-place-v3", "push-v3", "dial-turn-v3")
+    for task in ("pick-place-v3", "push-v3", "dial-turn-v3", "reach-v3")
 )

@@ -68,7 +68,8 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     per-pixel MuJoCo object ids and :attr:`object_geoms` names the geoms of each object.
 
     Args:
-        task: Meta-World task, one of ``pick-place-v3``, ``push-v3``, ``dial-turn-v3``.
+        task: Meta-World task, one of ``pick-place-v3``, ``push-v3``, ``dial-turn-v3``,
+            ``reach-v3``.
         split: ``"id"`` (wood, 0.1 m) or ``"ood"`` (marble, 0.2 m): the preset the other options
             start from.
         distractors: Number of distractors, 0 to 8.
@@ -150,7 +151,9 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             model.body(distractor_name(i)).id for i in range(self.options.distractors)
         ]
         self._target_body = int(model.jnt_bodyid[model.joint(self.task.target_joint).id])
-        self._state = PrivilegedState(self._target_body, self._distractor_bodies)
+        self._state = PrivilegedState(
+            self._target_body, self._distractor_bodies, self.task.target_relevant
+        )
         self.state_layout: StateLayout = self._state.layout
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
         self.observation_space: spaces.Box

@@ -9,7 +9,7 @@
 Layout (``14 + 7 N`` elements)::
 
     robot         hand xyz, gripper opening in [0, 1]            4   relevant
-    target_pose   target position xyz + quaternion (w, x, y, z)  7   relevant
+    target_pose   target position xyz + quaternion (w, x, y, z)  7   relevant (not for reach)
     distractor_i  position xyz + quaternion (w, x, y, z)         7   irrelevant, i = 0..N-1
     goal          goal xyz                                       3   relevant
 
@@ -63,9 +63,15 @@ _HAND_LOW = (-0.525, 0.348, -0.0525)  # Meta-World's SawyerXYZEnv._HAND_SPACE, w
 _HAND_HIGH = (0.525, 1.025, 0.7)
 
 
-def privileged_layout(distractors: int) -> StateLayout:
-    """The layout of the privileged state with ``distractors`` distractors."""
-    sizes = [("robot", 4, True), ("target_pose", _POSE, True)]
+def privileged_layout(distractors: int, target_relevant: bool = True) -> StateLayout:
+    """The layout of the privileged state with ``distractors`` distractors.
+
+    Args:
+        distractors: Number of distractor groups.
+        target_relevant: Whether ``target_pose`` is relevant (false for reach, whose task
+            ignores Meta-World's object).
+    """
+    sizes = [("robot", 4, True), ("target_pose", _POSE, bool(target_relevant))]
     sizes += [(f"distractor_{i}", _POSE, False) for i in range(distractors)]
     sizes.append(("goal", 3, True))
     return StateLayout.from_sizes(sizes)
@@ -98,10 +104,13 @@ class PrivilegedState:
     Args:
         target_body: Body id whose orientation is the target's quaternion.
         distractor_bodies: Body ids of the distractors, in layout order.
+        target_relevant: Whether the layout marks ``target_pose`` relevant.
     """
 
-    def __init__(self, target_body: int, distractor_bodies: list[int]) -> None:
-        self.layout = privileged_layout(len(distractor_bodies))
+    def __init__(
+        self, target_body: int, distractor_bodies: list[int], target_relevant: bool = True
+    ) -> None:
+        self.layout = privileged_layout(len(distractor_bodies), target_relevant)
         self.space = privileged_space(self.layout)
         self._target_body = int(target_body)
         self._distractors = np.asarray(distractor_bodies, dtype=np.int64)

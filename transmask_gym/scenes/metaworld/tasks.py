@@ -73,6 +73,7 @@ class MetaWorldTask:
     object_z: float
     min_goal_distance: float
     goal_beyond_target: bool
+    target_relevant: bool = True
 
 
 METAWORLD_TASKS: dict[str, MetaWorldTask] = {
@@ -110,6 +111,18 @@ METAWORLD_TASKS: dict[str, MetaWorldTask] = {
             object_z=0.0,
             min_goal_distance=0.0,
             goal_beyond_target=False,
+        ),
+        MetaWorldTask(
+            name="reach-v3",
+            policy="SawyerReachV3Policy",
+            target_joint="objjoint",
+            target_radius=0.02,
+            goal_sampled=True,
+            goal_z=(0.05, 0.3),
+            object_z=0.02,
+            min_goal_distance=0.15,
+            goal_beyond_target=True,
+            target_relevant=False,
         ),
     )
 }

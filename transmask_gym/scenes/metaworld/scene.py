@@ -32,6 +32,7 @@ from transmask_gym.scenes.metaworld.model import (
     distractor_name,
     table_texture_name,
 )
+from transmask_gym.scenes.metaworld.randomize import MetaWorldRandomizer, parked_xy
 from transmask_gym.scenes.metaworld.rendering import SceneRenderer
 from transmask_gym.scenes.metaworld.sim import make_metaworld_env
 from transmask_gym.scenes.metaworld.spawn import Placement, SpawnPlan
@@ -45,6 +46,11 @@ from transmask_gym.scenes.metaworld.tasks import (
     get_task,
 )
 from transmask_gym.scenes.options import SceneOptions, resolve_scene_options
+from transmask_gym.scenes.randomization import (
+    Randomization,
+    RandomizationDraw,
+    resolve_randomization,
+)
 
 __all__ = ["MetaWorldScene"]
 
@@ -81,6 +87,15 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         camera: Camera name for ``render()``.
         width: Render width in pixels.
         height: Render height in pixels.
+        distractor_range: ``(low, high)``: draw the number of active distractors per reset
+            (``distractors`` is then the maximum; unused slots are parked, see
+            :mod:`~transmask_gym.scenes.randomization`).
+        distractor_colors: Draw the distractors' colours per reset.
+        light_intensity: ``(low, high)`` factor on every light, drawn per reset.
+        light_direction: Largest tilt (degrees) of the directional lights, drawn per reset.
+
+    With any randomisation, ``info["randomization"]`` of ``reset`` and ``step`` records the
+    episode's draw.
 
     Raises:
         ValueError: For an unknown task, split, table, observation or render mode, a distractor
@@ -105,6 +120,10 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         camera: str = FRONT_CAMERA,
         width: int = 224,
         height: int = 224,
+        distractor_range: Sequence[int] | None = None,
+        distractor_colors: bool = False,
+        light_intensity: Sequence[float] | None = None,
+        light_direction: float | None = None,
     ) -> None:
         self.task = get_task(task)
         self.options: SceneOptions = resolve_scene_options(
@@ -116,6 +135,14 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             spawn_radius=spawn_radius,
             lookalike=lookalike,
             obs_mode=obs_mode,
+        )
+        self.randomization: Randomization = resolve_randomization(
+            self.options.distractors,
+            distractor_range=distractor_range,
+            distractor_colors=distractor_colors,
+            light_intensity=light_intensity,
+            light_direction=light_direction,
+            lookalike=self.options.lookalike,
         )
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(
@@ -165,6 +192,8 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         self.table = self.options.tables[0]
         self.set_table(self.table)
         self._placement: Placement | None = None
+        self._randomizer = MetaWorldRandomizer(model, self._distractor_bodies)
+        self._draw: RandomizationDraw | None = None
 
     # -- simulator access ---------------------------------------------------------------------
 
@@ -241,11 +270,18 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             target if placement.goal_xyz is None else np.concatenate((target, placement.goal_xyz))
         )
         self._mw._last_rand_vec = rand_vec
+        distractors_xy = placement.distractors_xy
+        if self.randomization.enabled:
+            self._draw = self.randomization.draw(self.np_random, self._randomizer.n_lights)
+            self._randomizer.apply(self._draw)
+            distractors_xy = distractors_xy.copy()
+            for index in set(range(len(distractors_xy))) - set(self._draw.active):
+                distractors_xy[index] = parked_xy(index)
         self._mw.scene_distractor_xyz = np.column_stack(
-            (placement.distractors_xy, np.full(len(placement.distractors_xy), self._rest_z))
+            (distractors_xy, np.full(len(distractors_xy), self._rest_z))
         )
         native, _ = self._mw.reset()
-        return self._observe(native), {"success": False, "table": self.table}
+        return self._observe(native), self._info({"success": False})
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Steps Meta-World; never terminates or truncates (gymnasium's ``TimeLimit`` does)."""
@@ -254,8 +290,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         )
         info = dict(info)
         info["success"] = bool(info["success"])
-        info["table"] = self.table
-        return self._observe(native), float(reward), False, False, info
+        return self._observe(native), float(reward), False, False, self._info(info)
 
     def render(self) -> np.ndarray | None:
         """An RGB image (H, W, 3) of the camera when ``render_mode="rgb_array"``."""
@@ -281,6 +316,12 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         """Frees the GL context and Meta-World's renderer."""
         self._renderer.close()
         self._mw.close()
+
+    def _info(self, info: dict[str, Any]) -> dict[str, Any]:
+        info["table"] = self.table
+        if self._draw is not None:
+            info["randomization"] = self._draw.to_info()
+        return info
 
     def _observe(self, native: np.ndarray) -> np.ndarray:
         if self.options.obs_mode == "native":

@@ -2,8 +2,8 @@
 
 - :class:`Command`: one subcommand: its config dataclasses, the function it runs, a help line.
 - :data:`COMMANDS`: subcommand name to :class:`Command` (``collect``, ``train``, ``evaluate``,
-  ``demo``, ``sweep``, ``report``); add an entry (or call :func:`register_command`) for a new
-  subcommand.
+  ``demo``, ``rl``, ``sweep``, ``report``); add an entry (or call :func:`register_command`) for
+  a new subcommand.
 - :func:`add_dataclass_arguments` / :func:`configs_from_namespace`: a dataclass's fields as
   options (``n_demos`` -> ``--n-demos``; help from ``field(metadata={"help": ...})``).
 - :func:`build_parser`, :func:`main`.
@@ -41,6 +41,8 @@ from transmask_gym.data import (
     load_demoset,
     load_or_collect,
 )
+from transmask_gym.rl import RLConfig
+from transmask_gym.rl.commands import RLOutput, run_rl_command
 from transmask_gym.sweep.commands import ReportArgs, SweepArgs, run_report_args, run_sweep_args
 from transmask_gym.training import (
     EvalConfig,
@@ -310,6 +312,11 @@ COMMANDS: dict[str, Command] = {
         (DemoConfig,),
         _run_demo,
         "Collect, train BC and TransMASK, evaluate on ID and OOD, print the table, draw the mask.",
+    ),
+    "rl": Command(
+        (SceneConfig, RLConfig, EvalConfig, RLOutput),
+        run_rl_command,
+        "Train SB3 PPO / SAC / TD3 with TransMask or flatten; warm start from a BC mask.",
     ),
     "sweep": Command(
         (SweepArgs,),

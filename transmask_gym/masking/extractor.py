@@ -127,7 +127,7 @@ class TransMask(BaseFeaturesExtractor):
             n, mode=standardize, mean=input_mean, std=input_std, clip=clip, nonfinite=nonfinite
         )
         self._mask_cache: tuple[tuple[tuple[int, int], ...], torch.Tensor] | None = None
-        self._mask_parameters: list[torch.nn.Parameter] = []
+        self._mask_parameters: list[torch.Tensor] = []
         self._affine_cache: tuple[tuple[int, ...], tuple[torch.Tensor, torch.Tensor]] | None = None
         self.mask_logits = build_mask_logits(
             parameterization,
@@ -222,16 +222,55 @@ class TransMask(BaseFeaturesExtractor):
             )
         return layout.aggregate(self.importance(), how=how)
 
+    @property
+    def mask_frozen(self) -> bool:
+        """Whether :meth:`freeze_mask` has turned the mask's parameters into buffers."""
+        return not any(True for _ in self.mask_logits.parameters())
+
+    def freeze_mask(self) -> None:
+        """Makes the mask a constant: its parameters become buffers (copies of their values).
+
+        Nothing that walks ``parameters()`` can then change the mask: no optimiser (also one
+        built before the call: it keeps the old, now detached tensors), no gradient and no
+        Polyak average of a target network (SB3's SAC / TD3). The ``state_dict`` keys stay
+        the same, so :meth:`save_mask` / :meth:`load_mask` and policy saves still work.
+        """
+        for module in self.mask_logits.modules():
+            for name, parameter in list(module._parameters.items()):
+                if parameter is None:
+                    continue
+                del module._parameters[name]
+                module.register_buffer(name, parameter.detach().clone())
+        self._mask_parameters = list(self.mask_logits.buffers())
+        self._mask_cache = None
+        self._affine_cache = None
+
     # --- persistence of the mask alone --------------------------------------------------------
 
     def save_mask(self, path: str | Path) -> None:
-        """Saves the mask module's weights and ``n`` to ``path`` (atomically)."""
+        """Saves the mask module's weights and ``n`` to ``path`` (atomically).
+
+        The file also holds what a reader without this class needs to apply the mask
+        (:class:`~transmask_gym.rl.MaskObservation`): the row-normalised ``mask`` itself, the
+        standardisation as ``scale`` and ``shift`` (standardised ``= s * scale + shift``, then
+        clipped to ``clip`` if set) and the ``state_layout``.
+        """
+        with torch.no_grad():
+            mask = self.mask().detach().clone()
+            scale, shift = (t.detach().clone() for t in self.standardizer.scale_and_shift())
+        standardizer = self.standardizer
         with atomic_path(path) as temporary:
             torch.save(
                 {
                     "n": self.n,
                     "parameterization": self.parameterization,
                     "state_dict": self.mask_logits.state_dict(),
+                    "mask": mask,
+                    "scale": scale,
+                    "shift": shift,
+                    "standardize": standardizer.mode,
+                    "clip": standardizer.clip,
+                    "state_layout": None if self.layout is None else self.layout.to_dict(),
                 },
                 temporary,
             )

@@ -2,6 +2,7 @@
 
 - :class:`RLRun`: the trained model, its learning curve and metadata; ``save`` a run directory.
 - :func:`train_rl`: trains, evaluating on the splits as it goes.
+- :func:`build_rl_model`: the untrained (possibly warm-started) SB3 model on the training envs.
 - :func:`make_train_env`: the seeded ``DummyVecEnv`` of training scenes.
 - :func:`warmup_statistics`: state statistics of random-action steps (the fixed standardisation).
 
@@ -47,7 +48,14 @@ from transmask_gym.rl.warmstart import apply_warm_start, load_bc_run, warm_extra
 from transmask_gym.training.evaluate import EvalConfig, evaluate_splits
 from transmask_gym.training.methods import get_method
 
-__all__ = ["RL_FILE", "RLRun", "make_train_env", "train_rl", "warmup_statistics"]
+__all__ = [
+    "RL_FILE",
+    "RLRun",
+    "build_rl_model",
+    "make_train_env",
+    "train_rl",
+    "warmup_statistics",
+]
 
 RL_FILE = "rl.json"
 MODEL_FILE = "model.zip"
@@ -220,38 +228,19 @@ def _tensorboard_dir(config: RLConfig, out_dir: Path | None) -> str | None:
     return str((out_dir or Path(".")) / "tensorboard")
 
 
-def train_rl(
-    scene: SceneConfig,
-    config: RLConfig,
-    evaluation: EvalConfig | None = None,
-    out_dir: Path | str | None = None,
-    progress: bool = True,
-) -> RLRun:
-    """Trains ``config.algorithm`` on ``scene`` with the scene's dense reward.
-
-    Args:
-        scene: The scene and its keywords (the evaluation splits use these).
-        config: Algorithm, extractor, budget, warm start.
-        evaluation: Rollouts and splits of the periodic evaluation (default: 20 per split).
-        out_dir: Run directory (written as training goes); ``None`` writes nothing.
-        progress: Show SB3's progress bar.
+def build_rl_model(
+    scene: SceneConfig, config: RLConfig, out_dir: Path | None = None
+) -> tuple[BaseAlgorithm, StateLayout]:
+    """The untrained SB3 model on ``config.train_envs`` training scenes, warm-started if asked.
 
     Returns:
-        The run: model, learning curve (evaluated at step 0, every ``eval_every`` steps and at
-        the end) and metadata.
+        The model (its ``get_env()`` is the training ``DummyVecEnv``) and the scene's layout.
 
     Raises:
         ValueError: For an algorithm that does not fit the action space, or a warm-start run of
-            another scene or state size (and the config's own checks).
+            another scene or state size.
     """
-    start = time.perf_counter()
-    evaluation = evaluation or EvalConfig()
     spec = get_algorithm(config.algorithm)
-    if config.torch_threads:
-        torch.set_num_threads(config.torch_threads)
-    run_dir = Path(out_dir) if out_dir is not None else None
-    if run_dir is not None:
-        run_dir.mkdir(parents=True, exist_ok=True)
     venv = make_train_env(scene, config)
     try:
         check_action_space(spec, venv.action_space)
@@ -284,11 +273,51 @@ def train_rl(
             seed=config.rl_seed,
             device="cpu",
             verbose=0,
-            tensorboard_log=_tensorboard_dir(config, run_dir),
+            tensorboard_log=_tensorboard_dir(config, out_dir),
             **algo_kwargs,
         )
         if trained is not None:
             apply_warm_start(model, trained, config.mask, config.warm_policy)
+    except BaseException:
+        venv.close()
+        raise
+    return model, layout
+
+
+def train_rl(
+    scene: SceneConfig,
+    config: RLConfig,
+    evaluation: EvalConfig | None = None,
+    out_dir: Path | str | None = None,
+    progress: bool = True,
+) -> RLRun:
+    """Trains ``config.algorithm`` on ``scene`` with the scene's dense reward.
+
+    Args:
+        scene: The scene and its keywords (the evaluation splits use these).
+        config: Algorithm, extractor, budget, warm start.
+        evaluation: Rollouts and splits of the periodic evaluation (default: 20 per split).
+        out_dir: Run directory (written as training goes); ``None`` writes nothing.
+        progress: Show SB3's progress bar.
+
+    Returns:
+        The run: model, learning curve (evaluated at step 0, every ``eval_every`` steps and at
+        the end) and metadata.
+
+    Raises:
+        ValueError: For an algorithm that does not fit the action space, or a warm-start run of
+            another scene or state size (and the config's own checks).
+    """
+    start = time.perf_counter()
+    evaluation = evaluation or EvalConfig()
+    if config.torch_threads:
+        torch.set_num_threads(config.torch_threads)
+    run_dir = Path(out_dir) if out_dir is not None else None
+    if run_dir is not None:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    model, layout = build_rl_model(scene, config, out_dir=run_dir)
+    venv = model.get_env()
+    try:
         eval_scene = dataclasses.replace(
             scene,
             scene_kwargs={**scene.scene_kwargs, "max_episode_steps": config.max_episode_steps},
@@ -307,7 +336,8 @@ def train_rl(
         if not context.curve or context.curve[-1]["steps"] != model.num_timesteps:
             context.evaluate(model.num_timesteps)
     finally:
-        venv.close()
+        if venv is not None:
+            venv.close()
     metadata = {
         "config": dataclasses.asdict(config),
         "scene": dataclasses.asdict(scene),

@@ -310,3 +310,63 @@ def test_mask_observation_bad_input() -> None:
     with pytest.raises(FileNotFoundError, match="No mask file"):
         MaskObservation(env, "/nonexistent/mask.pt")
     env.close()
+
+
+# --- learning ----------------------------------------------------------------------------------
+
+
+LEARN_CONFIG = {
+    "algorithm": "sac",
+    "extractor": "transmask",
+    "total_steps": 8000,
+    "max_episode_steps": 60,
+    "lr": 1e-3,
+    "learning_starts": 1000,
+    "net_arch": (64, 64),
+    "batch_size": 128,
+    "algo_kwargs": {"gamma": 0.9},
+    "standardize_steps": 500,
+    "eval_every": 0,
+}
+"""SAC on reach, sized for 2 CPU cores (seen: 0.3 ID success after 5000 steps, random 0.0)."""
+
+
+class _RandomPolicy:
+    """Uniform random actions, evaluated by the same evaluator as the learnt policy."""
+
+    def __init__(self, observation_space: spaces.Space, action_space: spaces.Box) -> None:
+        self.observation_space = observation_space
+        self.action_space = action_space
+        self.rng = np.random.default_rng(0)
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        shape = (len(obs), *self.action_space.shape)
+        return self.rng.uniform(-1.0, 1.0, size=shape).astype(np.float32), None
+
+
+@pytest.mark.slow
+def test_sac_with_transmask_learns_reach_with_distractors() -> None:
+    import dataclasses
+
+    from transmask_gym.training import evaluate_policy_success
+
+    scene = SceneConfig(scene=REACH, distractors=4)
+    config = RLConfig(**LEARN_CONFIG)  # type: ignore[arg-type]
+    evaluation = EvalConfig(n_rollouts=30, n_envs=2, splits=("id",), progress=False)
+    run = train_rl(scene, config, evaluation, progress=False)
+    learnt = run.final_success()["id"]
+    eval_scene = dataclasses.replace(
+        scene, scene_kwargs={"max_episode_steps": config.max_episode_steps}
+    )
+    env = gymnasium.make(REACH, distractors=4)
+    random_policy = _RandomPolicy(env.observation_space, env.action_space)
+    env.close()
+    random = evaluate_policy_success(
+        random_policy,  # type: ignore[arg-type]
+        eval_scene,
+        "id",
+        30,
+        n_envs=2,
+        progress=False,
+    )["success_rate"]
+    assert learnt >= max(0.3, random + 0.25), (learnt, random, run.curve)

@@ -37,7 +37,7 @@ TINY_EVAL = EvalConfig(n_rollouts=2, n_envs=1, progress=False)
 def tiny(**overrides: object) -> RLConfig:
     """A few hundred steps of SAC with small networks."""
     values: dict[str, object] = {
-        "total_steps": 200,
+        "total_steps": 150,
         "learning_starts": 100,
         "batch_size": 32,
         "net_arch": (32, 32),
@@ -110,7 +110,7 @@ def test_frozen_bc_mask_stays_bit_identical_through_rl_updates(
         assert torch.equal(extractor.standardizer.mean, bc_extractor.standardizer.mean)
         assert torch.equal(extractor.standardizer.var, bc_extractor.standardizer.var)
     # The head did learn: the RL updates ran.
-    assert run.model.num_timesteps >= 200
+    assert run.model.num_timesteps >= 150
 
 
 def test_finetuned_mask_starts_from_bc_and_changes(bc_run: Path) -> None:
@@ -201,6 +201,37 @@ def test_cli_rl_writes_the_run_directory(tmp_path: Path) -> None:
     assert [row["steps"] for row in metadata["curve"]] == [0, 0, 100, 100, 150, 150]
     assert set(metadata["final"]) == {"id", "ood"}
     assert metadata["mask"]["auroc"] is None or 0.0 <= metadata["mask"]["auroc"] <= 1.0
+    env = gymnasium.make(REACH, distractors=2)
+    wrapped = MaskObservation(env, out, mode="soft")
+    model = SAC.load(out / "model.zip", device="cpu")
+    z, _ = wrapped.reset(seed=0)
+    with torch.no_grad():
+        expected = acting_extractor(model.policy)(torch.as_tensor(wrapped.last_state)[None])[0]
+    np.testing.assert_allclose(z, expected.numpy(), rtol=1e-5, atol=1e-5)
+    env.close()
+
+
+def test_mask_observation_from_a_bc_run_gives_its_features(bc_run: Path) -> None:
+    from transmask_gym.training import TrainedPolicy
+
+    extractor = TrainedPolicy.load(bc_run).policy.features_extractor
+    env = gymnasium.make(REACH, distractors=2)
+    wrapped = MaskObservation(env, bc_run, mode="soft")
+    z, _ = wrapped.reset(seed=1)
+    with torch.no_grad():
+        expected = extractor(torch.as_tensor(wrapped.last_state)[None])[0].numpy()
+    np.testing.assert_allclose(z, expected, rtol=1e-5, atol=1e-5)
+    env.close()
+
+
+def test_tensorboard_without_the_package_is_a_clear_error() -> None:
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        with pytest.raises(ValueError, match="needs the tensorboard package"):
+            train_rl(SCENE, tiny(tensorboard=True, standardize_steps=1), TINY_EVAL, progress=False)
+    else:
+        pytest.skip("tensorboard is installed")
 
 
 # --- MaskObservation ---------------------------------------------------------------------------

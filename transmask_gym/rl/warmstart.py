@@ -12,7 +12,8 @@ fixed statistics (never the RL warm-up's): the mask then sees what it was traine
 Frozen. :meth:`~transmask_gym.TransMask.freeze_mask` turns the mask's parameters into buffers in
 the actor's, the critic's and the target networks' extractors alike (see
 :mod:`~transmask_gym.rl.algorithms`), so no optimiser and no Polyak update can touch it: the
-mask stays bit-identical through RL updates.
+mask stays bit-identical through RL updates. A model saved and loaded again (``SAC.load``) has
+trainable mask parameters again; call ``freeze_mask`` on its extractors before training it on.
 
 Actor. ``warm_policy=True`` copies the Linear layers of the BC actor (``mlp_extractor.policy_net``
 and the tanh-bounded ``action_net``) into the RL actor: SAC's ``latent_pi`` + ``mu`` (SAC's

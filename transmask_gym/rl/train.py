@@ -41,6 +41,7 @@ from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig
 from transmask_gym.layout import StateLayout
 from transmask_gym.masking import TransMask, fit_standardization
+from transmask_gym.progress import bars_enabled, phase_done
 from transmask_gym.rl.algorithms import acting_extractor, check_action_space, get_algorithm
 from transmask_gym.rl.config import RLConfig
 from transmask_gym.rl.curves import plot_learning_curve
@@ -164,6 +165,7 @@ class _RunContext:
     eval_scene: SceneConfig
     evaluation: EvalConfig
     out_dir: Path | None
+    progress: bool = False
     curve: list[dict[str, Any]] = field(default_factory=list)
     results: dict[str, Any] = field(default_factory=dict)
 
@@ -186,6 +188,8 @@ class _RunContext:
             )
             if logger is not None:
                 logger.record(f"eval/success_{split}", numbers["success_rate"])
+        rates = ", ".join(f"{split} {n['success_rate']:.2f}" for split, n in results.items())
+        phase_done(self.progress, f"rl eval at {steps} steps: success {rates}")
         if self.out_dir is not None:
             atomic_write_text(self.out_dir / CURVE_FILE, _curve_csv(self.curve))
 
@@ -298,7 +302,7 @@ def train_rl(
         config: Algorithm, extractor, budget, warm start.
         evaluation: Rollouts and splits of the periodic evaluation (default: 20 per split).
         out_dir: Run directory (written as training goes); ``None`` writes nothing.
-        progress: Show SB3's progress bar.
+        progress: Show SB3's progress bar on a terminal (elsewhere one line per evaluation).
 
     Returns:
         The run: model, learning curve (evaluated at step 0, every ``eval_every`` steps and at
@@ -322,7 +326,7 @@ def train_rl(
             scene,
             scene_kwargs={**scene.scene_kwargs, "max_episode_steps": config.max_episode_steps},
         )
-        context = _RunContext(model, eval_scene, evaluation, run_dir)
+        context = _RunContext(model, eval_scene, evaluation, run_dir, progress)
         context.evaluate(0)
         callbacks: list[BaseCallback] = [_SplitEvaluation(context, config.eval_every)]
         if config.checkpoint_every and run_dir is not None:
@@ -330,7 +334,7 @@ def train_rl(
         model.learn(
             total_timesteps=config.total_steps,
             callback=CallbackList(callbacks),
-            progress_bar=progress,
+            progress_bar=bars_enabled(progress),
             tb_log_name="rl",
         )
         if not context.curve or context.curve[-1]["steps"] != model.num_timesteps:

@@ -61,7 +61,6 @@ __all__ = [
 RL_FILE = "rl.json"
 MODEL_FILE = "model.zip"
 CURVE_FILE = "learning_curve.csv"
-_ACTIVATIONS = {"relu": torch.nn.ReLU}
 
 
 @dataclass
@@ -161,7 +160,7 @@ class _Checkpoints(BaseCallback):
 
 @dataclass
 class _RunContext:
-    model: BaseAlgorithm | None
+    model: BaseAlgorithm
     eval_scene: SceneConfig
     evaluation: EvalConfig
     out_dir: Path | None
@@ -170,7 +169,6 @@ class _RunContext:
     results: dict[str, Any] = field(default_factory=dict)
 
     def evaluate(self, steps: int, logger: Any = None) -> None:
-        assert self.model is not None  # set before training starts
         results = evaluate_splits(
             self.model.policy,
             self.eval_scene,

@@ -21,7 +21,7 @@ import json
 import os
 from pathlib import Path
 
-from transmask_gym.data.collect import CollectConfig, collect_demonstrations
+from transmask_gym.data.collect import CollectConfig, collect_demonstrations, visual_identity
 from transmask_gym.data.storage import (
     FORMAT_VERSION,
     MANIFEST_FILE,
@@ -45,7 +45,9 @@ def cache_key(config: CollectConfig) -> str:
     """A readable, unique directory name for the set ``config`` describes.
 
     The name holds the scene, split, N and seed, and a hash of every keyword (and the format
-    version), so changing any keyword gives another directory.
+    version), so changing any keyword gives another directory. For a visual observation mode
+    the hash also covers the resolved visual options (cameras, image size, box source, feature
+    size and the weights actually used: ``"auto"`` counts as ``"imagenet"`` or ``"random"``).
     """
     identity = {
         "scene": config.scene,
@@ -54,6 +56,9 @@ def cache_key(config: CollectConfig) -> str:
         "n_demos": int(config.n_demos),
         "format_version": FORMAT_VERSION,
     }
+    visual = visual_identity(config.keywords(config.split))
+    if visual is not None:
+        identity["visual"] = visual
     digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:12]
     slug = config.scene.split("/")[-1]
     return f"{slug}__{config.split}__n{config.n_demos}__seed{config.seed}__{digest}"

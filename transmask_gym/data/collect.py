@@ -3,6 +3,11 @@
 - :class:`CollectConfig`: scene, number of demonstrations, seed, attempt budget.
 - :func:`collect_demonstrations`: runs the expert, keeps only successful episodes.
 - :class:`CollectionError`: the expert failed too often to reach the requested number.
+- :func:`visual_identity`: the resolved visual options of scene keywords (``None`` if not visual).
+
+A visual scene (``obs_mode="visual"`` / ``"boxes"``) records its features, not its images: the
+stored observations are the visual state vectors, so training never renders. The manifest's
+``"visual"`` entry holds the resolved visual options, the cameras and the encoder weights used.
 
 Every episode ``k`` is reset with ``derive_seeds(seed, "demos", ...)[k]``; an episode counts as
 successful when ``info["success"]`` is true at any step (the episode then ends, see
@@ -16,6 +21,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -27,7 +33,10 @@ from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.experts import Expert, make_expert
+from transmask_gym.observations.wrapper import VisualConfig, find_visual_wrapper
 from transmask_gym.progress import bars_enabled, phase_done
+from transmask_gym.scenes.factory import VISUAL_KEYWORDS
+from transmask_gym.scenes.options import VISUAL_OBS_MODES
 
 __all__ = ["CollectConfig", "CollectionError", "collect_demonstrations"]
 
@@ -83,6 +92,15 @@ class CollectConfig(SceneConfig):
         return math.ceil(self.n_demos * self.max_attempts_factor) + 2
 
 
+def visual_identity(keywords: dict[str, Any]) -> dict[str, Any] | None:
+    """The resolved visual options of scene ``keywords``; ``None`` for a non-visual mode."""
+    mode = keywords.get("obs_mode")
+    if mode not in VISUAL_OBS_MODES:
+        return None
+    options = {key: keywords[key] for key in VISUAL_KEYWORDS if key in keywords}
+    return VisualConfig(mode=str(mode), **options).identity()
+
+
 def collect_demonstrations(config: CollectConfig) -> DemoSet:
     """Runs the scene's scripted expert until ``config.n_demos`` episodes succeeded.
 
@@ -106,6 +124,13 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
     try:
         expert = make_expert(env)
         layout = env.get_wrapper_attr("state_layout")
+        visual = find_visual_wrapper(env)
+        visual_entry = None
+        if visual is not None:
+            visual_entry = visual.config.identity() | {
+                "cameras": dict(visual.cameras.items()),
+                "weights_used": visual.weights_used,
+            }
         low = np.asarray(env.action_space.low, np.float32)  # type: ignore[attr-defined]
         high = np.asarray(env.action_space.high, np.float32)  # type: ignore[attr-defined]
         with tqdm(
@@ -144,6 +169,7 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
         "seed": int(config.seed),
         "n_demos": int(config.n_demos),
         "state_layout": layout.to_dict(),
+        **({"visual": visual_entry} if visual_entry is not None else {}),
         "action_space": {"low": low.tolist(), "high": high.tolist()},
         "expert": f"{type(expert).__module__}.{type(expert).__qualname__}",
         "attempts": attempts,

@@ -4,6 +4,11 @@
 - :func:`make_expert`: the expert for a TransMask scene, looked up by the scene's simulator.
 
 The factory modules (``transmask_gym.experts.<simulator>``) are imported only when used.
+
+On a visual scene (``obs_mode="visual"`` / ``"boxes"``) the expert is made for the privileged
+scene inside the :class:`~transmask_gym.observations.VisualObservation` wrapper and acts on its
+:attr:`~transmask_gym.observations.VisualObservation.privileged_observation`: the demonstrations
+record the visual state, the expert still reads the true object poses.
 """
 
 from __future__ import annotations
@@ -13,6 +18,8 @@ from typing import Protocol, runtime_checkable
 
 import gymnasium
 import numpy as np
+
+from transmask_gym.observations.wrapper import VisualObservation, find_visual_wrapper
 
 __all__ = ["EXPERT_FACTORIES", "Expert", "make_expert"]
 
@@ -59,5 +66,27 @@ def make_expert(env: gymnasium.Env) -> Expert:
         )
     module_name, _, function_name = EXPERT_FACTORIES[simulator].partition(":")
     factory = getattr(importlib.import_module(module_name), function_name)
+    visual = find_visual_wrapper(env)
+    if visual is not None:
+        return _PrivilegedExpert(factory(visual.env), visual)
     expert: Expert = factory(env)
     return expert
+
+
+class _PrivilegedExpert:
+    """An expert of the privileged scene that acts in a visual scene (reads its true state)."""
+
+    def __init__(self, expert: Expert, visual: VisualObservation) -> None:
+        self._expert = expert
+        self._visual = visual
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        """The action for the privileged state behind the visual ``observation``."""
+        privileged = self._visual.privileged_observation
+        if privileged is None:
+            raise RuntimeError("Reset the visual scene before asking its expert for an action.")
+        return self._expert(privileged)
+
+    def reset(self) -> None:
+        """Resets the wrapped expert."""
+        self._expert.reset()

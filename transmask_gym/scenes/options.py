@@ -3,7 +3,8 @@
 - :class:`SplitPreset`: what a split (``"id"`` / ``"ood"``) sets, per simulator (data).
 - :class:`SceneOptions`: the resolved, validated options of one scene instance.
 - :func:`resolve_scene_options`: preset + keyword overrides -> validated :class:`SceneOptions`.
-- :data:`MAX_DISTRACTORS`, :data:`OBS_MODES`.
+- :func:`reject_visual_mode`: the error for a visual mode asked of a bare scene class.
+- :data:`MAX_DISTRACTORS`, :data:`OBS_MODES`, :data:`VISUAL_OBS_MODES`.
 
 Example:
     >>> presets = {"id": SplitPreset(table="wood", spawn_radius=0.1),
@@ -24,14 +25,28 @@ __all__ = [
     "DEFAULT_DISTRACTORS",
     "MAX_DISTRACTORS",
     "OBS_MODES",
+    "VISUAL_OBS_MODES",
     "SceneOptions",
     "SplitPreset",
+    "reject_visual_mode",
     "resolve_scene_options",
 ]
 
 MAX_DISTRACTORS = 8
 DEFAULT_DISTRACTORS = 4
-OBS_MODES = ("privileged", "native")
+VISUAL_OBS_MODES = ("visual", "boxes")
+"""Modes built by wrapping the privileged scene (``transmask_gym.observations``)."""
+OBS_MODES = ("privileged", "native", *VISUAL_OBS_MODES)
+
+
+def reject_visual_mode(obs_mode: str) -> None:
+    """A scene class builds only ``privileged`` / ``native``; visual modes wrap it (make_scene)."""
+    if obs_mode in VISUAL_OBS_MODES:
+        raise ValueError(
+            f"obs_mode={obs_mode!r} is built by wrapping the scene: use "
+            f"transmask_gym.make_scene(scene_id, obs_mode={obs_mode!r}) (or gymnasium.make), or "
+            "wrap a privileged scene in transmask_gym.observations.VisualObservation."
+        )
 
 
 @dataclass(frozen=True)
@@ -57,7 +72,8 @@ class SceneOptions:
         tables: Table textures; with more than one, a texture is drawn per reset.
         spawn_radius: Spawn disc radius in metres.
         lookalike: Distractors share the target's shape and colour.
-        obs_mode: ``"privileged"`` (flat state with a layout) or ``"native"`` (the simulator's own).
+        obs_mode: ``"privileged"`` (flat state with a layout), ``"native"`` (the simulator's
+            own), or a visual mode (``"visual"``, ``"boxes"``: made by wrapping the scene).
     """
 
     split: str

@@ -9,9 +9,11 @@
 - :data:`RESULT_FILE`, :data:`ERROR_FILE`, :data:`CELLS_DIR`.
 
 A sweep directory holds ``cells/<cell_id>/result.json`` per finished cell. The id is CleanRL-style,
-``scene__method__head__n{N}__seed{S}``. A cell is done only when its ``result.json`` parses, has
-every key of the result contract and its ``config`` matches the cell; anything else (a partial
-or hand-edited file, a result from other settings) makes it run again.
+``scene__method__head__n{N}__seed{S}``, with ``__<obs_mode>`` appended for a state other than
+the privileged one (so a grid with a ``states`` axis has one directory per state). A cell is done
+only when its ``result.json`` parses, has every key of the result contract and its ``config``
+matches the cell; anything else (a partial or hand-edited file, a result from other settings)
+makes it run again.
 
 Example:
     >>> cell = Cell(scene="TransMask/metaworld-pick-place-v0", method="bc", head="mlp",
@@ -93,7 +95,9 @@ class Cell:
     def cell_id(self) -> str:
         """``scene__method__head__n{N}__seed{S}``, safe as a directory name."""
         scene = self.scene.removeprefix(_SCENE_PREFIX).replace("/", "-")
-        return f"{scene}__{self.method}__{self.head}__n{self.n_demos}__seed{self.seed}"
+        base = f"{scene}__{self.method}__{self.head}__n{self.n_demos}__seed{self.seed}"
+        state = str(self.scene_kwargs.get("obs_mode", "privileged"))
+        return base if state == "privileged" else f"{base}__{state}"
 
     def experiment_config(self) -> ExperimentConfig:
         """The :class:`~transmask_gym.training.experiment.ExperimentConfig` this cell runs.
@@ -171,7 +175,7 @@ class Cell:
 
 
 def expand_cells(spec: SweepSpec) -> list[Cell]:
-    """Every cell of the grid, scene-major then method, head, demo count and seed.
+    """Every cell of the grid, scene-major then state, method, head, demo count and seed.
 
     Args:
         spec: The validated sweep.
@@ -190,10 +194,11 @@ def expand_cells(spec: SweepSpec) -> list[Cell]:
             epochs=settings.epochs,
             n_rollouts=settings.n_rollouts,
             splits=settings.splits,
-            scene_kwargs=settings.kwargs_for(scene),
+            scene_kwargs=settings.kwargs_for(scene) | ({"obs_mode": state} if state else {}),
             experiment=dict(settings.experiment),
         )
         for scene in grid.scenes
+        for state in grid.states or (None,)
         for method in grid.methods
         for head in grid.heads
         for n_demos in grid.n_demos

@@ -1,7 +1,8 @@
 """The sweep file: a YAML grid and its shared settings, validated into frozen dataclasses.
 
 - :class:`SweepSpecError`: a bad sweep file; the message names the key path and what is allowed.
-- :class:`GridSpec`: the axes of the grid (scenes x methods x heads x demo counts x seeds).
+- :class:`GridSpec`: the axes of the grid (scenes x states x methods x heads x demo counts x
+  seeds; ``states`` is optional).
 - :class:`SettingsSpec`: what every cell shares (epochs, rollouts, splits, scene keywords, ...).
 - :class:`SweepSpec`: a whole sweep file.
 - :func:`parse_sweep`: a mapping (parsed YAML) -> :class:`SweepSpec`.
@@ -18,6 +19,7 @@ left out)::
       heads: [mlp]
       n_demos: [2]
       seeds: [0]
+      states: [privileged, boxes]   # optional: observation modes; else scene_kwargs.obs_mode
     settings:
       epochs: 1
       n_rollouts: 2
@@ -84,6 +86,8 @@ class GridSpec:
         heads: Policy head names (``"mlp"``, ...).
         n_demos: Numbers of training demonstrations.
         seeds: Random seeds (one per repetition).
+        states: Observation modes (``privileged``, ``boxes``, ``visual``, ...) as an axis; empty:
+            the one of ``settings.scene_kwargs`` (``obs_mode``, default ``privileged``).
     """
 
     scenes: tuple[str, ...]
@@ -91,6 +95,7 @@ class GridSpec:
     heads: tuple[str, ...]
     n_demos: tuple[int, ...]
     seeds: tuple[int, ...]
+    states: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -172,14 +177,22 @@ def _known_heads() -> list[str]:
 
 
 def _allowed_scene_kwargs() -> list[str]:
+    from transmask_gym.scenes.factory import VISUAL_KEYWORDS
     from transmask_gym.scenes.options import resolve_scene_options
 
     params = inspect.signature(resolve_scene_options).parameters.values()
-    return sorted(
+    names = [
         p.name
         for p in params
         if p.kind is inspect.Parameter.KEYWORD_ONLY and p.name not in _RESERVED_SCENE_KWARGS
-    )
+    ]
+    return sorted({*names, *VISUAL_KEYWORDS})
+
+
+def _known_states() -> list[str]:
+    from transmask_gym.scenes.options import OBS_MODES
+
+    return list(OBS_MODES)
 
 
 def _experiment_fields() -> list[str]:
@@ -266,13 +279,17 @@ def _scene_kwargs(value: Any, path: str) -> dict[str, Any]:
 
 
 def _parse_grid(data: Any, path: str) -> GridSpec:
-    _check_keys(data, path, ("scenes", "methods", "heads", "n_demos", "seeds"), ())
+    _check_keys(data, path, ("scenes", "methods", "heads", "n_demos", "seeds"), ("states",))
+    states: tuple[str, ...] = ()
+    if "states" in data:
+        states = _list(data["states"], f"{path}.states", _name_in(_known_states, "state"))
     return GridSpec(
         scenes=_list(data["scenes"], f"{path}.scenes", _name_in(_known_scenes, "scene")),
         methods=_list(data["methods"], f"{path}.methods", _name_in(_known_methods, "method")),
         heads=_list(data["heads"], f"{path}.heads", _name_in(_known_heads, "head")),
         n_demos=_list(data["n_demos"], f"{path}.n_demos", lambda v, p: _int(v, p, 1)),
         seeds=_list(data["seeds"], f"{path}.seeds", lambda v, p: _int(v, p, 0)),
+        states=states,
     )
 
 
@@ -331,6 +348,18 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
     _check_keys(data, source, ("grid", "settings"), ("name",))
     grid = _parse_grid(data["grid"], "grid")
     settings = _parse_settings(data["settings"], "settings", grid.scenes)
+    if grid.states:
+        clashes = ["settings.scene_kwargs"] if "obs_mode" in settings.scene_kwargs else []
+        clashes += [
+            f"settings.scene_overrides.{scene}"
+            for scene, kwargs in settings.scene_overrides.items()
+            if "obs_mode" in kwargs
+        ]
+        if clashes:
+            raise SweepSpecError(
+                f"{clashes[0]}.obs_mode: grid.states sets the observation mode of every cell; "
+                "remove obs_mode here or drop grid.states."
+            )
     name = _str(data.get("name", Path(source).stem if source != "<sweep>" else "sweep"), "name")
     spec = SweepSpec(name=name, grid=grid, settings=settings)
     _check_configs(spec)

@@ -321,6 +321,7 @@ def train_bc(
         "scene": demos.manifest["scene"],
         "keywords": demos.manifest["keywords"],
         "state_layout": demos.manifest["state_layout"],
+        "visual": demos.manifest.get("visual"),
         "demos": {
             key: demos.manifest.get(key)
             for key in ("n_demos", "seed", "split", "attempts", "discarded", "n_transitions")

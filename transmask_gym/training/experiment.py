@@ -181,6 +181,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
             "epochs": config.epochs,
         },
         "heatmap": heatmap.name if heatmap else None,
+        "visual": demos.manifest.get("visual"),
         "versions": package_versions(),
         "wall_time_s": round(time.perf_counter() - start, 3),
     }

@@ -11,7 +11,8 @@ from transmask_gym.scenes.registry import SceneSpec
 
 __all__ = ["METAWORLD_SCENES"]
 
-_ENTRY_POINT = "transmask_gym.scenes.metaworld.scene:MetaWorldScene"
+_SCENE_CLASS = "transmask_gym.scenes.metaworld.scene:MetaWorldScene"
+_ENTRY_POINT = "transmask_gym.scenes.factory:make_scene_instance"
 
 METAWORLD_SCENES: tuple[SceneSpec, ...] = tuple(
     SceneSpec(
@@ -20,7 +21,7 @@ METAWORLD_SCENES: tuple[SceneSpec, ...] = tuple(
         simulator="metaworld",
         task=task,
         max_episode_steps=500,
-        kwargs={"task": task},
+        kwargs={"scene_class": _SCENE_CLASS, "task": task},
     )
     for task in ("pick-place-v3", "push-v3", "dial-turn-v3", "reach-v3")
 )

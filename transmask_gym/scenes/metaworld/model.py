@@ -3,7 +3,8 @@
 - :class:`SceneEdit`: what the edit adds (data).
 - :func:`edit_spec`: adds distractors, table textures and cameras to a Meta-World ``MjSpec``.
 - :func:`distractor_name`, :func:`table_texture_name`: names of the added elements.
-- :data:`FRONT_CAMERA`, :data:`TABLE_MATERIAL`, :data:`BLOCK_HALF_SIZE`.
+- :func:`calibrate_wrist_camera`: fixes the wrist camera's world-frame offset and orientation.
+- :data:`FRONT_CAMERA`, :data:`WRIST_CAMERA`, :data:`TABLE_MATERIAL`, :data:`BLOCK_HALF_SIZE`.
 
 What the edit does:
 
@@ -19,7 +20,11 @@ What the edit does:
   ``mat_texid`` then changes the table without re-uploading anything to the GL context.
 - Cameras: Meta-World's ``corner`` camera renders upside down (its y axis points down); its axes
   are negated, which turns the image by 180 degrees into the right orientation. A
-  :data:`FRONT_CAMERA` is added that looks at the workspace from across the table.
+  :data:`FRONT_CAMERA` is added that looks at the workspace from across the table, and a
+  :data:`WRIST_CAMERA` on the hand body that looks down and ahead past the fingers. The wrist
+  camera tracks the hand (MuJoCo's ``track`` mode: it moves with the hand, its orientation stays
+  fixed in the world, as the Sawyer hand's does), right side up: the image's top is away from
+  the robot. :func:`calibrate_wrist_camera` sets its offset and orientation on the compiled model.
 """
 
 from __future__ import annotations
@@ -39,7 +44,9 @@ __all__ = [
     "BLOCK_MASS",
     "FRONT_CAMERA",
     "TABLE_MATERIAL",
+    "WRIST_CAMERA",
     "SceneEdit",
+    "calibrate_wrist_camera",
     "distractor_name",
     "edit_spec",
     "table_texture_name",
@@ -57,6 +64,13 @@ TABLE_MATERIAL = "table_wood"
 FRONT_CAMERA = "transmask_front"
 """Name of the added static camera; the scene's default camera."""
 
+WRIST_CAMERA = "transmask_wrist"
+"""Name of the added wrist camera, on Meta-World's ``hand`` body."""
+
+_WRIST_BODY = "hand"
+_WRIST_OFFSET = (0.0, -0.03, 0.05)  # world frame, from the hand body's origin
+_WRIST_LOOK = (0.0, 0.35, -1.0)  # viewing direction, world frame
+_WRIST_FOVY = 80.0
 _FRONT_CAMERA_POS = (0.0, 1.25, 0.6)
 _FRONT_CAMERA_LOOKAT = (WORKSPACE_CENTER[0], WORKSPACE_CENTER[1] - 0.05, 0.0)
 _PARKING_XY = tuple((x, 0.3 + 0.12 * j) for x in (0.45, 0.6) for j in range(4))
@@ -105,6 +119,7 @@ def edit_spec(spec: mujoco.MjSpec, edit: SceneEdit, textures_dir: Path) -> None:
     _add_table_textures(spec, textures_dir)
     _fix_corner_camera(spec)
     _add_front_camera(spec)
+    _add_wrist_camera(spec)
     footprint = _target_geoms(spec, edit.target_joint) if edit.lookalike else None
     for index in range(edit.distractors):
         _add_distractor(spec, index, footprint, edit.rest_z)
@@ -133,16 +148,40 @@ def _fix_corner_camera(spec: mujoco.MjSpec) -> None:
     camera.alt.xyaxes = [1.0, -1.0, 0.0, 0.2, 0.2, 1.0]
 
 
-def _add_front_camera(spec: mujoco.MjSpec) -> None:
-    position = np.asarray(_FRONT_CAMERA_POS)
-    backward = position - np.asarray(_FRONT_CAMERA_LOOKAT)
-    backward /= np.linalg.norm(backward)
+def _look_axes(backward: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Camera x (right), y (up), z (backward) axes for a view along ``-backward``, level."""
+    backward = backward / np.linalg.norm(backward)
     right = np.cross(np.array([0.0, 0.0, 1.0]), backward)
     right /= np.linalg.norm(right)
-    up = np.cross(backward, right)
+    return right, np.cross(backward, right), backward
+
+
+def _add_front_camera(spec: mujoco.MjSpec) -> None:
+    position = np.asarray(_FRONT_CAMERA_POS)
+    right, up, _ = _look_axes(position - np.asarray(_FRONT_CAMERA_LOOKAT))
     camera = spec.worldbody.add_camera(name=FRONT_CAMERA, pos=position.tolist(), fovy=50.0)
     camera.alt.type = mujoco.mjtOrientation.mjORIENTATION_XYAXES
     camera.alt.xyaxes = [*right.tolist(), *up.tolist()]
+
+
+def _add_wrist_camera(spec: mujoco.MjSpec) -> None:
+    hand = spec.body(_WRIST_BODY)
+    if hand is None:
+        raise ValueError(f"The Meta-World model has no body {_WRIST_BODY!r} for the wrist camera.")
+    hand.add_camera(name=WRIST_CAMERA, mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACK, fovy=_WRIST_FOVY)
+
+
+def calibrate_wrist_camera(model: mujoco.MjModel) -> None:
+    """Sets :data:`WRIST_CAMERA`'s world offset from the hand and its fixed world orientation.
+
+    A ``track`` camera keeps ``cam_pos0`` (offset from its body, world frame) and ``cam_mat0``
+    (world orientation), which the compiler derives from the model's reference pose; they are
+    set here directly so the view does not depend on that pose.
+    """
+    camera = model.camera(WRIST_CAMERA).id
+    right, up, backward = _look_axes(-np.asarray(_WRIST_LOOK, dtype=np.float64))
+    model.cam_pos0[camera] = _WRIST_OFFSET
+    model.cam_mat0[camera] = np.column_stack((right, up, backward)).ravel()
 
 
 @dataclass(frozen=True)

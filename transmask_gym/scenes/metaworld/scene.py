@@ -24,10 +24,17 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 
 from transmask_gym.layout import StateLayout
+from transmask_gym.observations.objects import (
+    CameraRoles,
+    VisualObject,
+    robot_and_gripper,
+    visual_object,
+)
 from transmask_gym.scenes.metaworld.model import (
     BLOCK_HALF_SIZE,
     FRONT_CAMERA,
     TABLE_MATERIAL,
+    WRIST_CAMERA,
     SceneEdit,
     distractor_name,
     table_texture_name,
@@ -45,7 +52,7 @@ from transmask_gym.scenes.metaworld.tasks import (
     METAWORLD_TABLES,
     get_task,
 )
-from transmask_gym.scenes.options import SceneOptions, resolve_scene_options
+from transmask_gym.scenes.options import SceneOptions, reject_visual_mode, resolve_scene_options
 from transmask_gym.scenes.randomization import (
     Randomization,
     RandomizationDraw,
@@ -72,6 +79,9 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     Rendering: ``render()`` returns an RGB image of ``camera`` (default: an added front camera;
     Meta-World's ``corner`` camera is turned right side up); :meth:`render_segmentation` returns
     per-pixel MuJoCo object ids and :attr:`object_geoms` names the geoms of each object.
+    The visual state (``obs_mode="visual"`` / ``"boxes"`` through ``make_scene``) wraps the scene
+    in :class:`~transmask_gym.observations.VisualObservation`, which reads
+    :meth:`visual_objects` and :attr:`visual_cameras` (the front camera and a wrist camera).
 
     Args:
         task: Meta-World task, one of ``pick-place-v3``, ``push-v3``, ``dial-turn-v3``,
@@ -104,6 +114,9 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     """
 
     simulator: ClassVar[str] = "metaworld"
+    visual_cameras: ClassVar[CameraRoles] = CameraRoles(env=FRONT_CAMERA, ego=WRIST_CAMERA)
+    geom_groups: ClassVar[tuple[int, ...]] = (0, 1, 2)
+    site_groups: ClassVar[tuple[int, ...]] = (0, 1, 2)
     metadata = {"render_modes": ["rgb_array"], "render_fps": 80}  # noqa: RUF012
 
     def __init__(
@@ -126,6 +139,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         light_direction: float | None = None,
     ) -> None:
         self.task = get_task(task)
+        reject_visual_mode(obs_mode)
         self.options: SceneOptions = resolve_scene_options(
             METAWORLD_PRESETS,
             tuple(METAWORLD_TABLES),
@@ -228,6 +242,27 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         return {
             name: np.flatnonzero(self.model.geom_bodyid == body) for name, body in bodies.items()
         }
+
+    def visual_objects(self) -> tuple[VisualObject, ...]:
+        """The objects the visual state boxes: robot, gripper, target, distractors, goal, table.
+
+        The goal is Meta-World's ``goal`` site (a visible sphere in pick-place and push); it is
+        left out where the site is hidden.
+        """
+        model = self.model
+        robot, gripper = robot_and_gripper(model, model.body("hand").id)
+        objects = [robot, gripper, visual_object(model, "target", [self._target_body], True)]
+        objects += [
+            visual_object(model, distractor_name(i), [body], False)
+            for i, body in enumerate(self._distractor_bodies)
+        ]
+        goal = model.site("goal").id
+        if model.site_rgba[goal, 3] > 0 and model.site_group[goal] in self.site_groups:
+            objects.append(
+                VisualObject("goal", np.zeros(0, np.int64), True, sites=np.array([goal]))
+            )
+        objects.append(visual_object(model, "table", [model.body("tablelink").id], False))
+        return tuple(objects)
 
     # -- table texture ------------------------------------------------------------------------
 

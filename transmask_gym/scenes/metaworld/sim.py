@@ -7,7 +7,8 @@
 The subclass changes three things and keeps Meta-World's reset, reward and success code:
 
 - ``_initialize_simulation`` builds the model through ``mujoco.MjSpec`` with
-  :func:`~transmask_gym.scenes.metaworld.model.edit_spec` (distractors, textures, cameras);
+  :func:`~transmask_gym.scenes.metaworld.model.edit_spec` (distractors, textures, cameras) and
+  :func:`~transmask_gym.scenes.metaworld.model.calibrate_wrist_camera`;
 - ``reset_model`` runs Meta-World's reset (hand, target, goal from the frozen reset vector set by
   the scene), then moves the distractors to the positions the scene sampled;
 - ``max_path_length`` is unbounded, so that gymnasium's ``TimeLimit`` truncates the episode and
@@ -23,7 +24,12 @@ from typing import Any
 
 import numpy as np
 
-from transmask_gym.scenes.metaworld.model import SceneEdit, distractor_name, edit_spec
+from transmask_gym.scenes.metaworld.model import (
+    SceneEdit,
+    calibrate_wrist_camera,
+    distractor_name,
+    edit_spec,
+)
 
 __all__ = ["make_metaworld_env", "metaworld_textures_dir", "scene_env_class"]
 
@@ -84,6 +90,7 @@ class _SceneHooks:
         spec = mujoco.MjSpec.from_file(self.fullpath)
         edit_spec(spec, self._scene_edit, metaworld_textures_dir())
         model = spec.compile()
+        calibrate_wrist_camera(model)
         return model, mujoco.MjData(model)
 
     def reset_model(self) -> np.ndarray:

@@ -10,7 +10,8 @@ from transmask_gym.scenes.registry import SceneSpec
 
 __all__ = ["ROBOSUITE_SCENES"]
 
-_ENTRY_POINT = "transmask_gym.scenes.robosuite.scene:RobosuiteScene"
+_SCENE_CLASS = "transmask_gym.scenes.robosuite.scene:RobosuiteScene"
+_ENTRY_POINT = "transmask_gym.scenes.factory:make_scene_instance"
 
 ROBOSUITE_SCENES: tuple[SceneSpec, ...] = tuple(
     SceneSpec(
@@ -19,7 +20,7 @@ ROBOSUITE_SCENES: tuple[SceneSpec, ...] = tuple(
         simulator="robosuite",
         task=task,
         max_episode_steps=horizon,
-        kwargs={"task": task},
+        kwargs={"scene_class": _SCENE_CLASS, "task": task},
     )
     for task, horizon in (("Lift", 200), ("Stack", 300), ("Push", 300))
 )

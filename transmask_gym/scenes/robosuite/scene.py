@@ -28,8 +28,14 @@ from gymnasium import spaces
 
 from transmask_gym._gl import require_gl
 from transmask_gym.layout import StateLayout
+from transmask_gym.observations.objects import (
+    CameraRoles,
+    VisualObject,
+    robot_and_gripper,
+    visual_object,
+)
 from transmask_gym.scenes.common import canonical_quat, upright
-from transmask_gym.scenes.options import resolve_scene_options
+from transmask_gym.scenes.options import reject_visual_mode, resolve_scene_options
 from transmask_gym.scenes.robosuite.catalog import ROBOSUITE_SCENES
 from transmask_gym.scenes.robosuite.presets import ROBOSUITE_PRESETS, TABLE_TEXTURES, TASKS
 
@@ -93,6 +99,9 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
 
     metadata: dict[str, Any] = {"render_modes": list(RENDER_MODES), "render_fps": 20}  # noqa: RUF012
     simulator = "robosuite"
+    visual_cameras = CameraRoles(env="agentview", ego="robot0_eye_in_hand")
+    geom_groups: tuple[int, ...] = (1,)  # robosuite's visual geoms; group 0 is collision
+    site_groups: tuple[int, ...] = ()
 
     def __init__(
         self,
@@ -113,6 +122,7 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
     ) -> None:
         if task not in TASK_CLASSES:
             raise ValueError(f"Unknown robosuite task {task!r}; known tasks: {list(TASKS)}.")
+        reject_visual_mode(obs_mode)
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(
                 f"Unknown render_mode {render_mode!r}; choose one of {list(RENDER_MODES)} or None."
@@ -285,6 +295,41 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         )
         geom = np.where(ids[..., 0] == _MJOBJ_GEOM, ids[..., 1], -1).astype(np.int32)
         return upright(geom)
+
+    @property
+    def model(self) -> Any:
+        """The live ``mujoco.MjModel`` (a new one after each reset with ``hard_reset=True``)."""
+        return self._env.sim.model._model
+
+    @property
+    def data(self) -> Any:
+        """The live ``mujoco.MjData``."""
+        return self._env.sim.data._data
+
+    def visual_objects(self) -> tuple[VisualObject, ...]:
+        """The objects the visual state boxes: robot, gripper, target, distractors, goal, table.
+
+        The goal is Stack's base cube and Push's marker; Lift's goal (a point above the cube's
+        start) has no geometry and no box.
+        """
+        env, model, groups = self._env, self.model, self.geom_groups
+        gripper_root = model.body(env.robots[0].gripper["right"].root_body).id
+        robot, gripper = robot_and_gripper(model, gripper_root, geom_groups=groups)
+        objects = [robot, gripper]
+        objects.append(
+            visual_object(model, "target", [env.target_body_id()], True, geom_groups=groups)
+        )
+        objects += [
+            visual_object(model, f"distractor_{i}", [body], False, geom_groups=groups)
+            for i, body in enumerate(env.distractor_body_ids)
+        ]
+        goal_body = getattr(env, "cubeB_body_id", None) or env.goal_marker_body_id
+        if goal_body is not None:
+            objects.append(visual_object(model, "goal", [goal_body], True, geom_groups=groups))
+        objects.append(
+            visual_object(model, "table", [model.body("table").id], False, geom_groups=groups)
+        )
+        return tuple(objects)
 
     @property
     def robosuite_env(self) -> Any:

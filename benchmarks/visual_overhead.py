@@ -1,0 +1,163 @@
+"""Visual-state overhead: time per visual step against the privileged step of the same scene.
+
+Usage:
+    uv run python benchmarks/visual_overhead.py [--scenes TransMask/metaworld-pick-place-v0 ...]
+        [--size 84] [--steps 30] [--rounds 3] [--threads 0]
+
+For each scene it measures, in the same run and in alternating rounds (load from other processes
+hits all alike):
+
+- ``privileged``: one ``env.step`` of the scene with ``obs_mode="privileged"`` (the baseline);
+- ``boxes``: the step with ``obs_mode="boxes"`` (two segmentation renders and their boxes);
+- ``boxes_projected``: the step with projected boxes (no rendering);
+- ``visual``: the full visual step (two RGB renders, two segmentation renders reusing their
+  scenes, ResNet-18 features of both images in one batch, boxes);
+- per camera: RGB renders/s, segmentation renders/s; the encoder alone (batch of 2);
+- projected boxes alone (both cameras, every object).
+
+Each step figure is also given as a ratio to the privileged step. Goals on the 2-core CPU: full
+visual step <= 40 ms at 84 x 84, projected boxes <= 0.2 ms. ``--threads`` sets torch's threads
+(0 keeps torch's default). Results go to ``benchmarks/out/visual_overhead.json`` (one section
+per scene and device, merged, written atomically). On a GPU machine run it with
+``MUJOCO_GL=egl`` and ``--device cuda`` for the encoder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import warnings
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import transmask_gym
+from benchmarks._timing import interleaved, time_call, write_results
+from transmask_gym.observations import find_visual_wrapper
+
+OUT = Path(__file__).parent / "out" / "visual_overhead.json"
+SCENES = ("TransMask/metaworld-pick-place-v0", "TransMask/robosuite-lift-v0")
+VISUAL_STEP_GOAL_MS = 40.0
+PROJECTED_GOAL_MS = 0.2
+
+
+def step_batch(env: Any, actions: np.ndarray) -> list[float]:
+    """Resets ``env`` (untimed, fixed seed) and times one step per action."""
+    env.reset(seed=0)
+    return [time_call(partial(env.step, action)) for action in actions]
+
+
+def call_batch(function: Any, count: int) -> list[float]:
+    """Times ``count`` calls of ``function``."""
+    return [time_call(function) for _ in range(count)]
+
+
+def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
+    """All timings of one scene (see the module docstring)."""
+    common = {"distractors": 4}
+    visual = {"image_size": args.size, "device": args.device}
+    envs = {
+        "privileged": transmask_gym.make_scene(scene_id, **common),
+        "boxes": transmask_gym.make_scene(scene_id, obs_mode="boxes", **common, **visual),
+        "boxes_projected": transmask_gym.make_scene(
+            scene_id, obs_mode="boxes", box_source="projected", **common, **visual
+        ),
+        "visual": transmask_gym.make_scene(scene_id, obs_mode="visual", **common, **visual),
+    }
+    rng = np.random.default_rng(0)
+    space = envs["privileged"].action_space
+    actions = rng.uniform(space.low, space.high, size=(args.steps, *space.shape)).astype(np.float32)
+    wrapper = find_visual_wrapper(envs["visual"])
+    projected = find_visual_wrapper(envs["boxes_projected"])
+    assert wrapper is not None and projected is not None
+    for env in envs.values():
+        env.reset(seed=0)
+    scene: Any = envs["visual"].unwrapped
+    rig, encoder = wrapper._rig, wrapper.encoder
+    assert encoder is not None
+    images = np.stack(list(wrapper.images().values()))
+    operations = {name: partial(step_batch, env, actions) for name, env in envs.items()}
+    for role, camera in wrapper.cameras.items():
+        operations[f"rgb_{role}"] = partial(
+            call_batch, lambda c=camera: rig.rgb(scene.model, scene.data, c), args.steps
+        )
+        operations[f"segmentation_{role}"] = partial(
+            call_batch, lambda c=camera: rig.segmentation(scene.model, scene.data, c), args.steps
+        )
+    operations["encoder_batch2"] = partial(call_batch, lambda: encoder(images), args.steps)
+    projected_scene: Any = envs["boxes_projected"].unwrapped
+    operations["projected_boxes"] = partial(call_batch, lambda: projected.boxes(), args.steps * 10)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        timings = interleaved(args.rounds, operations)
+    del projected_scene
+    for env in envs.values():
+        env.close()
+    base = timings["privileged"].median_ms
+    out: dict[str, Any] = {name: t.to_dict() for name, t in timings.items()}
+    out["ratio_to_privileged"] = {
+        name: round(timings[name].median_ms / base, 2)
+        for name in ("boxes", "boxes_projected", "visual")
+    }
+    out["renders_per_s"] = {
+        name: round(1e3 / timings[name].median_ms, 1)
+        for name in timings
+        if name.startswith(("rgb", "seg"))
+    }
+    out["goals"] = {
+        "visual_step_ms": VISUAL_STEP_GOAL_MS,
+        "visual_step_met": timings["visual"].median_ms <= VISUAL_STEP_GOAL_MS,
+        "projected_boxes_ms": PROJECTED_GOAL_MS,
+        "projected_boxes_met": timings["projected_boxes"].median_ms <= PROJECTED_GOAL_MS,
+    }
+    out["weights_used"] = wrapper.weights_used
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--scenes", nargs="+", default=list(SCENES))
+    parser.add_argument("--size", type=int, default=84)
+    parser.add_argument("--steps", type=int, default=30)
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--threads", type=int, default=0)
+    parser.add_argument("--device", default="cpu")
+    args = parser.parse_args()
+    import torch
+
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    machine = {
+        "platform": platform.platform(),
+        "cpus": os.cpu_count(),
+        "torch_threads": torch.get_num_threads(),
+        "mujoco_gl": os.environ.get("MUJOCO_GL"),
+        "load_average": os.getloadavg(),
+        "device": args.device,
+    }
+    for scene_id in args.scenes:
+        result = bench_scene(scene_id, args) | {"machine": machine, "size": args.size}
+        ratio = result["ratio_to_privileged"]
+        print(f"{scene_id} ({args.size}x{args.size}, weights {result['weights_used']}):")
+        for name in ("privileged", "boxes", "boxes_projected", "visual"):
+            extra = f"  ({ratio[name]:.1f}x privileged)" if name in ratio else ""
+            print(f"  step {name:16s} {result[name]['median_ms']:8.2f} ms{extra}")
+        for name in ("rgb_env", "rgb_ego", "segmentation_env", "segmentation_ego"):
+            print(
+                f"  {name:21s} {result[name]['median_ms']:8.2f} ms "
+                f"({result['renders_per_s'][name]:.0f}/s)"
+            )
+        print(f"  encoder (batch 2)     {result['encoder_batch2']['median_ms']:8.2f} ms")
+        print(f"  projected boxes       {result['projected_boxes']['median_ms']:8.3f} ms")
+        print(f"  goals: {result['goals']}")
+        section = f"{scene_id.split('/')[-1]}@{args.device}x{args.size}"
+        write_results(OUT, section, result)
+    print(f"machine: {machine} (shared: other processes load the CPU)")
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,203 @@
+"""Image features: a torchvision ResNet-18 trunk and a fixed, seeded projection per camera.
+
+- :class:`ImageEncoder`: ``(B, H, W, 3)`` uint8 images -> ``(B, dim)`` float32 features.
+- :func:`resolve_weights`: what a ``weights`` option means here and now (no network, ever).
+- :func:`imagenet_weights_file`: where torchvision's own cache keeps the ImageNet weights.
+- :func:`get_encoder`: one shared encoder per (weights, dim, seed) in a process.
+- :data:`DEFAULT_IMAGE_DIM`, :data:`RESNET_DIM`.
+
+Weights (``weights=``):
+
+- ``"auto"`` (default): ImageNet weights if torchvision's cache already holds them (see
+  :func:`imagenet_weights_file`), else a seeded random initialisation, with one warning per
+  process that says how to get the ImageNet weights.
+- ``"imagenet"``: the cached ImageNet weights, or an error naming the file to put there.
+- ``"random"``: the seeded random initialisation, without a warning.
+- a path: a ``state_dict`` file of a torchvision ResNet-18 (its ``fc`` keys are ignored).
+
+Nothing here downloads: torchvision's download is never called. The resolved choice is
+:attr:`ImageEncoder.weights_used` (``"imagenet"``, ``"random"`` or ``"file:<path>"``), which the
+scene records in its layout's manifest entries and the demonstration cache key.
+
+The trunk is torchvision's ``resnet18`` with ``fc`` removed (512 numbers after global average
+pooling), in eval mode, fed ImageNet-normalised images at their own size. Unless ``dim == 512``,
+the 512 numbers are multiplied by a fixed Gaussian matrix (seeded, scaled by ``1/sqrt(dim)``).
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "DEFAULT_IMAGE_DIM",
+    "RESNET_DIM",
+    "ImageEncoder",
+    "get_encoder",
+    "imagenet_weights_file",
+    "resolve_weights",
+]
+
+RESNET_DIM = 512
+DEFAULT_IMAGE_DIM = 64
+_MEAN = np.array([0.485, 0.456, 0.406], dtype=np.float32)
+_STD = np.array([0.229, 0.224, 0.225], dtype=np.float32)
+_WARNED_RANDOM = False
+
+
+def imagenet_weights_file() -> Path:
+    """Where torchvision's loader caches ResNet-18's ImageNet weights (``$TORCH_HOME``)."""
+    import torch
+    from torchvision.models import ResNet18_Weights
+
+    name = os.path.basename(ResNet18_Weights.IMAGENET1K_V1.url)
+    return Path(torch.hub.get_dir()) / "checkpoints" / name
+
+
+def resolve_weights(weights: str) -> str:
+    """The weights an encoder made with ``weights`` uses: ``imagenet``, ``random`` or ``file:…``.
+
+    Raises:
+        ValueError: For ``"imagenet"`` when the weights are not cached, or for a path that is
+            not a file.
+
+    >>> resolve_weights("random")
+    'random'
+    """
+    if weights == "random":
+        return "random"
+    if weights in ("auto", "imagenet"):
+        cached = imagenet_weights_file()
+        if cached.is_file():
+            return "imagenet"
+        if weights == "imagenet":
+            raise ValueError(
+                f"ImageNet weights for ResNet-18 are not in torchvision's cache ({cached}) and "
+                "are never downloaded here: copy the file there, pass image_weights=<path to a "
+                "state_dict>, or use image_weights='random'."
+            )
+        return "random"
+    path = Path(weights).expanduser()
+    if not path.is_file():
+        raise ValueError(
+            f"image_weights={weights!r} is neither 'auto', 'imagenet', 'random' nor an existing "
+            "file: pass the path of a ResNet-18 state_dict (torch.save(model.state_dict(), p))."
+        )
+    return f"file:{path.resolve()}"
+
+
+class ImageEncoder:
+    """ResNet-18 features of images, reduced to ``dim`` numbers by a fixed projection.
+
+    Args:
+        weights: ``"auto"``, ``"imagenet"``, ``"random"`` or a file path (module docstring).
+        dim: Features per image (``512``: no projection).
+        seed: Seed of the random initialisation and of the projection.
+        device: Torch device (``"cpu"``, or ``"cuda"`` where there is one).
+
+    Raises:
+        ValueError: For bad weights (see :func:`resolve_weights`), a file that does not load as
+            a ResNet-18 state dict, or ``dim`` outside 1..512.
+
+    Example:
+        >>> encoder = ImageEncoder(weights="random", dim=8)
+        >>> encoder(np.zeros((2, 32, 32, 3), dtype=np.uint8)).shape
+        (2, 8)
+    """
+
+    def __init__(
+        self,
+        *,
+        weights: str = "auto",
+        dim: int = DEFAULT_IMAGE_DIM,
+        seed: int = 0,
+        device: str = "cpu",
+    ) -> None:
+        import torch
+        from torchvision.models import resnet18
+
+        if isinstance(dim, bool) or not 1 <= int(dim) <= RESNET_DIM:
+            raise ValueError(f"image_dim must be an int in 1..{RESNET_DIM}, got {dim!r}.")
+        self.dim = int(dim)
+        self.seed = int(seed)
+        self.weights_used = resolve_weights(weights)
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(self.seed)
+            net = resnet18(weights=None)
+        if self.weights_used == "imagenet":
+            self._load(net, imagenet_weights_file())
+        elif self.weights_used.startswith("file:"):
+            self._load(net, Path(self.weights_used.removeprefix("file:")))
+        elif weights == "auto":
+            _warn_random_once()
+        net.fc = torch.nn.Identity()
+        self.net = net.eval().to(device)
+        self.device = device
+        self._mean = torch.as_tensor(_MEAN, device=device).view(1, 3, 1, 1)
+        self._std = torch.as_tensor(_STD, device=device).view(1, 3, 1, 1)
+        self.projection: Any = None
+        if self.dim != RESNET_DIM:
+            rng = np.random.default_rng(self.seed)
+            matrix = rng.standard_normal((RESNET_DIM, self.dim)) / np.sqrt(self.dim)
+            self.projection = torch.as_tensor(matrix, dtype=torch.float32, device=device)
+
+    @staticmethod
+    def _load(net: Any, path: Path) -> None:
+        import torch
+
+        try:
+            state = torch.load(path, map_location="cpu", weights_only=True)
+            if not isinstance(state, dict):
+                raise TypeError(f"expected a state_dict (a dict), got {type(state).__name__}")
+            state = {k: v for k, v in state.items() if not k.startswith("fc.")}
+            missing, unexpected = net.load_state_dict(state, strict=False)
+            missing = [k for k in missing if not k.startswith("fc.")]
+            if missing or unexpected:
+                raise KeyError(f"missing keys {missing[:4]}, unexpected keys {unexpected[:4]}")
+        except Exception as error:
+            raise ValueError(
+                f"The weights file {path} does not load into torchvision's resnet18 ({error}); "
+                "pass a file saved with torch.save(resnet18().state_dict(), path)."
+            ) from error
+
+    def __call__(self, images: np.ndarray) -> np.ndarray:
+        """Features of a batch of ``(B, H, W, 3)`` uint8 images: ``(B, dim)`` float32."""
+        import torch
+
+        array = np.asarray(images)
+        if array.ndim != 4 or array.shape[-1] != 3:
+            raise ValueError(f"Expected (B, H, W, 3) images, actual shape: {array.shape}.")
+        with torch.inference_mode():
+            batch = torch.as_tensor(array, device=self.device).permute(0, 3, 1, 2).float()
+            batch = (batch / 255.0 - self._mean) / self._std
+            features = self.net(batch)
+            if self.projection is not None:
+                features = features @ self.projection
+            out: np.ndarray = features.cpu().numpy().astype(np.float32, copy=False)
+        return out
+
+
+def _warn_random_once() -> None:
+    global _WARNED_RANDOM
+    if _WARNED_RANDOM:
+        return
+    _WARNED_RANDOM = True
+    warnings.warn(
+        "ResNet-18 ImageNet weights are not in torchvision's cache "
+        f"({imagenet_weights_file()}), and nothing is downloaded: the image encoder uses a "
+        "seeded random initialisation (recorded as image_weights='random'). Put the weights "
+        "file there or pass image_weights=<path> for ImageNet features.",
+        UserWarning,
+        stacklevel=3,
+    )
+
+
+@functools.lru_cache(maxsize=4)
+def get_encoder(weights: str, dim: int, seed: int, device: str = "cpu") -> ImageEncoder:
+    """A process-wide encoder per (weights, dim, seed, device): scenes made again share it."""
+    return ImageEncoder(weights=weights, dim=dim, seed=seed, device=device)

@@ -99,6 +99,10 @@ class ImageEncoder:
         dim: Features per image (``512``: no projection).
         seed: Seed of the random initialisation and of the projection.
         device: Torch device (``"cpu"``, or ``"cuda"`` where there is one).
+        threads: Torch CPU threads for the forward pass (torch's setting is restored after it);
+            0 keeps torch's. The default, 1, is the fast choice on a loaded CPU: on this 2-core
+            machine shared with other jobs, a batch of two 84x84 images took 1.7 s with two
+            threads (OpenMP workers waiting on each other) and 70 ms with one.
 
     Raises:
         ValueError: For bad weights (see :func:`resolve_weights`), a file that does not load as
@@ -117,6 +121,7 @@ class ImageEncoder:
         dim: int = DEFAULT_IMAGE_DIM,
         seed: int = 0,
         device: str = "cpu",
+        threads: int = 1,
     ) -> None:
         import torch
         from torchvision.models import resnet18
@@ -125,6 +130,9 @@ class ImageEncoder:
             raise ValueError(f"image_dim must be an int in 1..{RESNET_DIM}, got {dim!r}.")
         self.dim = int(dim)
         self.seed = int(seed)
+        if isinstance(threads, bool) or int(threads) < 0:
+            raise ValueError(f"threads must be an int >= 0 (0: torch's setting), got {threads!r}.")
+        self.threads = int(threads)
         self.weights_used = resolve_weights(weights)
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(self.seed)
@@ -172,13 +180,21 @@ class ImageEncoder:
         array = np.asarray(images)
         if array.ndim != 4 or array.shape[-1] != 3:
             raise ValueError(f"Expected (B, H, W, 3) images, actual shape: {array.shape}.")
-        with torch.inference_mode():
-            batch = torch.as_tensor(array, device=self.device).permute(0, 3, 1, 2).float()
-            batch = (batch / 255.0 - self._mean) / self._std
-            features = self.net(batch)
-            if self.projection is not None:
-                features = features @ self.projection
-            out: np.ndarray = features.cpu().numpy().astype(np.float32, copy=False)
+        previous = torch.get_num_threads()
+        switch = self.threads and self.device == "cpu" and previous != self.threads
+        if switch:
+            torch.set_num_threads(self.threads)
+        try:
+            with torch.inference_mode():
+                batch = torch.as_tensor(array, device=self.device).permute(0, 3, 1, 2).float()
+                batch = (batch / 255.0 - self._mean) / self._std
+                features = self.net(batch)
+                if self.projection is not None:
+                    features = features @ self.projection
+                out: np.ndarray = features.cpu().numpy().astype(np.float32, copy=False)
+        finally:
+            if switch:
+                torch.set_num_threads(previous)
         return out
 
 
@@ -198,6 +214,8 @@ def _warn_random_once() -> None:
 
 
 @functools.lru_cache(maxsize=4)
-def get_encoder(weights: str, dim: int, seed: int, device: str = "cpu") -> ImageEncoder:
-    """A process-wide encoder per (weights, dim, seed, device): scenes made again share it."""
-    return ImageEncoder(weights=weights, dim=dim, seed=seed, device=device)
+def get_encoder(
+    weights: str, dim: int, seed: int, device: str = "cpu", threads: int = 1
+) -> ImageEncoder:
+    """A process-wide encoder per (weights, dim, seed, device, threads): scenes share it."""
+    return ImageEncoder(weights=weights, dim=dim, seed=seed, device=device, threads=threads)

@@ -28,7 +28,7 @@ Example:
     ...                                distractors=1)
     >>> obs, info = env.reset(seed=0)
     >>> obs.shape, env.get_wrapper_attr("state_layout").names[:2]
-    ((54,), ['box/robot/env', 'box/robot/ego'])
+    ((64,), ['box/robot/env', 'box/robot/ego'])
     >>> env.close()
 """
 
@@ -90,6 +90,7 @@ class VisualConfig:
         shadows: Render shadows.
         reflections: Render reflections.
         device: Torch device of the encoder.
+        encoder_threads: Torch CPU threads of the encoder's forward pass (0: torch's setting).
     """
 
     mode: str = "visual"
@@ -104,6 +105,7 @@ class VisualConfig:
     shadows: bool = False
     reflections: bool = False
     device: str = "cpu"
+    encoder_threads: int = 1
 
     def __post_init__(self) -> None:
         if self.mode not in VISUAL_MODES:
@@ -125,6 +127,7 @@ class VisualConfig:
         out = asdict(self)
         out["keep"] = list(self.keep)
         out.pop("device")
+        out.pop("encoder_threads")
         out["image_weights"] = resolve_weights(self.image_weights) if self.images else None
         return out
 
@@ -211,7 +214,13 @@ class VisualObservation(
             reflections=config.reflections,
         )
         self.encoder = (
-            get_encoder(config.image_weights, config.image_dim, config.feature_seed, config.device)
+            get_encoder(
+                config.image_weights,
+                config.image_dim,
+                config.feature_seed,
+                config.device,
+                config.encoder_threads,
+            )
             if config.images
             else None
         )

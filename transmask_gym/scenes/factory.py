@@ -32,6 +32,7 @@ VISUAL_KEYWORDS = (
     "shadows",
     "reflections",
     "device",
+    "encoder_threads",
 )
 """Scene keywords that only the visual modes take (fields of ``VisualConfig``)."""
 

@@ -174,6 +174,22 @@ class Cell:
         return {"cell_id": self.cell_id, **_plain(fields)}
 
 
+def _with_state(kwargs: Mapping[str, Any], state: str | None) -> dict[str, Any]:
+    """Scene keywords for one entry of the grid's ``states`` axis (``None``: no axis).
+
+    The visual keywords (``image_size``, ...) shared by the sweep go only to visual states.
+    """
+    if state is None:
+        return dict(kwargs)
+    from transmask_gym.scenes.factory import VISUAL_KEYWORDS
+    from transmask_gym.scenes.options import VISUAL_OBS_MODES
+
+    out = dict(kwargs) | {"obs_mode": state}
+    if state not in VISUAL_OBS_MODES:
+        out = {key: value for key, value in out.items() if key not in VISUAL_KEYWORDS}
+    return out
+
+
 def expand_cells(spec: SweepSpec) -> list[Cell]:
     """Every cell of the grid, scene-major then state, method, head, demo count and seed.
 
@@ -194,7 +210,7 @@ def expand_cells(spec: SweepSpec) -> list[Cell]:
             epochs=settings.epochs,
             n_rollouts=settings.n_rollouts,
             splits=settings.splits,
-            scene_kwargs=settings.kwargs_for(scene) | ({"obs_mode": state} if state else {}),
+            scene_kwargs=_with_state(settings.kwargs_for(scene), state),
             experiment=dict(settings.experiment),
         )
         for scene in grid.scenes

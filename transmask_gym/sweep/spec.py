@@ -148,9 +148,12 @@ class SweepSpec:
                 return [plain(v) for v in value]
             return value
 
+        grid = plain(asdict(self.grid))
+        if not grid["states"]:
+            del grid["states"]  # an optional axis: an empty list would not parse back
         return {
             "name": self.name,
-            "grid": plain(asdict(self.grid)),
+            "grid": grid,
             "settings": plain(asdict(self.settings)),
         }
 
@@ -186,7 +189,8 @@ def _allowed_scene_kwargs() -> list[str]:
         for p in params
         if p.kind is inspect.Parameter.KEYWORD_ONLY and p.name not in _RESERVED_SCENE_KWARGS
     ]
-    return sorted({*names, *VISUAL_KEYWORDS})
+    # max_episode_steps: gymnasium.make's time limit, for a shorter evaluation horizon.
+    return sorted({*names, *VISUAL_KEYWORDS, "max_episode_steps"})
 
 
 def _known_states() -> list[str]:

@@ -311,7 +311,7 @@ def test_a_visual_experiment_runs_end_to_end(tmp_path: Path) -> None:
         scene=MW,
         obs_mode="visual",
         distractors=1,
-        scene_kwargs={"image_size": 32, "image_weights": "random"},
+        scene_kwargs={"image_size": 32, "image_weights": "random", "max_episode_steps": 60},
         method="transmask",
         n_demos=1,
         epochs=2,

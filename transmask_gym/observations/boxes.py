@@ -16,7 +16,8 @@ from any real box.
 Projected boxes bound the 8 corners of every geom's (and site's) axis-aligned box in its own frame
 after projection, rounded to the pixel grid as the renderer rasterises (a pixel counts when its
 centre is covered), so they contain the rendered silhouette: tight for boxes, looser for meshes
-and spheres, and blind to occlusion. A geom that straddles the camera plane (part in front, part
+and cylinders, and blind to occlusion. Spheres are bounded exactly (tangent planes through the
+camera centre). A geom that straddles the camera plane (part in front, part
 behind: a table seen from the wrist) is bounded by the whole image.
 
 Example:
@@ -41,6 +42,7 @@ __all__ = ["BOX_SIZE", "BoxProjector", "box_iou", "segmentation_boxes"]
 BOX_SIZE = 5
 _OBJ_GEOM = 5  # mujoco.mjtObj.mjOBJ_GEOM
 _OBJ_SITE = 6  # mujoco.mjtObj.mjOBJ_SITE
+_SPHERE = 2  # mujoco.mjtGeom.mjGEOM_SPHERE
 _SIGNS = np.array(
     [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], dtype=np.float64
 )
@@ -123,17 +125,22 @@ class BoxProjector:
         sites: list[int] = []
         owners: list[int] = []
         corners: list[np.ndarray] = []
+        radii: list[float] = []  # spheres are bounded exactly, others by their box's corners
         for index, obj in enumerate(objects):
             for geom in obj.geoms:
                 aabb = np.asarray(model.geom_aabb[geom], dtype=np.float64)
                 corners.append(aabb[:3] + _SIGNS * aabb[3:])
                 geoms.append(int(geom))
                 owners.append(index)
+                sphere = int(model.geom_type[geom]) == _SPHERE
+                radii.append(float(model.geom_size[geom][0]) if sphere else 0.0)
         for index, obj in enumerate(objects):
             for site in obj.sites:
                 corners.append(_SIGNS * _site_half_extents(model, int(site)))
                 sites.append(int(site))
                 owners.append(index)
+                sphere = int(model.site_type[site]) == _SPHERE
+                radii.append(float(model.site_size[site][0]) if sphere else 0.0)
         owner_array = np.asarray(owners, dtype=np.int64)
         # Elements come geoms first, then sites: order them by object once, here.
         order = np.argsort(owner_array, kind="stable")
@@ -142,10 +149,13 @@ class BoxProjector:
         self._geoms = self._elements[~self._is_site]
         self._sites = self._elements[self._is_site]
         self._corners = (np.stack(corners) if corners else np.zeros((0, 8, 3)))[order]
+        radius = np.asarray(radii, dtype=np.float64)[order]
+        self._spheres = np.flatnonzero(radius > 0)
+        self._radii = radius[self._spheres]
         sorted_owner = owner_array[order]
         self._has = np.isin(np.arange(self.n_objects), sorted_owner)
         present = np.flatnonzero(self._has)
-        self._corner_starts = 8 * np.searchsorted(sorted_owner, present)
+        self._starts = np.searchsorted(sorted_owner, present)
         self._corner_counts = 8 * np.bincount(sorted_owner, minlength=self.n_objects)[present]
 
     def boxes(self, data: Any) -> np.ndarray:
@@ -172,12 +182,17 @@ class BoxProjector:
         scale = self._focal[:, None] / np.where(front, depth, 1.0)
         u = 0.5 + local[..., 0] * scale
         v = 0.5 - local[..., 1] * scale
-        starts = self._corner_starts
+        cameras, elements = local.shape[0], self._elements.size
         lo = np.stack((np.where(front, u, np.inf), np.where(front, v, np.inf)), axis=-1)
         hi = np.stack((np.where(front, u, -np.inf), np.where(front, v, -np.inf)), axis=-1)
+        lo = lo.reshape(cameras, elements, 8, 2).min(axis=2)  # per element: (C, E, 2)
+        hi = hi.reshape(cameras, elements, 8, 2).max(axis=2)
+        if self._spheres.size:
+            self._bound_spheres(positions[self._spheres], cam_pos, cam_rot, lo, hi)
+        starts = self._starts
         box_lo = np.minimum.reduceat(lo, starts, axis=1)  # (C, objects with elements, 2)
         box_hi = np.maximum.reduceat(hi, starts, axis=1)
-        n_front = np.add.reduceat(front, starts, axis=1)
+        n_front = np.add.reduceat(front.reshape(cameras, elements, 8).sum(axis=2), starts, axis=1)
         # Rasterise like the renderer: a pixel counts when its centre is covered.
         grid = float(self.size)
         box = np.concatenate((box_lo, box_hi), axis=-1)
@@ -189,6 +204,34 @@ class BoxProjector:
         out[:, rows, :4] = np.where(visible[..., None], box, 0.0)
         out[:, rows, 4] = visible
         return out
+
+    def _bound_spheres(
+        self,
+        centres: np.ndarray,
+        cam_pos: np.ndarray,
+        cam_rot: np.ndarray,
+        lo: np.ndarray,
+        hi: np.ndarray,
+    ) -> None:
+        """Replaces the corner bounds of spheres in front of a camera by their exact bounds.
+
+        A sphere's image extent along u is set by the two planes through the camera's centre
+        and its y axis that touch the sphere: ``tan(atan2(x, d) +- asin(r / hypot(x, d)))``,
+        which is ``(x s +- r d) / (d s -+ x r)`` with ``s = sqrt(x^2 + d^2 - r^2)``; v likewise.
+        """
+        local = np.matmul(centres[None] - cam_pos[:, None, :], cam_rot)  # (C, S, 3)
+        depth = -local[..., 2:3]
+        radius = self._radii[None, :, None]
+        along = local[..., :2]
+        root = np.sqrt(np.maximum(along**2 + depth**2 - radius**2, 0.0))
+        focal = self._focal[:, None, None]
+        low = focal * (along * root - radius * depth) / (depth * root + along * radius)
+        high = focal * (along * root + radius * depth) / (depth * root - along * radius)
+        ok = (depth > radius + self._near)[..., 0:1]
+        exact_lo = np.stack((0.5 + low[..., 0], 0.5 - high[..., 1]), axis=-1)
+        exact_hi = np.stack((0.5 + high[..., 0], 0.5 - low[..., 1]), axis=-1)
+        lo[:, self._spheres] = np.where(ok, exact_lo, lo[:, self._spheres])
+        hi[:, self._spheres] = np.where(ok, exact_hi, hi[:, self._spheres])
 
 
 def box_iou(a: Sequence[float] | np.ndarray, b: Sequence[float] | np.ndarray) -> float:

@@ -5,6 +5,8 @@
 - :func:`check_image_size`: the accepted image sizes (:data:`MIN_IMAGE_SIZE` to
   :data:`MAX_IMAGE_SIZE` pixels).
 - :func:`check_cameras`: a clear error for a camera the model lacks.
+- :func:`sync_material_textures`: copies the model's material texture ids into a renderer's
+  context (the scenes' own renderers use it too).
 
 Both simulators share it: the rig renders through ``mujoco.Renderer`` from the scene's ``MjModel``
 and ``MjData``, never through a simulator's own renderer. Before every render the model's
@@ -30,6 +32,7 @@ __all__ = [
     "CameraRig",
     "check_cameras",
     "check_image_size",
+    "sync_material_textures",
 ]
 
 DEFAULT_IMAGE_SIZE = 84
@@ -64,6 +67,17 @@ def check_cameras(model: Any, cameras: Sequence[str]) -> None:
                 f"The scene has no camera {camera!r}; its cameras: {known}. Pass an existing "
                 "camera name (env_camera= / ego_camera=) or add the camera to the scene's model."
             )
+
+
+def sync_material_textures(renderer: Any, model: Any) -> None:
+    """Makes ``renderer`` (a ``mujoco.Renderer``) show the textures ``model.mat_texid`` names.
+
+    MuJoCo's rendering context keeps its own copy of the materials' texture ids; a texture switch
+    written to the model (a table swap) shows only after this copy (tens of integers).
+    """
+    texids = model.mat_texid.ravel()
+    # mujoco.Renderer exposes no public handle on its MjrContext.
+    renderer._mjr_context.mat_texid[: texids.size] = texids
 
 
 class CameraRig:
@@ -113,9 +127,7 @@ class CameraRig:
             flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.shadows
             flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = self.reflections
             self._model = model
-        # mujoco.Renderer exposes no public handle on its MjrContext.
-        texids = model.mat_texid.ravel()
-        self._renderer._mjr_context.mat_texid[: texids.size] = texids
+        sync_material_textures(self._renderer, model)
         return self._renderer
 
     def rgb(self, model: Any, data: Any, camera: str) -> np.ndarray:

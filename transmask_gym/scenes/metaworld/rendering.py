@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from transmask_gym.observations.cameras import sync_material_textures
+
 __all__ = ["SceneRenderer"]
 
 
@@ -55,10 +57,7 @@ class SceneRenderer:
             require_gl("Rendering a Meta-World scene")
 
             self._renderer = mujoco.Renderer(self._model, height=self.height, width=self.width)
-        # mujoco.Renderer exposes no public handle on its MjrContext.
-        context = self._renderer._mjr_context
-        texids = self._model.mat_texid.ravel()
-        context.mat_texid[: texids.size] = texids
+        sync_material_textures(self._renderer, self._model)
         return self._renderer
 
     def rgb(self, data: Any, camera: str | None = None) -> np.ndarray:

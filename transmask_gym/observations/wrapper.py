@@ -195,6 +195,10 @@ class VisualObservation(
             ego=config.ego_camera or roles.ego,  # type: ignore[union-attr]
         )
         check_cameras(scene.model, [roles.env, roles.ego])
+        if config.images or config.box_source == "rendered":
+            from transmask_gym._gl import require_gl
+
+            require_gl(f"The {config.mode!r} state ({config.box_source} boxes)")
         if objects is None and not hasattr(scene, "visual_objects"):
             raise ValueError("Pass objects=[VisualObject(...), ...]: this env names none itself.")
         self._given_objects = None if objects is None else tuple(objects)

@@ -30,7 +30,9 @@ class SceneConfig:
     Attributes:
         scene: Gymnasium id of a TransMask scene (see ``transmask_gym.scene_specs()``).
         distractors: Number of distractor objects in the scene.
-        obs_mode: Observation mode of the scene: ``privileged`` (flat state with a layout).
+        obs_mode: Observation mode of the scene: ``privileged`` (flat state with a layout),
+            ``boxes`` or ``visual`` (the visual state; options such as ``image_size`` go in
+            ``scene_kwargs``).
         lookalike: Distractors share the target's shape and colour.
         scene_kwargs: Extra scene keywords as a JSON object, e.g. ``{"table": "marble"}``.
     """
@@ -39,7 +41,10 @@ class SceneConfig:
     distractors: int = field(default=4, metadata={"help": "Number of distractor objects."})
     obs_mode: str = field(
         default="privileged",
-        metadata={"help": "Observation mode of the scene (privileged: flat state with a layout)."},
+        metadata={
+            "help": "Observation mode: privileged (flat state with a layout), boxes or visual "
+            "(image options in scene_kwargs, e.g. '{\"image_size\": 84}')."
+        },
     )
     lookalike: bool = field(
         default=False, metadata={"help": "Distractors share the target's shape and colour."}

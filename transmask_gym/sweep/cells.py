@@ -9,9 +9,11 @@
 - :data:`RESULT_FILE`, :data:`ERROR_FILE`, :data:`CELLS_DIR`.
 
 A sweep directory holds ``cells/<cell_id>/result.json`` per finished cell. The id is CleanRL-style,
-``scene__method__head__n{N}__seed{S}``. A cell is done only when its ``result.json`` parses, has
-every key of the result contract and its ``config`` matches the cell; anything else (a partial
-or hand-edited file, a result from other settings) makes it run again.
+``scene__method__head__n{N}__seed{S}``, with ``__<obs_mode>`` appended for a state other than
+the privileged one (so a grid with a ``states`` axis has one directory per state). A cell is done
+only when its ``result.json`` parses, has every key of the result contract and its ``config``
+matches the cell; anything else (a partial or hand-edited file, a result from other settings)
+makes it run again.
 
 Example:
     >>> cell = Cell(scene="TransMask/metaworld-pick-place-v0", method="bc", head="mlp",
@@ -93,7 +95,9 @@ class Cell:
     def cell_id(self) -> str:
         """``scene__method__head__n{N}__seed{S}``, safe as a directory name."""
         scene = self.scene.removeprefix(_SCENE_PREFIX).replace("/", "-")
-        return f"{scene}__{self.method}__{self.head}__n{self.n_demos}__seed{self.seed}"
+        base = f"{scene}__{self.method}__{self.head}__n{self.n_demos}__seed{self.seed}"
+        state = str(self.scene_kwargs.get("obs_mode", "privileged"))
+        return base if state == "privileged" else f"{base}__{state}"
 
     def experiment_config(self) -> ExperimentConfig:
         """The :class:`~transmask_gym.training.experiment.ExperimentConfig` this cell runs.
@@ -170,8 +174,24 @@ class Cell:
         return {"cell_id": self.cell_id, **_plain(fields)}
 
 
+def _with_state(kwargs: Mapping[str, Any], state: str | None) -> dict[str, Any]:
+    """Scene keywords for one entry of the grid's ``states`` axis (``None``: no axis).
+
+    The visual keywords (``image_size``, ...) shared by the sweep go only to visual states.
+    """
+    if state is None:
+        return dict(kwargs)
+    from transmask_gym.scenes.factory import VISUAL_KEYWORDS
+    from transmask_gym.scenes.options import VISUAL_OBS_MODES
+
+    out = dict(kwargs) | {"obs_mode": state}
+    if state not in VISUAL_OBS_MODES:
+        out = {key: value for key, value in out.items() if key not in VISUAL_KEYWORDS}
+    return out
+
+
 def expand_cells(spec: SweepSpec) -> list[Cell]:
-    """Every cell of the grid, scene-major then method, head, demo count and seed.
+    """Every cell of the grid, scene-major then state, method, head, demo count and seed.
 
     Args:
         spec: The validated sweep.
@@ -190,10 +210,11 @@ def expand_cells(spec: SweepSpec) -> list[Cell]:
             epochs=settings.epochs,
             n_rollouts=settings.n_rollouts,
             splits=settings.splits,
-            scene_kwargs=settings.kwargs_for(scene),
+            scene_kwargs=_with_state(settings.kwargs_for(scene), state),
             experiment=dict(settings.experiment),
         )
         for scene in grid.scenes
+        for state in grid.states or (None,)
         for method in grid.methods
         for head in grid.heads
         for n_demos in grid.n_demos

@@ -320,7 +320,10 @@ def test_cells_expand_deterministically_with_cleanrl_names() -> None:
             [("pick-place-v0", "nope-v0")],
             "grid.scenes[0]: unknown scene 'TransMask/metaworld-nope-v0'; known: [",
         ),
-        ([("heads: [mlp]", "heads: [dit]")], "grid.heads[0]: unknown head 'dit'; known: ['mlp']"),
+        (
+            [("heads: [mlp]", "heads: [dit]")],
+            "grid.heads[0]: unknown head 'dit'; known: ['dp', 'mlp']",
+        ),
         ([("[bc, transmask]", "[bc, bc]")], "grid.methods[1]: 'bc' is listed twice"),
         ([("epochs: 1", "epochs: ten")], "settings.epochs: expected an int, actual type: str"),
         ([("  epochs: 1\n", "")], "settings: missing key 'epochs'"),

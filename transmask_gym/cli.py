@@ -50,7 +50,7 @@ from transmask_gym.training import (
     TrainedPolicy,
     evaluate_splits,
     mask_summary,
-    train_bc,
+    train_policy,
 )
 from transmask_gym.training.demo import DemoConfig, run_demo
 
@@ -236,9 +236,10 @@ def _run_collect(config: CollectConfig) -> int:
 
 def _run_train(collect: CollectConfig, train: TrainConfig, output: TrainOutput) -> int:
     demos = load_demoset(output.demos) if output.demos else load_or_collect(collect)[0]
-    trained = train_bc(train, demos, output.out)
+    trained = train_policy(train, demos, output.out)
     print(
-        f"trained {train.method} for {train.epochs} epochs on {demos.manifest['n_demos']} demos "
+        f"trained {train.method} ({train.head} head) for {train.epochs} epochs on "
+        f"{demos.manifest['n_demos']} demos "
         f"(final loss {trained.metadata['final_loss']:.4g}) -> {output.out}"
     )
     return 0
@@ -271,6 +272,7 @@ def _run_evaluate(target: EvaluateTarget, evaluation: EvalConfig) -> int:
     result = {
         "policy": target.policy,
         "method": trained.method,
+        "head": trained.metadata["config"].get("head", "mlp"),
         "scene": dataclasses.asdict(scene),
         "evaluation": dataclasses.asdict(evaluation),
         "splits": splits,

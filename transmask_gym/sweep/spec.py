@@ -166,9 +166,9 @@ def _known_methods() -> list[str]:
 
 
 def _known_heads() -> list[str]:
-    from transmask_gym.training.policy import HEADS
+    from transmask_gym.policies import HEADS
 
-    return list(HEADS)
+    return sorted(HEADS)
 
 
 def _allowed_scene_kwargs() -> list[str]:

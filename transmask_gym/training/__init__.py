@@ -3,6 +3,7 @@
 - :data:`METHODS`, :class:`MethodSpec`, :func:`get_method` (:mod:`.methods`).
 - :data:`HEADS`, :class:`TanhActorCriticPolicy`, :func:`build_policy` (:mod:`.policy`).
 - :class:`TrainConfig`, :class:`TrainedPolicy`, :func:`train_bc` (:mod:`.bc_train`).
+- :func:`train_policy`: any head's trainer, from the heads registry (:mod:`.train`).
 - :class:`EvalConfig`, :func:`evaluate_policy_success`, :func:`evaluate_splits`,
   :func:`check_policy_fits_scene`
   (:mod:`.evaluate`).
@@ -21,6 +22,7 @@ from transmask_gym.training.experiment import RESULT_FILE, ExperimentConfig, run
 from transmask_gym.training.methods import METHODS, MethodSpec, get_method
 from transmask_gym.training.policy import HEADS, TanhActorCriticPolicy, build_policy
 from transmask_gym.training.readout import mask_summary, write_mask_heatmap
+from transmask_gym.training.train import train_policy
 
 __all__ = [
     "HEADS",
@@ -40,5 +42,6 @@ __all__ = [
     "mask_summary",
     "run_experiment",
     "train_bc",
+    "train_policy",
     "write_mask_heatmap",
 ]

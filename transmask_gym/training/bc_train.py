@@ -2,7 +2,8 @@
 
 - :class:`TrainConfig`: method, head, epochs and the paper's optimiser defaults.
 - :class:`TrainedPolicy`: a trained policy with its metadata; ``save`` / ``load`` a run directory.
-- :func:`train_bc`: trains a policy on a :class:`~transmask_gym.data.DemoSet`.
+- :func:`train_bc`: trains the MLP head on a :class:`~transmask_gym.data.DemoSet`.
+- :func:`training_metadata`: ``training.json`` of a run (shared with the other heads' trainers).
 
 Defaults follow the paper's code: MSE on the deterministic (tanh-bounded) action, Adam with
 learning rate 1e-4, batch 64. The observations are standardised with the demonstrations' mean and
@@ -31,24 +32,27 @@ import torch
 from imitation.algorithms import bc
 from imitation.data import rollout
 from imitation.util import logger as imitation_logger
-from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
 from transmask_gym.atomic import atomic_path, atomic_write_json, atomic_write_text
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.layout import StateLayout
 from transmask_gym.masking import fit_standardization, make_loss_calculator
+from transmask_gym.policies import get_head
 from transmask_gym.progress import bars_enabled, phase_done
 from transmask_gym.training.methods import METHODS, get_method
-from transmask_gym.training.policy import (
-    DEFAULT_NET_ARCH,
-    HEADS,
-    TanhActorCriticPolicy,
-    build_policy,
-    check_head,
-)
+from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS, build_policy
 
-__all__ = ["POLICY_FILE", "TRAINING_FILE", "TrainConfig", "TrainedPolicy", "train_bc"]
+__all__ = [
+    "CURVE_FILE",
+    "POLICY_FILE",
+    "TRAINING_FILE",
+    "TrainConfig",
+    "TrainedPolicy",
+    "train_bc",
+    "training_metadata",
+]
 
 POLICY_FILE = "policy.pt"
 TRAINING_FILE = "training.json"
@@ -62,7 +66,7 @@ class TrainConfig:
 
     Attributes:
         method: Method name (``bc``, ``transmask``, ``transmask-sparsemax``, ...).
-        head: Policy head (``mlp``).
+        head: Policy head (``mlp`` or ``dp``; see :data:`~transmask_gym.policies.HEADS`).
         epochs: Passes over the demonstrations.
         batch_size: Transitions per gradient step.
         lr: Adam learning rate.
@@ -76,6 +80,8 @@ class TrainConfig:
             thread is fastest for these small networks; with more threads than idle cores,
             every small op waits on the others (seen here: 10 us vs 560 us per op).
         progress: Show progress bars.
+        head_kwargs: Options of heads that have an options dataclass (``dp``:
+            :class:`~transmask_gym.policies.diffusion.DiffusionConfig` fields).
     """
 
     method: str = field(
@@ -106,10 +112,15 @@ class TrainConfig:
         default=1, metadata={"help": "torch threads (0: torch's default; 1 is fastest here)."}
     )
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})
+    head_kwargs: dict[str, Any] = field(
+        default_factory=dict,
+        metadata={"help": "Head options as JSON, e.g. '{\"inference_steps\": 10}' for dp."},
+    )
 
     def __post_init__(self) -> None:
         get_method(self.method)
-        check_head(self.head)
+        get_head(self.head).parse_options(self.head_kwargs)
+        self.head_kwargs = dict(self.head_kwargs)
         if self.loss not in LOSSES:
             raise ValueError(f"Unknown loss {self.loss!r}; choose one of {list(LOSSES)}.")
         for name in ("epochs", "batch_size"):
@@ -127,13 +138,13 @@ class TrainedPolicy:
     """A trained policy and what it was trained on.
 
     Attributes:
-        policy: The SB3 policy (a :class:`TanhActorCriticPolicy`).
+        policy: The SB3 policy of the head (``TanhActorCriticPolicy``, ``DiffusionPolicy``).
         metadata: ``training.json``: ``config``, ``scene``, ``keywords``, ``state_layout``,
             ``demos`` (manifest summary), ``final_loss``, ``train_time_s``, ``versions``.
         curve: One dict per epoch (``epoch``, ``loss``, ``batches``, ``seconds``).
     """
 
-    policy: ActorCriticPolicy
+    policy: BasePolicy
     metadata: dict[str, Any]
     curve: list[dict[str, float]] = field(default_factory=list)
 
@@ -171,7 +182,8 @@ class TrainedPolicy:
                     "directory that `transmask-gym train --out DIR` wrote."
                 )
         metadata = json.loads((directory / TRAINING_FILE).read_text())
-        policy = TanhActorCriticPolicy.load(str(directory / POLICY_FILE), device="cpu")
+        head = get_head(str(metadata["config"].get("head", "mlp")))
+        policy = head.policy_class().load(str(directory / POLICY_FILE), device="cpu")
         curve: list[dict[str, float]] = []
         if (directory / CURVE_FILE).is_file():
             rows = csv.DictReader(io.StringIO((directory / CURVE_FILE).read_text()))
@@ -179,7 +191,7 @@ class TrainedPolicy:
         return cls(policy=policy, metadata=metadata, curve=curve)
 
 
-def _save_policy(policy: ActorCriticPolicy, path: Path) -> None:
+def _save_policy(policy: BasePolicy, path: Path) -> None:
     with atomic_path(path) as temporary:
         policy.save(str(temporary))
 
@@ -220,6 +232,26 @@ def _tensorboard_writer(directory: Path | None) -> Any:
     return SummaryWriter(log_dir=str(directory / "tensorboard") if directory else None)
 
 
+def training_metadata(
+    config: TrainConfig, demos: DemoSet, curve: list[dict[str, float]], start: float
+) -> dict[str, Any]:
+    """``training.json`` of a run that started at ``time.perf_counter() == start``."""
+    return {
+        "config": dataclasses.asdict(config),
+        "scene": demos.manifest["scene"],
+        "keywords": demos.manifest["keywords"],
+        "state_layout": demos.manifest["state_layout"],
+        "demos": {
+            key: demos.manifest.get(key)
+            for key in ("n_demos", "seed", "split", "attempts", "discarded", "n_transitions")
+        }
+        | {"path": str(demos.path) if demos.path else None},
+        "final_loss": curve[-1]["loss"] if curve else None,
+        "train_time_s": round(time.perf_counter() - start, 3),
+        "versions": package_versions(),
+    }
+
+
 def train_bc(
     config: TrainConfig, demos: DemoSet, out_dir: Path | str | None = None
 ) -> TrainedPolicy:
@@ -235,8 +267,14 @@ def train_bc(
         The trained policy with its metadata and curve.
 
     Raises:
-        ValueError: If there are fewer transitions than one batch.
+        ValueError: If there are fewer transitions than one batch, or the head is not ``mlp``
+            (:func:`~transmask_gym.training.train_policy` picks each head's trainer).
     """
+    if config.head != "mlp":
+        raise ValueError(
+            f"train_bc trains the mlp head, not {config.head!r}; use train_policy(config, ...), "
+            "which asks the heads registry for the head's trainer."
+        )
     if demos.n_transitions < config.batch_size:
         raise ValueError(
             f"The demonstrations hold {demos.n_transitions} transitions, fewer than one batch "
@@ -251,7 +289,7 @@ def train_bc(
     standardization = fit_standardization(demos.observations())
     policy = build_policy(
         method,
-        config.head,
+        "mlp",
         observation_space,
         action_space,
         standardization,
@@ -259,6 +297,8 @@ def train_bc(
         net_arch=config.net_arch,
         activation=config.activation,
     )
+    if not isinstance(policy, ActorCriticPolicy):  # pragma: no cover - the registry's contract
+        raise TypeError(f"The mlp head built a {type(policy).__name__}, not an ActorCriticPolicy.")
     transitions = rollout.flatten_trajectories(demos.trajectories)
     transitions = dataclasses.replace(
         transitions, acts=policy.scale_action(transitions.acts).astype(np.float32)
@@ -316,20 +356,7 @@ def train_bc(
         f"train {config.method}/{config.head}: {len(curve)} epochs, final loss {loss_text}, "
         f"{time.perf_counter() - start:.1f} s",
     )
-    metadata = {
-        "config": dataclasses.asdict(config),
-        "scene": demos.manifest["scene"],
-        "keywords": demos.manifest["keywords"],
-        "state_layout": demos.manifest["state_layout"],
-        "demos": {
-            key: demos.manifest.get(key)
-            for key in ("n_demos", "seed", "split", "attempts", "discarded", "n_transitions")
-        }
-        | {"path": str(demos.path) if demos.path else None},
-        "final_loss": final_loss,
-        "train_time_s": round(time.perf_counter() - start, 3),
-        "versions": package_versions(),
-    }
+    metadata = training_metadata(config, demos, curve, start)
     trained = TrainedPolicy(policy=policy, metadata=metadata, curve=curve)
     if out_dir is not None:
         trained.save(out_dir)

@@ -7,8 +7,12 @@
 
 Episode ``k`` of a split is reset with ``derive_seeds(seed, "eval/<split>", M)[k]``, whatever the
 number of environments and whichever method is evaluated, so every method meets the same spawns.
-Actions are deterministic (the tanh-bounded mean). An episode succeeds when ``info["success"]``
-is true at any step; it then ends (:class:`~transmask_gym.data.scene_config.StopOnSuccess`).
+Actions are deterministic (the MLP head's tanh-bounded mean; the diffusion head's DDIM samples
+from seeded noise). Policies that keep state per environment (an observation history, a queue of
+planned actions) get ``policy.reset_episodes([j, ...])`` before the first step and whenever
+environment ``j``'s episode ends; policies without that method are stateless. An episode
+succeeds when ``info["success"]`` is true at any step; it then ends
+(:class:`~transmask_gym.data.scene_config.StopOnSuccess`).
 """
 
 from __future__ import annotations
@@ -180,6 +184,7 @@ def _run_episodes(
     succeeded = np.zeros(n_envs, dtype=bool)
     steps = np.zeros(n_envs, dtype=np.int64)
     observations = venv.reset()
+    _reset_episodes(policy, range(n_envs))
     total = sum(len(queue) for queue in queues)
     with tqdm(total=total, desc=desc, unit="episode", disable=not bars_enabled(progress)) as bar:
         while any(len(outcomes[j]) < len(queues[j]) for j in range(n_envs)):
@@ -201,7 +206,15 @@ def _run_episodes(
                         bar.update(1)
                     succeeded[j] = False
                     steps[j] = 0
+            _reset_episodes(policy, np.flatnonzero(dones).tolist())
     return outcomes
+
+
+def _reset_episodes(policy: BasePolicy, env_indices: Sequence[int]) -> None:
+    """Calls the policy's per-environment reset hook (a no-op for stateless policies)."""
+    reset = getattr(policy, "reset_episodes", None)
+    if reset is not None and len(env_indices):
+        reset(list(env_indices))
 
 
 def evaluate_splits(

@@ -36,11 +36,13 @@ from transmask_gym.data.cache import load_or_collect
 from transmask_gym.data.collect import CollectConfig
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig
-from transmask_gym.training.bc_train import TrainConfig, train_bc
+from transmask_gym.policies import get_head
+from transmask_gym.training.bc_train import TrainConfig
 from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits
 from transmask_gym.training.methods import METHODS, get_method
-from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS, check_head
+from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS
 from transmask_gym.training.readout import mask_summary, write_mask_heatmap
+from transmask_gym.training.train import train_policy
 
 __all__ = ["RESULT_FILE", "ExperimentConfig", "run_experiment"]
 
@@ -53,7 +55,7 @@ class ExperimentConfig(SceneConfig):
 
     Attributes:
         method: Method name (see ``transmask_gym.training.METHODS``).
-        head: Policy head (``mlp``; later work adds a diffusion head).
+        head: Policy head (``mlp`` or ``dp``).
         n_demos: Successful demonstrations to train on (collected from split ``id``).
         seed: Seed of the demonstrations, the training and the evaluation episodes.
         epochs: Training epochs.
@@ -67,6 +69,7 @@ class ExperimentConfig(SceneConfig):
         vec_env: ``dummy`` or ``subproc``.
         cache_dir: Demonstration cache (default ``$TRANSMASK_GYM_CACHE`` or ``~/.cache/...``).
         progress: Show progress bars.
+        head_kwargs: Options of the head (``dp``: ``DiffusionConfig`` fields).
     """
 
     method: str = field(
@@ -90,11 +93,14 @@ class ExperimentConfig(SceneConfig):
     vec_env: str = field(default="dummy", metadata={"help": "dummy or subproc environments."})
     cache_dir: str | None = field(default=None, metadata={"help": "Demonstration cache directory."})
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})
+    head_kwargs: dict[str, Any] = field(
+        default_factory=dict, metadata={"help": "Head options as JSON (dp: DiffusionConfig)."}
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
         get_method(self.method)
-        check_head(self.head)
+        get_head(self.head).parse_options(self.head_kwargs)
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"Unknown vec_env {self.vec_env!r}; choose one of {list(VEC_ENVS)}.")
         self.splits = tuple(self.splits)
@@ -131,6 +137,7 @@ class ExperimentConfig(SceneConfig):
             net_arch=self.net_arch,
             train_seed=self.seed,
             progress=self.progress,
+            head_kwargs=dict(self.head_kwargs),
         )
 
 
@@ -148,7 +155,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     demos, cache_hit = load_or_collect(config.collect_config())
-    trained = train_bc(config.train_config(), demos, out / "policy")
+    trained = train_policy(config.train_config(), demos, out / "policy")
     splits = evaluate_splits(
         trained.policy,
         config.scene_config(),

@@ -1,0 +1,70 @@
+"""Policy checkpoints that name their head, so loading one with another head fails clearly.
+
+- :class:`HeadCheckpointMixin`: ``save`` / ``load`` for SB3 ``BaseModel`` subclasses that write
+  and check a ``"head"`` entry beside SB3's ``state_dict`` and constructor ``data``.
+- :func:`read_checkpoint`: reads a checkpoint and checks its head.
+
+Checkpoints written before heads were named (SB3's plain ``policy.save``) count as ``mlp``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import ClassVar, TypeVar
+
+import torch
+from stable_baselines3.common.utils import get_device
+
+__all__ = ["HeadCheckpointMixin", "read_checkpoint"]
+
+_Model = TypeVar("_Model", bound="HeadCheckpointMixin")
+
+
+def read_checkpoint(path: str | Path, head: str, device: str | torch.device = "cpu") -> dict:
+    """The saved ``{"state_dict", "data", "head"}`` of ``path``, checked to be of ``head``.
+
+    Raises:
+        FileNotFoundError: If there is no file.
+        ValueError: If the file is not a policy checkpoint, or one of another head.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"No policy checkpoint at {path}.")
+    saved = torch.load(path, map_location=device, weights_only=False)
+    if not isinstance(saved, dict) or "state_dict" not in saved or "data" not in saved:
+        raise ValueError(f"{path} is not a policy checkpoint (written by policy.save).")
+    found = saved.get("head", "mlp")
+    if found != head:
+        raise ValueError(
+            f"{path} is a checkpoint of the {found!r} head, not of the {head!r} head. Load it with "
+            f"the {found!r} head's policy class, or with TrainedPolicy.load(run_directory), which "
+            "picks the head from training.json."
+        )
+    return saved
+
+
+class HeadCheckpointMixin:
+    """``save`` / ``load`` that record and check the head (put it before SB3's base class)."""
+
+    head_name: ClassVar[str] = "mlp"
+
+    def save(self, path: str) -> None:
+        """Saves SB3's ``state_dict`` and constructor data plus ``"head"`` to ``path``."""
+        torch.save(
+            {
+                "state_dict": self.state_dict(),  # type: ignore[attr-defined]
+                "data": self._get_constructor_parameters(),  # type: ignore[attr-defined]
+                "head": self.head_name,
+            },
+            path,
+        )
+
+    @classmethod
+    def load(cls: type[_Model], path: str, device: str | torch.device = "cpu") -> _Model:
+        """Loads what :meth:`save` wrote; a checkpoint of another head raises ``ValueError``."""
+        device = get_device(device)
+        saved = read_checkpoint(path, cls.head_name, device)
+        model = cls(**saved["data"])
+        model.load_state_dict(saved["state_dict"])  # type: ignore[attr-defined]
+        model.to(device)  # type: ignore[attr-defined]
+        return model

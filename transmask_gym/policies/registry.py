@@ -1,0 +1,143 @@
+"""The heads registry: a head name to how its policy is built, trained, saved / loaded and acts.
+
+- :class:`HeadSpec`: one head (plain data: ``"module:attribute"`` paths, imported lazily).
+- :data:`HEADS`: ``mlp`` (tanh-bounded MLP, trained by imitation's ``bc.BC``) and ``dp``
+  (a diffusion policy over action chunks, with its own training loop).
+- :func:`get_head` / :func:`check_head`: look a name up; an unknown name lists the known ones.
+
+A head consumes ``z`` from any features extractor (the method's) and never knows which method
+made it; the pipeline (training, evaluation, the experiment cell, the CLI) asks this registry and
+never branches on a head's name. Every head's policy is an SB3 ``BasePolicy`` with ``predict``,
+``save`` and a ``load`` class method, plus ``reset_episodes(env_indices)`` which the evaluator
+calls when an environment's episode ends (a no-op for stateless heads).
+
+The trainers live in :mod:`transmask_gym.training` (a room above this one), so they are named by
+path and imported only when used.
+
+Example:
+    >>> sorted(HEADS)
+    ['dp', 'mlp']
+    >>> get_head("dp").options_class().__name__
+    'DiffusionConfig'
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["HEADS", "HeadSpec", "check_head", "get_head"]
+
+
+def _resolve(path: str) -> Any:
+    module_name, _, attribute = path.partition(":")
+    return getattr(importlib.import_module(module_name), attribute)
+
+
+@dataclass(frozen=True)
+class HeadSpec:
+    """One policy head.
+
+    Attributes:
+        name: Registry name (``--head``).
+        policy: ``"module:Class"`` of the policy; ``Class.load(path, device=...)`` reads what
+            ``policy.save(path)`` wrote and refuses another head's checkpoint.
+        build: ``"module:function"``: ``build(extractor_class, extractor_kwargs,
+            observation_space, action_space, options)`` returns the untrained policy.
+        trainer: ``"module:function"``: ``train(config, demos, out_dir)`` returns a
+            ``TrainedPolicy`` (``config`` is a ``TrainConfig``).
+        options: ``"module:Class"`` of the dataclass that ``head_kwargs`` must fit, or ``None``
+            when the head takes its options from ``TrainConfig``'s own fields.
+        acts: How the policy acts, one line (for ``--help`` and reports).
+        description: One line.
+    """
+
+    name: str
+    policy: str
+    build: str
+    trainer: str
+    options: str | None = None
+    acts: str = ""
+    description: str = ""
+
+    def policy_class(self) -> Any:
+        """Imports and returns the policy class."""
+        return _resolve(self.policy)
+
+    def builder(self) -> Callable[..., Any]:
+        """Imports and returns the build function."""
+        builder: Callable[..., Any] = _resolve(self.build)
+        return builder
+
+    def train_function(self) -> Callable[..., Any]:
+        """Imports and returns the training function."""
+        trainer: Callable[..., Any] = _resolve(self.trainer)
+        return trainer
+
+    def options_class(self) -> type | None:
+        """Imports and returns the options dataclass, or ``None``."""
+        return None if self.options is None else _resolve(self.options)
+
+    def parse_options(self, head_kwargs: Mapping[str, Any]) -> Any:
+        """``head_kwargs`` as the head's options dataclass (``None`` for a head without one).
+
+        Raises:
+            ValueError: For keywords the head does not know (the message lists the known ones),
+                or keywords given to a head that takes none.
+        """
+        import dataclasses
+
+        options_class = self.options_class()
+        if options_class is None:
+            if head_kwargs:
+                raise ValueError(
+                    f"The {self.name} head takes no head_kwargs (got {sorted(head_kwargs)}); "
+                    "set its options through the config's own fields (e.g. net_arch)."
+                )
+            return None
+        known = [f.name for f in dataclasses.fields(options_class)]
+        unknown = sorted(set(head_kwargs) - set(known))
+        if unknown:
+            raise ValueError(
+                f"Unknown head_kwargs {unknown} for the {self.name} head; known: {known}."
+            )
+        return options_class(**head_kwargs)
+
+
+HEADS: dict[str, HeadSpec] = {
+    "mlp": HeadSpec(
+        name="mlp",
+        policy="transmask_gym.policies.mlp:TanhActorCriticPolicy",
+        build="transmask_gym.policies.mlp:build_mlp_policy",
+        trainer="transmask_gym.training.bc_train:train_bc",
+        acts="one tanh-bounded action per step from z_t (stateless)",
+        description="MLP head (SB3 ActorCriticPolicy, tanh output) trained by imitation's bc.BC",
+    ),
+    "dp": HeadSpec(
+        name="dp",
+        policy="transmask_gym.policies.diffusion.policy:DiffusionPolicy",
+        build="transmask_gym.policies.diffusion.policy:build_diffusion_policy",
+        trainer="transmask_gym.training.dp_train:train_diffusion",
+        options="transmask_gym.policies.diffusion.config:DiffusionConfig",
+        acts="DDIM-denoised action chunks from a short history of z_t, executed open-loop",
+        description="diffusion policy (1-D conditional U-Net over action chunks, DDPM / DDIM)",
+    ),
+}
+
+
+def get_head(name: str) -> HeadSpec:
+    """The head called ``name``.
+
+    Raises:
+        ValueError: For an unknown name; the message lists the known ones.
+    """
+    check_head(name)
+    return HEADS[name]
+
+
+def check_head(head: str) -> None:
+    """Raises ``ValueError`` listing the known heads when ``head`` is not one of them."""
+    if head not in HEADS:
+        raise ValueError(f"Unknown head {head!r}; known heads: {sorted(HEADS)}.")

@@ -68,6 +68,18 @@ def test_heads_registry_lists_both_heads_and_rejects_unknown_options() -> None:
         TrainConfig(head="mlp", head_kwargs={"pred_horizon": 8})
 
 
+def test_experiment_cells_and_sweeps_accept_the_dp_head(tmp_path: Path) -> None:
+    from transmask_gym.sweep.spec import load_sweep
+    from transmask_gym.training import ExperimentConfig
+
+    cell = ExperimentConfig(head="dp", head_kwargs={"inference_steps": 4})
+    assert cell.train_config().head_kwargs == {"inference_steps": 4}
+    with pytest.raises(ValueError, match="Unknown head_kwargs"):
+        ExperimentConfig(head="dp", head_kwargs={"steps": 4})
+    spec = Path(__file__).parents[1] / "benchmarks" / "sweeps" / "dp_small.yaml"
+    assert list(load_sweep(spec).grid.heads) == ["mlp", "dp"]
+
+
 @pytest.mark.parametrize(
     ("options", "message"),
     [

@@ -242,8 +242,13 @@ class DiffusionPolicy(HeadCheckpointMixin, BasePolicy):
             generator: Seeds the noise and the noise levels.
         """
         actions = self.normalize_actions(action_seq)
-        noise = torch.randn(actions.shape, generator=generator)
-        steps = torch.randint(0, self.config.train_steps, (len(actions),), generator=generator)
+        # Drawn on the generator's device (CPU by default), then moved: seeded on any device.
+        device = generator.device if generator is not None else actions.device
+        noise = torch.randn(actions.shape, generator=generator, device=device)
+        steps = torch.randint(
+            0, self.config.train_steps, (len(actions),), generator=generator, device=device
+        )
+        noise, steps = noise.to(actions.device), steps.to(actions.device)
         noisy = self.train_scheduler.add_noise(actions, noise, steps)
         prediction = self.model(noisy, steps, self.model.condition(obs_seq))
         return nn.functional.mse_loss(prediction, noise)
@@ -360,7 +365,8 @@ class DiffusionPolicy(HeadCheckpointMixin, BasePolicy):
                     for j in replan
                 ]
             )
-            plans = self.predict_action(obs_seq, noise).numpy()
+            plans = self.predict_action(obs_seq.to(self.device), noise.to(self.device)).cpu()
+            plans = plans.numpy()
             start = self.config.obs_horizon - 1
             for row_index, j in enumerate(replan):
                 self._plans[j].extend(plans[row_index, start : start + self.config.action_horizon])

@@ -365,8 +365,8 @@ class DiffusionPolicy(HeadCheckpointMixin, BasePolicy):
                     for j in replan
                 ]
             )
-            plans = self.predict_action(obs_seq.to(self.device), noise.to(self.device)).cpu()
-            plans = plans.numpy()
+            planned = self.predict_action(obs_seq.to(self.device), noise.to(self.device))
+            plans = planned.cpu().numpy()
             start = self.config.obs_horizon - 1
             for row_index, j in enumerate(replan):
                 self._plans[j].extend(plans[row_index, start : start + self.config.action_horizon])

@@ -19,7 +19,6 @@ with ``epoch, loss, batches, seconds``, ``checkpoints/epoch_XXXX.pt``, optionall
 
 from __future__ import annotations
 
-import sys
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -34,6 +33,7 @@ from transmask_gym.data.storage import DemoSet
 from transmask_gym.masking import fit_standardization
 from transmask_gym.policies import get_head
 from transmask_gym.policies.diffusion import DiffusionConfig, DiffusionPolicy, window_indices
+from transmask_gym.progress import bars_enabled, phase_done
 from transmask_gym.training.bc_train import (
     CURVE_FILE,
     TrainConfig,
@@ -196,8 +196,8 @@ def train_diffusion(
     writer = _tensorboard_writer(run_dir) if config.tensorboard else None
     curve: list[dict[str, float]] = []
     policy.set_training_mode(True)
-    show = config.progress and sys.stderr.isatty()
-    with tqdm(total=config.epochs, desc="train dp", unit="epoch", disable=not show) as bar:
+    bars = bars_enabled(config.progress)
+    with tqdm(total=config.epochs, desc="train dp", unit="epoch", disable=not bars) as bar:
         for epoch in range(1, config.epochs + 1):
             epoch_start = time.perf_counter()
             order = torch.randperm(len(obs_index), generator=generator)
@@ -225,6 +225,11 @@ def train_diffusion(
         writer.close()
     optimizer.copy_ema_to_policy()
     policy.set_training_mode(False)
+    phase_done(
+        config.progress,
+        f"train {config.method}/dp: {len(curve)} epochs, final loss {curve[-1]['loss']:.4g}, "
+        f"{time.perf_counter() - start:.1f} s",
+    )
     trained = TrainedPolicy(
         policy=policy, metadata=training_metadata(config, demos, curve, start), curve=curve
     )

@@ -29,7 +29,11 @@ __all__ = ["mask_extractor", "mask_summary", "write_mask_heatmap"]
 
 
 def mask_extractor(policy: BasePolicy) -> TransMask | None:
-    """The policy's :class:`~transmask_gym.TransMask`, or ``None`` when it has no mask."""
+    """The policy's :class:`~transmask_gym.TransMask`, or ``None`` when it has no mask.
+
+    Every head exposes the extractor that acts as ``features_extractor`` (the diffusion head:
+    its EMA copy's), so the read-out never asks which head it is.
+    """
     extractor = getattr(policy, "features_extractor", None)
     return extractor if isinstance(extractor, TransMask) else None
 

@@ -9,7 +9,7 @@ rounds so that load from other processes hits both alike:
 - one training step (batch 64 windows: DDPM loss, backward, AdamW, cosine schedule, EMA) with the
   TransMask extractor (``transmask``) and with plain BC's ``NormalizedFlattenExtractor`` (``bc``):
   samples/s of each and the ratio TransMask / BC of the step time (goal <= 1.10x);
-- the time of one action chunk (``predict_action``: condition + 10 DDIM steps) for one
+- the time of one action chunk (``predict_action``: condition + 10 DDIM steps, traced U-Net) for one
   environment and for a batch of 4 (goal <= 15 ms per chunk for one environment).
 Everything runs with one torch thread (the training default). Where CUDA is available the same
 figures are measured on the GPU too. Results: benchmarks/out/diffusion_head.json (atomically).

@@ -131,6 +131,33 @@ def test_mask_is_applied_to_every_observation_step() -> None:
     torch.testing.assert_close(cond, expected)
 
 
+def test_traced_inference_gives_the_eager_numbers_and_follows_weight_changes() -> None:
+    stats = {"input_mean": (0.0,) * 4, "input_std": (1.0,) * 4}
+    policies = []
+    for trace in (True, False):
+        torch.manual_seed(0)
+        policies.append(
+            build_policy(
+                get_method("transmask"),
+                "dp",
+                _box(4),
+                _box(2, -1.0, 1.0),
+                stats,
+                head_kwargs={**TINY, "trace_inference": trace},
+            )
+        )
+    for batch in (1, 3):
+        obs, noise = torch.randn(batch, 2, 4), torch.randn(batch, 4, 2)
+        outputs = [policy.predict_action(obs, noise) for policy in policies]
+        torch.testing.assert_close(outputs[0], outputs[1])
+    with torch.no_grad():
+        for policy in policies:
+            for parameter in policy.ema_model.unet.parameters():
+                parameter.mul_(1.5)
+    outputs = [policy.predict_action(obs, noise) for policy in policies]
+    torch.testing.assert_close(outputs[0], outputs[1])
+
+
 # --- save / load, acting, the evaluator's hook ------------------------------------------------
 
 

@@ -36,9 +36,10 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import warnings
 import zlib
 from collections import deque
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, cast
 
 import numpy as np
@@ -162,6 +163,7 @@ class DiffusionPolicy(HeadCheckpointMixin, BasePolicy):
         self._histories: list[deque[np.ndarray]] = []
         self._plans: list[deque[np.ndarray]] = []
         self._generators: list[torch.Generator | None] = []
+        self._traced: dict[tuple[Any, ...], tuple[tuple[tuple[int, int], ...], Any]] = {}
 
     # --- parts -------------------------------------------------------------------------------
 
@@ -276,10 +278,32 @@ class DiffusionPolicy(HeadCheckpointMixin, BasePolicy):
         cond = model.condition(obs_seq)
         sample = noise
         scheduler = self.inference_scheduler
+        denoiser = self._denoiser(sample, scheduler.timesteps[0], cond)
         for step in scheduler.timesteps:
-            epsilon = model(sample, step, cond)
+            epsilon = denoiser(sample, step, cond)
             sample = scheduler.step(epsilon, step, sample).prev_sample
         return self.unnormalize_actions(sample)
+
+    def _denoiser(
+        self, sample: torch.Tensor, step: torch.Tensor, cond: torch.Tensor
+    ) -> Callable[..., torch.Tensor]:
+        """The acting U-Net, traced and frozen per batch size and weights if configured."""
+        unet = self.acting_model.unet
+        if not self.config.trace_inference or torch.is_grad_enabled():
+            return unet
+        weights = tuple((p.data_ptr(), p._version) for p in unet.parameters())
+        key = (tuple(sample.shape), str(sample.device), unet.training)
+        cached = self._traced.get(key)
+        if cached is None or cached[0] != weights:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", torch.jit.TracerWarning)
+                # torch marks jit.trace / freeze deprecated; they still run, and are the fast path.
+                warnings.simplefilter("ignore", FutureWarning)
+                traced = torch.jit.trace(unet, (sample, step, cond), check_trace=False)
+                if not unet.training:
+                    traced = torch.jit.freeze(traced)
+            self._traced[key] = cached = (weights, traced)
+        return cached[1]
 
     def _predict(self, observation: Any, deterministic: bool = False) -> torch.Tensor:
         # SB3's stateless entry point: the first executed action of a plan from a history

@@ -1,10 +1,17 @@
 """Scene options shared by every simulator: split presets, validation and table choice.
 
-- :class:`SplitPreset`: what a split (``"id"`` / ``"ood"``) sets, per simulator (data).
+- :class:`SplitPreset`: what a split (``"id"``, ``"ood"``, ``"ood-texture"``, ...) sets (data).
+- :func:`factor_presets`: the ID split, the combined OOD split and one split per OOD factor.
 - :class:`SceneOptions`: the resolved, validated options of one scene instance.
 - :func:`resolve_scene_options`: preset + keyword overrides -> validated :class:`SceneOptions`.
 - :func:`reject_visual_mode`: the error for a visual mode asked of a bare scene class.
-- :data:`MAX_DISTRACTORS`, :data:`OBS_MODES`, :data:`VISUAL_OBS_MODES`.
+- :data:`MAX_DISTRACTORS`, :data:`OBS_MODES`, :data:`VISUAL_OBS_MODES`, :data:`FACTOR_SPLITS`.
+
+Spawn regions: the target and the goal spawn in a disc of ``target_radius`` around the workspace
+centre, the distractors in a disc of ``distractor_radius`` (both keep clear of each other). A
+preset's ``spawn_radius`` is the radius of every object unless the preset names a role's own;
+the keyword ``spawn_radius`` likewise sets *both* roles, and the keywords ``target_radius`` /
+``distractor_radius`` then set one role each (they win over ``spawn_radius``).
 
 Example:
     >>> presets = {"id": SplitPreset(table="wood", spawn_radius=0.1),
@@ -12,6 +19,10 @@ Example:
     >>> options = resolve_scene_options(presets, ("wood", "marble"), split="ood", distractors=2)
     >>> options.tables, options.spawn_radius, options.distractors
     (('marble',), 0.2, 2)
+    >>> factors = factor_presets(id_table="wood", ood_table="marble", id_radius=0.1, ood_radius=0.2)
+    >>> options = resolve_scene_options(factors, ("wood", "marble"), split="ood-distractors")
+    >>> options.tables, options.target_radius, options.distractor_radius, options.lookalike
+    (('wood',), 0.1, 0.2, False)
 """
 
 from __future__ import annotations
@@ -23,11 +34,13 @@ import numpy as np
 
 __all__ = [
     "DEFAULT_DISTRACTORS",
+    "FACTOR_SPLITS",
     "MAX_DISTRACTORS",
     "OBS_MODES",
     "VISUAL_OBS_MODES",
     "SceneOptions",
     "SplitPreset",
+    "factor_presets",
     "reject_visual_mode",
     "resolve_scene_options",
 ]
@@ -37,6 +50,8 @@ DEFAULT_DISTRACTORS = 4
 VISUAL_OBS_MODES = ("visual", "boxes")
 """Modes built by wrapping the privileged scene (``transmask_gym.observations``)."""
 OBS_MODES = ("privileged", "native", *VISUAL_OBS_MODES)
+# The splits :func:`factor_presets` defines: ID, the combined OOD shift, then one factor each.
+FACTOR_SPLITS = ("id", "ood", "ood-texture", "ood-distractors", "ood-target", "ood-lookalike")
 
 
 def reject_visual_mode(obs_mode: str) -> None:
@@ -55,11 +70,55 @@ class SplitPreset:
 
     Attributes:
         table: Table texture name.
-        spawn_radius: Radius in metres of the disc in which the target, goal and distractors spawn.
+        spawn_radius: Radius in metres of the disc in which every object spawns, unless
+            ``target_radius`` or ``distractor_radius`` names a role's own.
+        target_radius: Spawn radius of the target and the goal; ``None``: ``spawn_radius``.
+        distractor_radius: Spawn radius of the distractors; ``None``: ``spawn_radius``.
+        lookalike: Distractors share the target's shape and colour.
     """
 
     table: str
     spawn_radius: float
+    target_radius: float | None = None
+    distractor_radius: float | None = None
+    lookalike: bool = False
+
+    @property
+    def radii(self) -> tuple[float, float]:
+        """``(target_radius, distractor_radius)`` with ``spawn_radius`` filled in."""
+        target = self.spawn_radius if self.target_radius is None else self.target_radius
+        distractor = self.spawn_radius if self.distractor_radius is None else self.distractor_radius
+        return float(target), float(distractor)
+
+
+def factor_presets(
+    *, id_table: str, ood_table: str, id_radius: float, ood_radius: float
+) -> dict[str, SplitPreset]:
+    """The presets of :data:`FACTOR_SPLITS` from a simulator's ID and OOD table and radius.
+
+    ``id`` trains and tests in distribution; ``ood`` changes the table and widens every spawn
+    region; each ``ood-<factor>`` split changes one factor and keeps the others at ID:
+    ``ood-texture`` the table, ``ood-distractors`` the distractors' region, ``ood-target`` the
+    target's and the goal's region, ``ood-lookalike`` the distractors' look (the target's shape
+    and colour).
+
+    Example:
+        >>> presets = factor_presets(id_table="wood", ood_table="marble", id_radius=0.1,
+        ...                          ood_radius=0.2)
+        >>> presets["ood-target"]
+        SplitPreset(table='wood', spawn_radius=0.1, target_radius=0.2, distractor_radius=None, \
+lookalike=False)
+    """
+    return {
+        "id": SplitPreset(table=id_table, spawn_radius=id_radius),
+        "ood": SplitPreset(table=ood_table, spawn_radius=ood_radius),
+        "ood-texture": SplitPreset(table=ood_table, spawn_radius=id_radius),
+        "ood-distractors": SplitPreset(
+            table=id_table, spawn_radius=id_radius, distractor_radius=ood_radius
+        ),
+        "ood-target": SplitPreset(table=id_table, spawn_radius=id_radius, target_radius=ood_radius),
+        "ood-lookalike": SplitPreset(table=id_table, spawn_radius=id_radius, lookalike=True),
+    }
 
 
 @dataclass(frozen=True)
@@ -70,10 +129,12 @@ class SceneOptions:
         split: The preset the options started from (``"id"`` or ``"ood"``).
         distractors: Number of distractor objects.
         tables: Table textures; with more than one, a texture is drawn per reset.
-        spawn_radius: Spawn disc radius in metres.
+        spawn_radius: Radius of the disc that holds every object (the larger of the two below).
         lookalike: Distractors share the target's shape and colour.
         obs_mode: ``"privileged"`` (flat state with a layout), ``"native"`` (the simulator's
             own), or a visual mode (``"visual"``, ``"boxes"``: made by wrapping the scene).
+        target_radius: Spawn disc radius of the target and the goal.
+        distractor_radius: Spawn disc radius of the distractors.
     """
 
     split: str
@@ -82,6 +143,8 @@ class SceneOptions:
     spawn_radius: float
     lookalike: bool
     obs_mode: str
+    target_radius: float
+    distractor_radius: float
 
     def choose_table(self, rng: np.random.Generator) -> str:
         """The table texture for the next episode (drawn from ``rng`` when several are given)."""
@@ -100,18 +163,25 @@ def resolve_scene_options(
     spawn_radius: float | None = None,
     lookalike: bool = False,
     obs_mode: str = "privileged",
+    target_radius: float | None = None,
+    distractor_radius: float | None = None,
 ) -> SceneOptions:
     """Starts from the split's preset and applies keyword overrides, validating each.
 
     Args:
         presets: Split name to its preset, for one simulator.
         known_tables: Table texture names this simulator offers.
-        split: ``"id"`` or ``"ood"``.
+        split: A split of ``presets`` (``"id"``, ``"ood"``, ``"ood-texture"``, ...).
         distractors: Number of distractors, ``0..MAX_DISTRACTORS``.
         table: A texture name, or several to draw one per reset; ``None`` keeps the preset's.
-        spawn_radius: Spawn disc radius in metres; ``None`` keeps the preset's.
-        lookalike: Distractors look like the target.
+        spawn_radius: Spawn disc radius in metres of every object (target, goal and
+            distractors); ``None`` keeps the preset's radii.
+        lookalike: Distractors look like the target in every split; ``False`` leaves it to the
+            preset.
         obs_mode: One of :data:`OBS_MODES`.
+        target_radius: Spawn radius of the target and the goal alone; wins over
+            ``spawn_radius``; ``None`` keeps the value set above.
+        distractor_radius: Spawn radius of the distractors alone; wins over ``spawn_radius``.
 
     Returns:
         The validated options.
@@ -143,16 +213,29 @@ def resolve_scene_options(
             raise ValueError(
                 f"Unknown table texture {name!r}; known textures: {list(known_tables)}."
             )
-    radius = preset.spawn_radius if spawn_radius is None else float(spawn_radius)
-    if not np.isfinite(radius) or radius <= 0.0:
-        raise ValueError(f"spawn_radius must be a positive number of metres, got {spawn_radius!r}.")
+    target, distractor = preset.radii
+    if spawn_radius is not None:
+        target = distractor = _radius(spawn_radius, "spawn_radius")
+    if target_radius is not None:
+        target = _radius(target_radius, "target_radius")
+    if distractor_radius is not None:
+        distractor = _radius(distractor_radius, "distractor_radius")
     if obs_mode not in OBS_MODES:
         raise ValueError(f"Unknown obs_mode {obs_mode!r}; choose one of {list(OBS_MODES)}.")
     return SceneOptions(
         split=split,
         distractors=int(distractors),
         tables=tables,
-        spawn_radius=radius,
-        lookalike=bool(lookalike),
+        spawn_radius=max(target, distractor),
+        lookalike=preset.lookalike or bool(lookalike),
         obs_mode=obs_mode,
+        target_radius=target,
+        distractor_radius=distractor,
     )
+
+
+def _radius(value: float, name: str) -> float:
+    radius = float(value)
+    if not np.isfinite(radius) or radius <= 0.0:
+        raise ValueError(f"{name} must be a positive number of metres, got {value!r}.")
+    return radius

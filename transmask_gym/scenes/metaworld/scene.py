@@ -67,8 +67,9 @@ _RGB_ROLE = 1  # mjtTextureRole.mjTEXROLE_RGB
 class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     """A Meta-World task with distractors, a chosen table texture and a spawn disc.
 
-    The target, the goal (where the task samples one) and the distractors spawn uniformly in a
-    disc of ``spawn_radius`` around the workspace centre, without overlap
+    The target and the goal (where the task samples one) spawn uniformly in a disc of
+    ``target_radius``, the distractors in one of ``distractor_radius`` around the workspace
+    centre (both ``spawn_radius`` unless set apart), without overlap
     (:mod:`~transmask_gym.scenes.metaworld.spawn`). Meta-World's reset, reward and success code run
     unchanged; ``info["success"]`` is Meta-World's success flag, ``info["table"]`` the texture.
 
@@ -86,17 +87,23 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     Args:
         task: Meta-World task, one of ``pick-place-v3``, ``push-v3``, ``dial-turn-v3``,
             ``reach-v3``.
-        split: ``"id"`` (wood, 0.1 m) or ``"ood"`` (marble, 0.2 m): the preset the other options
+        split: ``"id"`` (wood, 0.1 m), ``"ood"`` (marble, 0.2 m) or a one-factor split
+            (``"ood-texture"``, ``"ood-distractors"``, ``"ood-target"``, ``"ood-lookalike"``, see
+            :func:`~transmask_gym.scenes.options.factor_presets`): the preset the other options
             start from.
         distractors: Number of distractors, 0 to 8.
         table: Texture name, or several to draw one per reset; ``None`` keeps the split's.
-        spawn_radius: Spawn disc radius in metres; ``None`` keeps the split's.
-        lookalike: Distractors copy the target's shape and colour.
+        spawn_radius: Spawn disc radius in metres of every object; ``None`` keeps the split's.
+        lookalike: Distractors copy the target's shape and colour in every split (``False``: as
+            the split says; only ``ood-lookalike`` turns them into look-alikes).
         obs_mode: ``"privileged"`` or ``"native"``.
         render_mode: ``None`` or ``"rgb_array"``.
         camera: Camera name for ``render()``.
         width: Render width in pixels.
         height: Render height in pixels.
+        target_radius: Spawn radius of the target and the goal alone (wins over
+            ``spawn_radius``); ``None`` keeps the split's.
+        distractor_radius: Spawn radius of the distractors alone; ``None`` keeps the split's.
         distractor_range: ``(low, high)``: draw the number of active distractors per reset
             (``distractors`` is then the maximum; unused slots are parked, see
             :mod:`~transmask_gym.scenes.randomization`).
@@ -137,6 +144,8 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         distractor_colors: bool = False,
         light_intensity: Sequence[float] | None = None,
         light_direction: float | None = None,
+        target_radius: float | None = None,
+        distractor_radius: float | None = None,
     ) -> None:
         self.task = get_task(task)
         reject_visual_mode(obs_mode)
@@ -149,6 +158,8 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             spawn_radius=spawn_radius,
             lookalike=lookalike,
             obs_mode=obs_mode,
+            target_radius=target_radius,
+            distractor_radius=distractor_radius,
         )
         self.randomization: Randomization = resolve_randomization(
             self.options.distractors,
@@ -166,9 +177,10 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         self.render_mode = render_mode
         self._plan = SpawnPlan.for_task(
             self.task,
-            radius=self.options.spawn_radius,
+            radius=self.options.target_radius,
             distractors=self.options.distractors,
             lookalike=self.options.lookalike,
+            distractor_spawn_radius=self.options.distractor_radius,
         )
         rest_z = self.task.object_z if self.options.lookalike else BLOCK_HALF_SIZE
         self._rest_z = rest_z

@@ -1,12 +1,14 @@
 """Where the target, the goal and the distractors of a Meta-World scene spawn.
 
 - :class:`Placement`: one episode's sampled positions.
-- :class:`SpawnPlan`: the spawn disc and separations of one scene; :meth:`SpawnPlan.sample`.
+- :class:`SpawnPlan`: the spawn discs and separations of one scene; :meth:`SpawnPlan.sample`.
 - :data:`CLEARANCE`: free gap (m) kept between any two footprints.
 
-Everything lies in one disc of ``radius`` around the workspace centre. The target and the goal
-are drawn first, at least the task's ``min_goal_distance`` apart (Meta-World's own rule: its reset
-loops forever on a closer pair), the one farther from the robot being the goal where the task
+The target and the goal lie in a disc of ``radius`` around the workspace centre, the
+distractors in a disc of ``distractor_spawn_radius`` around it (by default the same disc; the
+factor-wise splits widen one of the two). The target and the goal are drawn first, at least the
+task's ``min_goal_distance`` apart (Meta-World's own rule: its reset loops forever on a closer
+pair), the one farther from the robot being the goal where the task
 says so (``goal_beyond_target``, as in Meta-World's own object and goal ranges). The
 distractors then avoid the target, the goal and each other by their footprint radii plus
 :data:`CLEARANCE`.
@@ -60,31 +62,43 @@ class SpawnPlan:
 
     Attributes:
         task: The Meta-World task.
-        radius: Spawn disc radius in metres.
+        radius: Spawn disc radius in metres of the target and the goal.
         distractors: Number of distractors.
         distractor_radius: Footprint radius of one distractor.
+        distractor_spawn_radius: Spawn disc radius of the distractors; ``None``: ``radius``.
     """
 
     task: MetaWorldTask
     radius: float
     distractors: int
     distractor_radius: float
+    distractor_spawn_radius: float | None = None
 
     @classmethod
     def for_task(
-        cls, task: MetaWorldTask, *, radius: float, distractors: int, lookalike: bool
+        cls,
+        task: MetaWorldTask,
+        *,
+        radius: float,
+        distractors: int,
+        lookalike: bool,
+        distractor_spawn_radius: float | None = None,
     ) -> SpawnPlan:
         """The plan for ``task``, checked by one trial draw.
 
         Raises:
-            ValueError: If ``radius`` exceeds :data:`REACH_RADIUS`.
+            ValueError: If a radius exceeds :data:`REACH_RADIUS`.
             SpawnError: If the objects do not fit into the disc; the message says so.
         """
-        if radius > REACH_RADIUS:
-            raise ValueError(
-                f"spawn_radius={radius} m reaches beyond the table and the robot's reach; use at "
-                f"most {REACH_RADIUS} m."
-            )
+        for name, value in (
+            ("spawn_radius", radius),
+            ("distractor_radius", distractor_spawn_radius),
+        ):
+            if value is not None and value > REACH_RADIUS:
+                raise ValueError(
+                    f"{name}={value} m reaches beyond the table and the robot's reach; use at "
+                    f"most {REACH_RADIUS} m."
+                )
         if task.goal_sampled and 2.0 * radius < task.min_goal_distance:
             raise SpawnError(
                 f"A spawn radius of {radius:.3f} m is too small: {task.name} needs the target and "
@@ -92,7 +106,13 @@ class SpawnPlan:
                 f"{task.min_goal_distance / 2.0:.3f} m."
             )
         footprint = task.target_radius if lookalike else BLOCK_HALF_SIZE * np.sqrt(2.0)
-        plan = cls(task=task, radius=radius, distractors=distractors, distractor_radius=footprint)
+        plan = cls(
+            task=task,
+            radius=radius,
+            distractors=distractors,
+            distractor_radius=footprint,
+            distractor_spawn_radius=distractor_spawn_radius,
+        )
         plan.sample(np.random.default_rng(0))
         return plan
 
@@ -126,7 +146,9 @@ class SpawnPlan:
         distractors_xy = sample_in_disc(
             rng,
             center=self.center,
-            radius=self.radius,
+            radius=self.radius
+            if self.distractor_spawn_radius is None
+            else self.distractor_spawn_radius,
             count=self.distractors,
             min_separation=2.0 * self.distractor_radius + CLEARANCE,
             occupied=occupied,

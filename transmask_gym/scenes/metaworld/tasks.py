@@ -3,7 +3,8 @@
 - :class:`MetaWorldTask`: what the scene needs to know about one Meta-World task.
 - :data:`METAWORLD_TASKS`: the supported tasks, by Meta-World name.
 - :data:`METAWORLD_TABLES`: table texture name -> file under ``metaworld/assets/textures/``.
-- :data:`METAWORLD_PRESETS`: the ``"id"`` and ``"ood"`` split presets.
+- :data:`METAWORLD_PRESETS`: the split presets: ``"id"``, the combined ``"ood"`` and one split
+  per OOD factor (:func:`~transmask_gym.scenes.options.factor_presets`).
 - :data:`WORKSPACE_CENTER`: xy centre of every spawn disc.
 - :func:`get_task`: a task by name; an unknown name lists the known ones.
 
@@ -26,7 +27,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from transmask_gym.scenes.options import SplitPreset
+from transmask_gym.scenes.options import SplitPreset, factor_presets
 
 __all__ = [
     "METAWORLD_PRESETS",
@@ -134,10 +135,9 @@ METAWORLD_TABLES: dict[str, str] = {
     "darkwood": "darkwood.png",
 }
 
-METAWORLD_PRESETS: dict[str, SplitPreset] = {
-    "id": SplitPreset(table="wood", spawn_radius=0.1),
-    "ood": SplitPreset(table="marble", spawn_radius=0.2),
-}
+METAWORLD_PRESETS: dict[str, SplitPreset] = factor_presets(
+    id_table="wood", ood_table="marble", id_radius=0.1, ood_radius=0.2
+)
 
 
 def get_task(name: str) -> MetaWorldTask:

@@ -3,7 +3,9 @@
 - :class:`DiscSampler`: a robosuite ``ObjectPositionSampler`` that draws object centres uniformly
   in a disc, keeps every pair of objects apart by the sum of their horizontal radii plus a
   clearance (room for the open fingers between neighbours) and draws a random yaw per object;
-  a pass that jams is restarted.
+  a pass that jams is restarted. Objects named in ``region_radii`` spawn in a disc of their
+  own radius about the same centre (the factor-wise splits widen the distractors' or the task
+  objects' region alone).
   Objects without joints (visual markers such as a goal) take part in the placement, so that
   nothing spawns on them, and are returned apart in :attr:`DiscSampler.markers`. A placement that
   does not fit raises :class:`~transmask_gym.scenes.sampling.SpawnError`.
@@ -13,7 +15,7 @@ robosuite is imported by this module: import it only where robosuite is used.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -42,6 +44,7 @@ class DiscSampler(ObjectPositionSampler):
         z_offset: Height above the table at which objects are dropped.
         max_tries: Draws per object before a placement pass gives up.
         restarts: Placement passes before raising (sequential placement can jam).
+        region_radii: Object name to the radius of its own spawn disc (others use ``radius``).
     """
 
     def __init__(
@@ -57,6 +60,7 @@ class DiscSampler(ObjectPositionSampler):
         z_offset: float = 0.01,
         max_tries: int = 256,
         restarts: int = 50,
+        region_radii: Mapping[str, float] | None = None,
     ) -> None:
         super().__init__(
             name=name,
@@ -71,11 +75,12 @@ class DiscSampler(ObjectPositionSampler):
         self.clearance = float(clearance)
         self.max_tries = int(max_tries)
         self.restarts = int(restarts)
+        self.region_radii = {str(k): float(v) for k, v in (region_radii or {}).items()}
         self.markers: dict[str, Placement] = {}
 
-    def _draw_xy(self, count: int) -> np.ndarray:
-        """``count`` points uniformly in the disc, shape ``(count, 2)``."""
-        r = self.radius * np.sqrt(self.rng.uniform(size=count))
+    def _draw_xy(self, count: int, radius: float) -> np.ndarray:
+        """``count`` points uniformly in the disc of ``radius``, shape ``(count, 2)``."""
+        r = radius * np.sqrt(self.rng.uniform(size=count))
         theta = self.rng.uniform(0.0, 2.0 * np.pi, size=count)
         offsets = np.stack([r * np.cos(theta), r * np.sin(theta)], axis=1)
         return np.asarray(self.reference_pos[:2]) + offsets
@@ -99,7 +104,7 @@ class DiscSampler(ObjectPositionSampler):
             )
             xy = None
             for _ in range(max(1, self.max_tries // _BATCH)):
-                candidates = self._draw_xy(_BATCH)
+                candidates = self._draw_xy(_BATCH, self.region_radii.get(obj.name, self.radius))
                 if centres:
                     distance = np.linalg.norm(
                         candidates[:, None] - np.array(centres)[None], axis=-1

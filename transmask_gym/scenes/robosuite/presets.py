@@ -1,7 +1,8 @@
 """robosuite scene data: table textures, split presets, task constants (imports no simulator).
 
 - :data:`TABLE_TEXTURES`: table texture names, spelled as the file stems robosuite ships.
-- :data:`ROBOSUITE_PRESETS`: the ``"id"`` / ``"ood"`` split presets.
+- :data:`ROBOSUITE_PRESETS`: the split presets: ``"id"``, the combined ``"ood"`` and one split
+  per OOD factor (:func:`~transmask_gym.scenes.options.factor_presets`).
 - :data:`TASKS`: the task names a :class:`~transmask_gym.scenes.robosuite.scene.RobosuiteScene`
   accepts.
 - :data:`SPAWN_CENTER`: xy centre of the spawn disc (robosuite's world frame: 5 cm from the
@@ -15,7 +16,7 @@ Example:
 
 from __future__ import annotations
 
-from transmask_gym.scenes.options import SplitPreset
+from transmask_gym.scenes.options import SplitPreset, factor_presets
 
 __all__ = [
     "CUBE_HALF_SIZE",
@@ -58,10 +59,10 @@ TABLE_TEXTURES: tuple[str, ...] = (
 
 # ID: a wooden table, 0.1 m; OOD: robosuite's white ceramic (marble-like) table, 0.2 m, as in the
 # paper's protocol (wood for training, marble for OOD).
-ROBOSUITE_PRESETS: dict[str, SplitPreset] = {
-    "id": SplitPreset(table="light-wood", spawn_radius=0.1),
-    "ood": SplitPreset(table="ceramic", spawn_radius=0.2),
-}
+# The other splits change one of these factors each (see factor_presets).
+ROBOSUITE_PRESETS: dict[str, SplitPreset] = factor_presets(
+    id_table="light-wood", ood_table="ceramic", id_radius=0.1, ood_radius=0.2
+)
 
 TASKS: tuple[str, ...] = ("Lift", "Stack", "Push")
 

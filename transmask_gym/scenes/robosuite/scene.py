@@ -69,13 +69,16 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
 
     Args:
         task: ``"Lift"``, ``"Stack"`` or ``"Push"``.
-        split: ``"id"`` (light-wood table, 0.1 m disc) or ``"ood"`` (ceramic table, 0.2 m).
+        split: ``"id"`` (light-wood table, 0.1 m disc), ``"ood"`` (ceramic table, 0.2 m) or a
+            one-factor split (``"ood-texture"``, ``"ood-distractors"``, ``"ood-target"``,
+            ``"ood-lookalike"``, see :func:`~transmask_gym.scenes.options.factor_presets`).
         distractors: Number of distractor boxes (0 to 8).
         table: A texture name (a robosuite texture file stem, see
             :data:`~transmask_gym.scenes.robosuite.presets.TABLE_TEXTURES`), or several to draw
             one per reset; ``None`` keeps the split's.
-        spawn_radius: Spawn disc radius in metres; ``None`` keeps the split's.
-        lookalike: Distractors look like the target (red-wood cubes of its size).
+        spawn_radius: Spawn disc radius in metres of every object; ``None`` keeps the split's.
+        lookalike: Distractors look like the target (red-wood cubes of its size) in every split
+            (``False``: as the split says; only ``ood-lookalike`` turns them into look-alikes).
         obs_mode: ``"privileged"`` (flat state, :attr:`state_layout`) or ``"native"``
             (robosuite's ``object-state`` and ``robot0_proprio-state``, which omit distractors).
         render_mode: ``"rgb_array"`` or ``None``.
@@ -86,6 +89,9 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
             (default): never, and ``gymnasium.make`` adds its time limit (the registered horizon
             of the task, or its own ``max_episode_steps``), as for any gymnasium env.
         hard_reset: Rebuild the model at every reset (robosuite's default; slow, for comparison).
+        target_radius: Spawn radius of the target and the goal alone (wins over
+            ``spawn_radius``); ``None`` keeps the split's.
+        distractor_radius: Spawn radius of the distractors alone; ``None`` keeps the split's.
 
     Example:
         >>> env = RobosuiteScene("Lift", distractors=2)
@@ -119,6 +125,8 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         height: int = 128,
         max_episode_steps: int | None = None,
         hard_reset: bool = False,
+        target_radius: float | None = None,
+        distractor_radius: float | None = None,
     ) -> None:
         if task not in TASK_CLASSES:
             raise ValueError(f"Unknown robosuite task {task!r}; known tasks: {list(TASKS)}.")
@@ -140,6 +148,8 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
             spawn_radius=spawn_radius,
             lookalike=lookalike,
             obs_mode=obs_mode,
+            target_radius=target_radius,
+            distractor_radius=distractor_radius,
         )
         self.task = task
         self.render_mode = render_mode
@@ -152,7 +162,8 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
             distractors=self.options.distractors,
             lookalike=self.options.lookalike,
             tables=declared,
-            spawn_radius=self.options.spawn_radius,
+            spawn_radius=self.options.target_radius,
+            distractor_spawn_radius=self.options.distractor_radius,
             robots="Panda",
             controller_configs=osc_pose_config(),
             has_renderer=False,

@@ -72,7 +72,8 @@ class SceneTaskMixin:
         lookalike: Distractors take the target's size, colour and material (else they are
             2 cm cubes in the distractor palette's colours).
         tables: Table textures to declare in the model (the first is shown until switched).
-        spawn_radius: Radius of the spawn disc of every object, in metres.
+        spawn_radius: Radius of the spawn disc of the task's objects (target, goal), in metres.
+        distractor_spawn_radius: Radius of the distractors' spawn disc; ``None``: ``spawn_radius``.
         **kwargs: robosuite's task keywords.
     """
 
@@ -89,6 +90,7 @@ class SceneTaskMixin:
         lookalike: bool = False,
         tables: Sequence[str] = ("ceramic",),
         spawn_radius: float = 0.1,
+        distractor_spawn_radius: float | None = None,
         **kwargs: Any,
     ) -> None:
         self.num_distractors = int(distractors)
@@ -96,6 +98,9 @@ class SceneTaskMixin:
         self.tables = tuple(tables)
         self.table = self.tables[0]
         self.spawn_radius = float(spawn_radius)
+        self.distractor_spawn_radius = (
+            self.spawn_radius if distractor_spawn_radius is None else float(distractor_spawn_radius)
+        )
         self.distractor_objects: list[Any] = []
         self.goal_marker: Any = None
         super().__init__(**kwargs)
@@ -146,6 +151,9 @@ class SceneTaskMixin:
             radius=self.spawn_radius,
             table_height=float(self.table_offset[2]),
             rng=self.rng,
+            region_radii={
+                obj.name: self.distractor_spawn_radius for obj in self.distractor_objects
+            },
         )
 
     def _declare_table_textures(self) -> None:

@@ -115,7 +115,10 @@ def test_robosuite_distractor_region_widens_alone() -> None:
         targets += [obs[layout.group(n).slice][:2] for n in ("target_pose", "goal")]
         distractors += [obs[layout.group(f"distractor_{i}").slice][:2] for i in range(4)]
     env.close()
-    target_d, distractor_d = _distances(targets, SPAWN_CENTER), _distances(distractors, SPAWN_CENTER)
+    target_d, distractor_d = (
+        _distances(targets, SPAWN_CENTER),
+        _distances(distractors, SPAWN_CENTER),
+    )
     assert target_d.max() <= 0.1 + 1e-3
     assert 0.16 < distractor_d.max() <= 0.2 + 1e-3
 

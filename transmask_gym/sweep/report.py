@@ -5,7 +5,9 @@
   columns, mean ± std over seeds of the per-seed task average, with a 95 % t-interval.
 - :func:`per_task_markdown`: the same numbers for each task (what the paper's figures show).
 - :func:`anova_markdown`: repeated-measures ANOVA across methods per split (F, p).
-- :func:`write_report`: writes ``cells.csv``, ``report.md`` and the PNGs into ``DIR/report/``.
+- :func:`write_report`: writes ``cells.csv``, ``report.md`` and the PNGs into ``DIR/report/``;
+  its per-factor table (:mod:`~transmask_gym.sweep.factors`) and power table
+  (:mod:`~transmask_gym.sweep.power`) cover any list of splits.
 """
 
 from __future__ import annotations
@@ -19,7 +21,10 @@ import pandas as pd
 
 from transmask_gym.atomic import atomic_write_text
 from transmask_gym.sweep.cells import CellState
+from transmask_gym.sweep.factors import expert_frame, factor_markdown
+from transmask_gym.sweep.markdown import markdown_table as _markdown_table
 from transmask_gym.sweep.plots import plot_importance_heatmap, plot_success_bars
+from transmask_gym.sweep.power import power_markdown
 from transmask_gym.sweep.results import (
     SweepResults,
     importance_frame,
@@ -58,12 +63,6 @@ class ReportFiles:
 
 def _label(state_type: str, head: str, split: str) -> str:
     return f"{state_type} {head.upper()} {split.upper()}"
-
-
-def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return "\n".join(lines)
 
 
 def _ordered(values: pd.Series, order: Sequence[object]) -> list[object]:
@@ -208,6 +207,32 @@ def _auroc_markdown(frame: pd.DataFrame, methods: Sequence[str]) -> str | None:
     return table
 
 
+def _factor_sections(results: SweepResults, frame: pd.DataFrame, methods: list[str]) -> list[str]:
+    """The per-factor table per variant and the power table (the comparisons' resolution)."""
+    splits = list(results.spec.settings.splits)
+    expert = expert_frame(results)
+    sections = [
+        "## Per factor: success per split and its change against ID",
+        "Each entry: mean ± std over seeds of the per-seed task average; off ID, (Δ: the same of "
+        "split − ID per task and seed). The expert row is the scripted expert on the same "
+        "episodes: the ceiling.",
+    ]
+    for (state_type, head, n_demos), variant in frame.groupby(_VARIANT, sort=False):
+        sections += [
+            f"### {state_type} state, {str(head).upper()} head, {n_demos} demos",
+            factor_markdown(variant, expert, methods, splits),
+        ]
+    sections += [
+        "## Power: the smallest difference each comparison could detect",
+        "Each method against the first one, per split. MDD at p < 0.05 (two-sided) with power "
+        "0.8: the two-proportion z-test over all episodes (optimistic: ignores seed-to-seed "
+        "variance) and the paired t-test over (task, seed) subjects (the design's own test; uses "
+        "the observed sd of the paired differences).",
+        power_markdown(frame, methods),
+    ]
+    return sections
+
+
 def write_report(directory: str | Path, out: str | Path | None = None) -> ReportFiles:
     """Writes the report of a sweep directory.
 
@@ -271,6 +296,7 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
             f"### {state_type} state, {str(head).upper()} head, {n_demos} demos",
             per_task_markdown(variant, methods),
         ]
+    sections += _factor_sections(results, frame, methods)
     sections += [
         "## Repeated-measures ANOVA across methods",
         "statsmodels `AnovaRM`, dependent variable: success rate; within factor: method; "

@@ -4,11 +4,14 @@
 - :func:`evaluate_policy_success`: success rate of one policy on one split of one scene.
 - :func:`check_policy_fits_scene`: a clear error when the policy's ``n`` differs from the scene's.
 - :data:`VEC_ENVS`: ``dummy`` (one process) and ``subproc`` (one process per environment).
+- :class:`RolloutPolicy`: what the evaluator needs of a policy (an SB3 policy, or the expert).
 
 Episode ``k`` of a split is reset with ``derive_seeds(seed, "eval/<split>", M)[k]``, whatever the
 number of environments and whichever method is evaluated, so every method meets the same spawns.
-Actions are deterministic (the tanh-bounded mean). An episode succeeds when ``info["success"]``
-is true at any step; it then ends (:class:`~transmask_gym.data.scene_config.StopOnSuccess`).
+Actions are deterministic (the tanh-bounded mean); ``predict`` is told which environments start
+an episode (SB3's ``episode_start``), so stateful policies can forget the last one. An episode
+succeeds when ``info["success"]`` is true at any step; it then ends
+(:class:`~transmask_gym.data.scene_config.StopOnSuccess`).
 """
 
 from __future__ import annotations
@@ -16,7 +19,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium
 import numpy as np
@@ -31,12 +34,29 @@ from transmask_gym.progress import bars_enabled, phase_done
 __all__ = [
     "VEC_ENVS",
     "EvalConfig",
+    "RolloutPolicy",
     "check_policy_fits_scene",
     "evaluate_policy_success",
     "evaluate_splits",
 ]
 
 VEC_ENVS = ("dummy", "subproc")
+
+
+class RolloutPolicy(Protocol):
+    """A batched policy: SB3's ``predict`` signature and an ``observation_space``."""
+
+    observation_space: gymnasium.Space
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, Any]:
+        """Actions for a batch of observations (one row per environment)."""
+        ...
 
 
 @dataclass
@@ -96,7 +116,7 @@ def _env_factory(scene: SceneConfig, split: str, seeds: list[int]) -> Callable[[
 
 
 def check_policy_fits_scene(
-    policy: BasePolicy, observation_space: gymnasium.Space, scene: str
+    policy: BasePolicy | RolloutPolicy, observation_space: gymnasium.Space, scene: str
 ) -> None:
     """Raises ``ValueError`` when the policy's observation size differs from the scene's.
 
@@ -116,7 +136,7 @@ def check_policy_fits_scene(
 
 
 def evaluate_policy_success(
-    policy: BasePolicy,
+    policy: BasePolicy | RolloutPolicy,
     scene: SceneConfig,
     split: str,
     n_rollouts: int,
@@ -172,7 +192,11 @@ def evaluate_policy_success(
 
 
 def _run_episodes(
-    policy: BasePolicy, venv: VecEnv, queues: list[list[int]], progress: bool, desc: str
+    policy: BasePolicy | RolloutPolicy,
+    venv: VecEnv,
+    queues: list[list[int]],
+    progress: bool,
+    desc: str,
 ) -> list[list[dict[str, Any]]]:
     """Steps ``venv`` until every environment has finished the episodes of its queue."""
     n_envs = len(queues)
@@ -180,11 +204,17 @@ def _run_episodes(
     succeeded = np.zeros(n_envs, dtype=bool)
     steps = np.zeros(n_envs, dtype=np.int64)
     observations = venv.reset()
+    starts = np.ones(n_envs, dtype=bool)
     total = sum(len(queue) for queue in queues)
     with tqdm(total=total, desc=desc, unit="episode", disable=not bars_enabled(progress)) as bar:
         while any(len(outcomes[j]) < len(queues[j]) for j in range(n_envs)):
-            actions, _ = policy.predict(observations, deterministic=True)  # type: ignore[arg-type]
+            actions, _ = policy.predict(
+                observations,  # type: ignore[arg-type]
+                episode_start=starts,
+                deterministic=True,
+            )
             observations, _, dones, infos = venv.step(actions)
+            starts = np.asarray(dones, dtype=bool)
             steps += 1
             for j in range(n_envs):
                 succeeded[j] |= bool(infos[j].get("success", False))

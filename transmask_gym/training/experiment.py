@@ -8,6 +8,7 @@ The result (also returned) is::
 
     {"config": {...ExperimentConfig fields...},
      "splits": {"id": {"success_rate", "successes", "episodes", "mean_steps", "outcomes"}, ...},
+     "expert": {"id": {"success_rate", "successes", "episodes", "cache_hit"}, ...} | None,
      "importance": {group: value} | None,   # masked methods only
      "auroc": float | None,                  # importance vs the layout's relevant groups
      "auroc_undefined": str | None,          # why auroc is None for a masked method
@@ -20,7 +21,9 @@ The result (also returned) is::
 
 ``out_dir`` also receives ``policy/`` (the trained-policy run directory) and, for masked
 methods, ``mask.png``. The seed drives the demonstrations, the training and the evaluation
-episodes; the evaluation episodes of a seed are the same for every method.
+episodes; the evaluation episodes of a seed are the same for every method, and the scripted
+expert's success on the same episodes (``expert``, cached per scene, split, seed and episode
+count) is the ceiling the report reads them against.
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ from transmask_gym.data.collect import CollectConfig
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig
 from transmask_gym.training.bc_train import TrainConfig, train_bc
+from transmask_gym.training.ceiling import expert_ceiling
 from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits
 from transmask_gym.training.methods import METHODS, get_method
 from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS, check_head
@@ -67,6 +71,7 @@ class ExperimentConfig(SceneConfig):
         vec_env: ``dummy`` or ``subproc``.
         cache_dir: Demonstration cache (default ``$TRANSMASK_GYM_CACHE`` or ``~/.cache/...``).
         progress: Show progress bars.
+        expert_ceiling: Also evaluate the scripted expert on the same episodes (cached).
     """
 
     method: str = field(
@@ -90,6 +95,10 @@ class ExperimentConfig(SceneConfig):
     vec_env: str = field(default="dummy", metadata={"help": "dummy or subproc environments."})
     cache_dir: str | None = field(default=None, metadata={"help": "Demonstration cache directory."})
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})
+    expert_ceiling: bool = field(
+        default=True,
+        metadata={"help": "Also evaluate the scripted expert on the same episodes (cached)."},
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -159,6 +168,18 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
         vec_env=config.vec_env,
         progress=config.progress,
     )
+    expert = (
+        expert_ceiling(
+            config.scene_config(),
+            config.splits,
+            config.n_rollouts,
+            seed=config.seed,
+            n_envs=config.n_envs,
+            cache_dir=config.cache_dir,
+        )
+        if config.expert_ceiling
+        else None
+    )
     summary = mask_summary(trained.policy, demos.layout)
     heatmap = write_mask_heatmap(
         trained.policy, demos.layout, out / "mask.png", title=f"{config.method} on {config.scene}"
@@ -166,6 +187,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
     result: dict[str, Any] = {
         "config": dataclasses.asdict(config),
         "splits": splits,
+        "expert": expert,
         "importance": summary["importance"] if summary else None,
         "auroc": summary["auroc"] if summary else None,
         "auroc_undefined": summary["auroc_undefined"] if summary else None,

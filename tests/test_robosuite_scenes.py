@@ -419,3 +419,22 @@ def test_expert_ignores_distractors():
     np.testing.assert_array_equal(expert(obs), expert(moved))
     np.testing.assert_array_equal(expert(np.stack([obs, moved])), np.stack([expert(obs)] * 2))
     env.close()
+
+
+def test_end_effector_quaternion_never_flips_sign_in_an_expert_episode():
+    """q and -q are one rotation; the state must not jump between them as the gripper turns."""
+    env = make("Lift", distractors=0)
+    expert = transmask_gym.make_expert(env)
+    jumps = []
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        expert.reset()
+        previous = obs[3:7]
+        for _ in range(60):
+            obs, _, terminated, truncated, _ = env.step(expert(obs))
+            jumps.append(float(np.abs(obs[3:7] - previous).max()))
+            previous = obs[3:7]
+            if terminated or truncated:
+                break
+    env.close()
+    assert max(jumps) < 0.2, max(jumps)

@@ -56,7 +56,8 @@ __all__ = [
     "save_demoset",
 ]
 
-FORMAT_VERSION = 1
+# 2: the robosuite end-effector quaternion no longer flips sign within an episode.
+FORMAT_VERSION = 2
 DATA_FILE = "demos.npz"
 MANIFEST_FILE = "manifest.json"
 _ARRAYS = ("obs", "acts", "lengths", "terminal", "seeds")

@@ -6,8 +6,10 @@
   the copy in each rendering context), so a table texture changes without rebuilding the model.
 - :func:`material_texture`: the name of the texture a material shows now.
 - :func:`upright`: turns an image that MuJoCo's OpenGL read-back returns bottom-up right side up.
-- :func:`canonical_quat`: a unit quaternion with a non-negative scalar part (``q`` and ``-q`` are
-  the same rotation; the state should not jump between them).
+- :func:`canonical_quat`: a unit quaternion in the hemisphere of a reference (by default the
+  identity: a non-negative scalar part); ``q`` and ``-q`` are the same rotation and the state
+  should not jump between them. Pick a reference far from the orientations met: a gripper that
+  points down has a scalar part near 0, so the identity's hemisphere flips it at random.
 
 No texture needs uploading: MuJoCo uploads every texture of the model when a rendering context is
 made. But the context keeps its own copy of ``mat_texid`` (``MjrContext.mat_texid``) and renders
@@ -28,6 +30,8 @@ Example:
     'b'
     >>> canonical_quat([-0.6, 0.0, 0.0, -0.8]).tolist()
     [0.6, -0.0, -0.0, 0.8]
+    >>> canonical_quat([0.02, -0.7, -0.71, 0.0], reference=(0.0, 0.7071, 0.7071, 0.0)).tolist()
+    [-0.02, 0.7, 0.71, -0.0]
 """
 
 from __future__ import annotations
@@ -116,7 +120,11 @@ def upright(image: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(image[::-1])
 
 
-def canonical_quat(quat: Sequence[float] | np.ndarray) -> np.ndarray:
-    """``quat`` (scalar first) with the sign chosen so that the scalar part is non-negative."""
+def canonical_quat(
+    quat: Sequence[float] | np.ndarray, reference: Sequence[float] | None = None
+) -> np.ndarray:
+    """``quat`` (scalar first) with the sign that makes its dot product with ``reference``
+    non-negative; without a reference, the scalar part is non-negative."""
     array = np.asarray(quat, dtype=np.float64)
-    return -array if array[0] < 0.0 else array.copy()
+    side = array[0] if reference is None else float(np.dot(array, reference))
+    return -array if side < 0.0 else array.copy()

@@ -4,12 +4,16 @@
   with distractors, switchable table textures, ID/OOD spawn discs and a privileged state with a
   :class:`~transmask_gym.layout.StateLayout`.
 - :func:`osc_pose_config`: robosuite's BASIC composite controller config for the Panda's arm.
+- :data:`EEF_REFERENCE_QUAT`: the hemisphere the end effector's quaternion is kept in.
 
 The model is built once and reset softly (``hard_reset=False``): every reset places the objects
 anew through the sampler and switches the table texture on the live model, in milliseconds.
 
 Privileged observation (float32, positions in robosuite's world frame, metres; quaternions scalar
-first with a non-negative scalar part):
+first; the objects' with a non-negative scalar part, the end effector's in the hemisphere of
+:data:`EEF_REFERENCE_QUAT`, the gripper pointing down, so that it never flips sign as the
+gripper turns about the vertical, as a non-negative scalar part would, the scalar part of a
+downward gripper being near 0):
 
 - ``robot`` (relevant, 9): end-effector xyz, end-effector quaternion, the two finger joints.
 - ``target_pose`` (relevant, 7): the manipulated cube's xyz and quaternion (Stack: cube A).
@@ -49,9 +53,11 @@ except ImportError as _error:  # pragma: no cover - robosuite is a declared depe
 
 from transmask_gym.scenes.robosuite.tasks import TASK_CLASSES
 
-__all__ = ["RobosuiteScene", "osc_pose_config"]
+__all__ = ["EEF_REFERENCE_QUAT", "RobosuiteScene", "osc_pose_config"]
 
 RENDER_MODES = ("rgb_array",)
+# The Panda's end effector pointing down, fingers along y (w, x, y, z): its home orientation.
+EEF_REFERENCE_QUAT = (0.0, 0.7071068, 0.7071068, 0.0)
 _MJOBJ_GEOM = 5  # mujoco.mjtObj.mjOBJ_GEOM
 _HORIZONS = {spec.task: spec.max_episode_steps for spec in ROBOSUITE_SCENES}
 
@@ -229,7 +235,7 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         mujoco.mju_mat2Quat(eef_quat, data.site_xmat[self._eef_site])
         parts = [
             data.site_xpos[self._eef_site],
-            canonical_quat(eef_quat),
+            canonical_quat(eef_quat, reference=EEF_REFERENCE_QUAT),
             data.qpos[self._finger_qpos],
         ]
         for body in self._object_bodies:

@@ -123,8 +123,10 @@ def upright(image: np.ndarray) -> np.ndarray:
 def canonical_quat(
     quat: Sequence[float] | np.ndarray, reference: Sequence[float] | None = None
 ) -> np.ndarray:
-    """``quat`` (scalar first) with the sign that makes its dot product with ``reference``
-    non-negative; without a reference, the scalar part is non-negative."""
+    """``quat`` (scalar first), negated where needed to lie in ``reference``'s hemisphere.
+
+    Without a reference, the scalar part is made non-negative (the identity's hemisphere).
+    """
     array = np.asarray(quat, dtype=np.float64)
     side = array[0] if reference is None else float(np.dot(array, reference))
     return -array if side < 0.0 else array.copy()

@@ -72,3 +72,8 @@ def test_factor_sweep_report(tmp_path: Path) -> None:
     rate = result["expert"]["ood-target"]["success_rate"]
     assert f"{rate:.2f}" in expert_line.split("|")[3]
     assert "## Power" in text and "transmask − bc" in text
+    masked = json.loads(next((out / "cells").glob("*__transmask__*/result.json")).read_text())
+    informative = masked["informative"]
+    assert informative["n_constant"] == len(informative["constant"])
+    assert "## Mask read-out over the informative elements" in text
+    assert "Group AUROC" in text

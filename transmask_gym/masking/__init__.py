@@ -5,12 +5,19 @@
 - :func:`fit_standardization`: plain-data input statistics for either extractor.
 - :class:`MSELossCalculator`: the paper's MSE loss for imitation's ``bc.BC``.
 - Read-out: :func:`column_importance`, :func:`importance_by_group`, :func:`importance_auroc`
-  (:func:`auroc_undefined_reason` where it does not exist), :func:`collapse_diagnostics`;
+  (:func:`auroc_undefined_reason` where it does not exist), :func:`collapse_diagnostics`,
+  :func:`informative_scores` (AUROC over the elements that vary in the demonstrations);
   figures: :func:`plot_mask` (in :mod:`.plotting`).
 """
 
 from transmask_gym.masking.extractor import TransMask
 from transmask_gym.masking.flatten import NormalizedFlattenExtractor
+from transmask_gym.masking.informative import (
+    CONSTANT_STD,
+    InformativeScores,
+    constant_elements,
+    informative_scores,
+)
 from transmask_gym.masking.losses import (
     MSELossCalculator,
     make_loss_calculator,
@@ -29,7 +36,9 @@ from transmask_gym.masking.readout import (
 from transmask_gym.masking.standardize import NonFiniteObservationError, fit_standardization
 
 __all__ = [
+    "CONSTANT_STD",
     "CollapseDiagnostics",
+    "InformativeScores",
     "MSELossCalculator",
     "MaskCollapseWarning",
     "NonFiniteObservationError",
@@ -39,9 +48,11 @@ __all__ = [
     "auroc_undefined_reason",
     "collapse_diagnostics",
     "column_importance",
+    "constant_elements",
     "fit_standardization",
     "importance_auroc",
     "importance_by_group",
+    "informative_scores",
     "make_loss_calculator",
     "nll_loss_calculator",
 ]

@@ -192,19 +192,48 @@ def _wall_time_markdown(frame: pd.DataFrame) -> str:
     return summary + "\n\n" + _markdown_table(["cell", "wall time (s)"], rows)
 
 
-def _auroc_markdown(frame: pd.DataFrame, methods: Sequence[str]) -> str | None:
+def _auroc_markdown(
+    frame: pd.DataFrame, methods: Sequence[str], column: str = "auroc"
+) -> str | None:
     cells = frame.drop_duplicates("cell_id")
-    if "auroc" not in cells or cells["auroc"].notna().sum() == 0:
+    if column not in cells or cells[column].notna().sum() == 0:
         return None
-    cells = cells[cells["auroc"].notna()]
+    cells = cells[cells[column].notna()]
     columns = [(str(task), {"task": task}) for task in dict.fromkeys(cells["task"])]
     table = _summary_table(
-        cells.assign(success_rate=cells["auroc"].astype(float)),
+        cells.assign(success_rate=cells[column].astype(float)),
         [m for m in methods if m in set(cells["method"])],
         columns,
         lambda rows: summarize(rows["success_rate"].to_numpy()),
     )
     return table
+
+
+def _informative_sections(frame: pd.DataFrame, methods: Sequence[str]) -> list[str]:
+    """AUROC over the elements that vary in the demonstrations, and over whole groups."""
+    element = _auroc_markdown(frame, methods, "informative.auroc")
+    group = _auroc_markdown(frame, methods, "informative.group_auroc")
+    if element is None and group is None:
+        return []
+    cells = frame.drop_duplicates("cell_id")
+    left_out = cells.dropna(subset=["informative.n_constant"]).groupby("task")[
+        "informative.n_constant"
+    ]
+    counts = ", ".join(
+        f"{task}: {int(low)}" + ("" if low == high else f"–{int(high)}")
+        for task, (low, high) in left_out.agg(["min", "max"]).iterrows()
+    )
+    sections = [
+        "## Mask read-out over the informative elements",
+        "Elements whose standard deviation over the training demonstrations is at most "
+        f"{cells['informative.tol'].dropna().iloc[0]:g} carry no signal for the mask and are "
+        f"left out of this AUROC (the layout stays the ground truth). Left out per task: {counts}.",
+    ]
+    if element is not None:
+        sections += ["Element AUROC over the informative elements:", element]
+    if group is not None:
+        sections += ["Group AUROC (mean importance of each group's informative elements):", group]
+    return sections
 
 
 def _factor_sections(results: SweepResults, frame: pd.DataFrame, methods: list[str]) -> list[str]:
@@ -309,6 +338,7 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
             "## Mask read-out: AUROC of the importance against the relevant elements",
             auroc,
         ]
+    sections += _informative_sections(frame, methods)
     importance = importance_frame(results)
     for (task, state_type, head, n_demos), rows in importance.groupby(
         ["task", *_VARIANT], sort=False

@@ -120,7 +120,8 @@ def success_frame(results: SweepResults) -> pd.DataFrame:
     """One row per finished cell and split.
 
     Columns: the cell's axes (:data:`CELL_COLUMNS`), ``split``, ``success_rate``, ``successes``,
-    ``episodes``, ``auroc``, ``wall_time_s``, and the scalar ``collapse.*`` diagnostics.
+    ``episodes``, ``auroc``, ``wall_time_s``, the scalar ``collapse.*`` diagnostics and the
+    ``informative.*`` scores (AUROC over the elements that vary in the demos, group AUROC).
     """
     rows = []
     for cell in results.done:
@@ -137,6 +138,7 @@ def success_frame(results: SweepResults) -> pd.DataFrame:
                     "auroc": result.get("auroc"),
                     "wall_time_s": float(result["wall_time_s"]),
                     **_scalars("collapse", result.get("collapse")),
+                    **_scalars("informative", result.get("informative")),
                 }
             )
     columns = [*CELL_COLUMNS, "split", "success_rate", "successes", "episodes"]

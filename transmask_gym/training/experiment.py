@@ -12,6 +12,7 @@ The result (also returned) is::
      "importance": {group: value} | None,   # masked methods only
      "auroc": float | None,                  # importance vs the layout's relevant groups
      "auroc_undefined": str | None,          # why auroc is None for a masked method
+     "informative": {"auroc", "group_auroc", "n_constant", "constant", ...} | None,
      "collapse": {...} | None,               # effective rank, distinct columns, ...
      "demos": {"cache_hit", "path", "attempts", "discarded", "n_transitions"},
      "train": {"final_loss", "train_time_s", "epochs"},
@@ -180,7 +181,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
         if config.expert_ceiling
         else None
     )
-    summary = mask_summary(trained.policy, demos.layout)
+    summary = mask_summary(trained.policy, demos.layout, demos.observations().std(axis=0))
     heatmap = write_mask_heatmap(
         trained.policy, demos.layout, out / "mask.png", title=f"{config.method} on {config.scene}"
     )
@@ -191,6 +192,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
         "importance": summary["importance"] if summary else None,
         "auroc": summary["auroc"] if summary else None,
         "auroc_undefined": summary["auroc_undefined"] if summary else None,
+        "informative": summary["informative"] if summary else None,
         "collapse": summary["collapse"] if summary else None,
         "demos": {
             "cache_hit": cache_hit,

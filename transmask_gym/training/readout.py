@@ -1,8 +1,9 @@
 """What a trained policy's mask says: importance per group, AUROC, collapse, the heat-map.
 
 - :func:`mask_extractor`: the policy's TransMask extractor, or ``None`` for unmasked methods.
-- :func:`mask_summary`: importance per state group, AUROC against the layout's ground truth and
-  the collapse diagnostics (plain data, for results JSON).
+- :func:`mask_summary`: importance per state group, AUROC against the layout's ground truth
+  (also over the informative elements alone, and per group) and the collapse diagnostics
+  (plain data, for results JSON).
 - :func:`write_mask_heatmap`: the mask heat-map and importance bars as a PNG.
 """
 
@@ -12,6 +13,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from stable_baselines3.common.policies import BasePolicy
 
 from transmask_gym.layout import StateLayout
@@ -24,6 +26,7 @@ from transmask_gym.masking import (
     importance_auroc,
     importance_by_group,
 )
+from transmask_gym.masking.informative import informative_scores
 
 __all__ = ["mask_extractor", "mask_summary", "write_mask_heatmap"]
 
@@ -34,12 +37,17 @@ def mask_extractor(policy: BasePolicy) -> TransMask | None:
     return extractor if isinstance(extractor, TransMask) else None
 
 
-def mask_summary(policy: BasePolicy, layout: StateLayout) -> dict[str, Any] | None:
+def mask_summary(
+    policy: BasePolicy, layout: StateLayout, demo_std: np.ndarray | None = None
+) -> dict[str, Any] | None:
     """Importance per group, AUROC and collapse diagnostics of the policy's mask.
 
     Args:
         policy: A trained policy.
         layout: The scene's state layout (its ``relevant`` flags are the ground truth).
+        demo_std: The demonstrations' per-element standard deviation; when given, the summary
+            also has ``"informative"``: the AUROC over the elements that vary in the demos and
+            the group-level AUROC (:func:`~transmask_gym.masking.informative.informative_scores`).
 
     Returns:
         ``{"importance": {group: value}, "auroc": float | None, "auroc_undefined": str | None,
@@ -67,6 +75,11 @@ def mask_summary(policy: BasePolicy, layout: StateLayout) -> dict[str, Any] | No
         "auroc": None if undefined else float(importance_auroc(importance, relevant)),
         "auroc_undefined": undefined,
         "collapse": diagnostics.to_dict(),
+        "informative": (
+            None
+            if demo_std is None
+            else informative_scores(importance, layout, np.asarray(demo_std)).to_dict()
+        ),
     }
 
 

@@ -15,14 +15,17 @@ The result (also returned) is::
      "informative": {"auroc", "group_auroc", "n_constant", "constant", ...} | None,
      "collapse": {...} | None,               # effective rank, distinct columns, ...
      "demos": {"cache_hit", "path", "attempts", "discarded", "n_transitions"},
-     "train": {"final_loss", "train_time_s", "epochs"},
+     "train": {"final_loss", "train_time_s", "epochs", "lr"},
+     "tuning": {"lr", "epochs", "points": [...], "n_fit", "n_heldout"} | None,
      "heatmap": "mask.png" | None,
      "versions": {...},
      "wall_time_s": float}
 
 ``out_dir`` also receives ``policy/`` (the trained-policy run directory) and, for masked
 methods, ``mask.png``. The seed drives the demonstrations, the training and the evaluation
-episodes; the evaluation episodes of a seed are the same for every method, and the scripted
+episodes; with ``tune_lr`` / ``tune_epochs`` a validation search on held-out training demos
+(:mod:`~transmask_gym.training.tune`) picks ``lr`` and ``epochs`` first, with the same grid for
+every method. The evaluation episodes of a seed are the same for every method, and the scripted
 expert's success on the same episodes (``expert``, cached per scene, split, seed and episode
 count) is the ceiling the report reads them against.
 """
@@ -46,6 +49,7 @@ from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits
 from transmask_gym.training.methods import METHODS, get_method
 from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS, check_head
 from transmask_gym.training.readout import mask_summary, write_mask_heatmap
+from transmask_gym.training.tune import tune_hyperparameters
 
 __all__ = ["RESULT_FILE", "ExperimentConfig", "run_experiment"]
 
@@ -73,6 +77,9 @@ class ExperimentConfig(SceneConfig):
         cache_dir: Demonstration cache (default ``$TRANSMASK_GYM_CACHE`` or ``~/.cache/...``).
         progress: Show progress bars.
         expert_ceiling: Also evaluate the scripted expert on the same episodes (cached).
+        tune_lr: Learning rates of a validation search (empty: no search, use ``lr``).
+        tune_epochs: Epoch counts of the validation search (empty: use ``epochs``).
+        tune_holdout: Fraction of the training demonstrations held out to score the search.
     """
 
     method: str = field(
@@ -100,6 +107,15 @@ class ExperimentConfig(SceneConfig):
         default=True,
         metadata={"help": "Also evaluate the scripted expert on the same episodes (cached)."},
     )
+    tune_lr: tuple[float, ...] = field(
+        default=(), metadata={"help": "Learning rates of a validation search on held-out demos."}
+    )
+    tune_epochs: tuple[int, ...] = field(
+        default=(), metadata={"help": "Epoch counts of the validation search."}
+    )
+    tune_holdout: float = field(
+        default=0.2, metadata={"help": "Fraction of training demos held out for the search."}
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -109,6 +125,8 @@ class ExperimentConfig(SceneConfig):
             raise ValueError(f"Unknown vec_env {self.vec_env!r}; choose one of {list(VEC_ENVS)}.")
         self.splits = tuple(self.splits)
         self.net_arch = tuple(int(width) for width in self.net_arch)
+        self.tune_lr = tuple(float(lr) for lr in self.tune_lr)
+        self.tune_epochs = tuple(int(epochs) for epochs in self.tune_epochs)
         for name in ("n_demos", "epochs", "n_rollouts", "n_envs"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)!r}.")
@@ -158,7 +176,13 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     demos, cache_hit = load_or_collect(config.collect_config())
-    trained = train_bc(config.train_config(), demos, out / "policy")
+    train_config, tuning = config.train_config(), None
+    if config.tune_lr or config.tune_epochs:
+        tuning = tune_hyperparameters(
+            train_config, demos, config.tune_lr, config.tune_epochs, config.tune_holdout
+        )
+        train_config = dataclasses.replace(train_config, lr=tuning.lr, epochs=tuning.epochs)
+    trained = train_bc(train_config, demos, out / "policy")
     splits = evaluate_splits(
         trained.policy,
         config.scene_config(),
@@ -202,8 +226,10 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
         "train": {
             "final_loss": trained.metadata["final_loss"],
             "train_time_s": trained.metadata["train_time_s"],
-            "epochs": config.epochs,
+            "epochs": train_config.epochs,
+            "lr": train_config.lr,
         },
+        "tuning": tuning.to_dict() if tuning else None,
         "heatmap": heatmap.name if heatmap else None,
         "visual": demos.manifest.get("visual"),
         "versions": package_versions(),

@@ -1,0 +1,133 @@
+"""A small validation search: the same budget for every method, on held-out ID demonstrations.
+
+- :func:`split_demos`: the training demonstrations split by episode into fit and held-out sets.
+- :func:`heldout_mse`: a policy's mean squared action error on held-out demonstrations (its
+  deterministic, tanh-bounded action against the expert's, in the policy's action scale).
+- :class:`TuneResult` / :func:`tune_hyperparameters`: trains once per (lr, epochs) point of a
+  grid on the fit set, scores each on the held-out set, and picks the lowest error.
+
+Only demonstrations from the training split (``id``) are ever used: the evaluation splits never
+steer the choice. Every method gets the same grid, so the search costs each the same.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.policies import ActorCriticPolicy
+
+from transmask_gym.data.storage import DemoSet
+from transmask_gym.training.bc_train import TrainConfig, train_bc
+
+__all__ = ["TuneResult", "heldout_mse", "split_demos", "tune_hyperparameters"]
+
+
+def split_demos(demos: DemoSet, holdout: float, seed: int) -> tuple[DemoSet, DemoSet]:
+    """Splits ``demos`` by episode: ``(fit, held_out)``, at least one episode in each.
+
+    Raises:
+        ValueError: For a fraction outside (0, 1) or fewer than two episodes.
+    """
+    if not 0.0 < holdout < 1.0:
+        raise ValueError(f"holdout must be a fraction in (0, 1), got {holdout}.")
+    count = len(demos.trajectories)
+    if count < 2:
+        raise ValueError(f"A validation split needs at least 2 demonstrations, got {count}.")
+    order = np.random.default_rng(seed).permutation(count)
+    n_out = min(count - 1, max(1, round(holdout * count)))
+
+    def subset(indices: np.ndarray) -> DemoSet:
+        picked = sorted(int(i) for i in indices)
+        return dataclasses.replace(
+            demos,
+            trajectories=[demos.trajectories[i] for i in picked],
+            seeds=[demos.seeds[i] for i in picked] if demos.seeds else [],
+            path=None,
+        )
+
+    return subset(order[n_out:]), subset(order[:n_out])
+
+
+@torch.no_grad()
+def heldout_mse(policy: ActorCriticPolicy, demos: DemoSet) -> float:
+    """Mean squared error of the policy's deterministic action on ``demos`` (policy scale)."""
+    observations = np.concatenate([t.obs[:-1] for t in demos.trajectories]).astype(np.float32)
+    actions = np.concatenate([t.acts for t in demos.trajectories]).astype(np.float32)
+    policy.set_training_mode(False)
+    obs_tensor, _ = policy.obs_to_tensor(observations)
+    predicted = policy._predict(obs_tensor, deterministic=True).cpu().numpy()
+    target = policy.scale_action(actions)
+    return float(np.mean((predicted - target) ** 2))
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """The search and its choice.
+
+    Attributes:
+        lr: The chosen learning rate.
+        epochs: The chosen number of epochs.
+        points: One ``{"lr", "epochs", "heldout_mse", "final_loss"}`` per grid point.
+        n_fit: Episodes trained on during the search.
+        n_heldout: Episodes scored.
+    """
+
+    lr: float
+    epochs: int
+    points: tuple[dict[str, float], ...]
+    n_fit: int
+    n_heldout: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for results JSON."""
+        return {**dataclasses.asdict(self), "points": [dict(p) for p in self.points]}
+
+
+def tune_hyperparameters(
+    config: TrainConfig,
+    demos: DemoSet,
+    lrs: Sequence[float],
+    epochs: Sequence[int],
+    holdout: float = 0.2,
+) -> TuneResult:
+    """Trains ``config`` once per (lr, epochs) on the fit part; picks the lowest held-out error.
+
+    Args:
+        config: The training config; its ``lr`` and ``epochs`` are replaced per point.
+        demos: The training demonstrations (split ``id``).
+        lrs: Learning rates to try (``()``: keep ``config.lr``).
+        epochs: Epoch counts to try (``()``: keep ``config.epochs``).
+        holdout: Fraction of episodes held out.
+
+    Returns:
+        The choice and every point's score; ties go to the earlier point of the grid.
+    """
+    fit, heldout = split_demos(demos, holdout, config.train_seed)
+    points = []
+    for lr in tuple(lrs) or (config.lr,):
+        for n_epochs in tuple(epochs) or (config.epochs,):
+            point = dataclasses.replace(
+                config, lr=float(lr), epochs=int(n_epochs), checkpoint_every=0, progress=False
+            )
+            trained = train_bc(point, fit)
+            points.append(
+                {
+                    "lr": float(lr),
+                    "epochs": int(n_epochs),
+                    "heldout_mse": heldout_mse(trained.policy, heldout),
+                    "final_loss": float(trained.metadata["final_loss"]),
+                }
+            )
+    best = min(points, key=lambda p: p["heldout_mse"])
+    return TuneResult(
+        lr=float(best["lr"]),
+        epochs=int(best["epochs"]),
+        points=tuple(points),
+        n_fit=len(fit.trajectories),
+        n_heldout=len(heldout.trajectories),
+    )

@@ -1,6 +1,7 @@
 """The TransMask features extractor for Stable-Baselines3: ``z = M s``.
 
 - :class:`TransMask`: a ``BaseFeaturesExtractor`` with a learned, static, row-normalised mask.
+- :data:`ROW_SCALES`: how the mask's rows are scaled before they multiply the state.
 
 The mask ``M = rownorm(logits / temperature)`` does not depend on the observation; it is trained
 only by the policy's loss (imitation or RL). Because the expert ignores irrelevant elements, the
@@ -43,7 +44,9 @@ from transmask_gym.masking.readout import (
 from transmask_gym.masking.spaces import flat_layout_of_space, flatten_observation
 from transmask_gym.masking.standardize import Standardizer
 
-__all__ = ["TransMask"]
+__all__ = ["ROW_SCALES", "TransMask"]
+
+ROW_SCALES = ("none", "l2")
 
 
 class TransMask(BaseFeaturesExtractor):
@@ -78,6 +81,12 @@ class TransMask(BaseFeaturesExtractor):
         max_mask_parameters: Configurations with more mask parameters are refused.
         state_layout: Optional ``StateLayout.to_dict()`` naming groups of the flattened state;
             used by :meth:`element_names` and :meth:`importance_by_group`.
+        row_scale: ``"none"`` (``z = M s``) or ``"l2"``: each row of ``M`` is divided by its
+            L2 norm before it multiplies ``s``, ``z_i = M_i s / ||M_i||``. A dense softmax row
+            averages many unit-variance elements into one of variance ``||M_i||^2`` (about
+            ``1/n`` at the uniform start), so the head must read tiny input variations with
+            large weights, which then blow up under extrapolation; ``"l2"`` keeps ``z`` at the
+            scale of ``s`` (a one-hot row is unchanged). The read-out uses ``M`` itself.
     """
 
     def __init__(
@@ -97,8 +106,11 @@ class TransMask(BaseFeaturesExtractor):
         logit_scale: float = 30.0,
         max_mask_parameters: int = MAX_MASK_PARAMETERS,
         state_layout: Mapping[str, Any] | None = None,
+        row_scale: str = "none",
     ) -> None:
         n, default_names = flat_layout_of_space(observation_space)
+        if row_scale not in ROW_SCALES:
+            raise ValueError(f"Unknown row_scale {row_scale!r}; choose one of {list(ROW_SCALES)}.")
         if normalization not in ROW_NORMALIZERS:
             raise ValueError(
                 f"Unknown normalization {normalization!r}; choose one of {sorted(ROW_NORMALIZERS)}."
@@ -115,6 +127,7 @@ class TransMask(BaseFeaturesExtractor):
         self.normalization = normalization
         self.parameterization = parameterization
         self.temperature = float(temperature)
+        self.row_scale = row_scale
         self.layout = layout
         self._default_names = default_names
         self._key_sizes: dict[str, int] = (
@@ -160,7 +173,13 @@ class TransMask(BaseFeaturesExtractor):
         if self._can_fuse() and self.standardizer.check_finite(state) is None:
             weight, bias = self._fused_affine()
             return torch.nn.functional.linear(state, weight, bias)
-        return torch.nn.functional.linear(self.standardizer(state), self.mask())
+        return torch.nn.functional.linear(self.standardizer(state), self._scaled(self.mask()))
+
+    def _scaled(self, mask: torch.Tensor) -> torch.Tensor:
+        """The matrix that multiplies ``s``: ``M``, or ``M`` with unit-L2 rows (``row_scale``)."""
+        if self.row_scale == "none":
+            return mask
+        return mask / torch.linalg.vector_norm(mask, dim=1, keepdim=True).clamp_min(1e-12)
 
     def _can_fuse(self) -> bool:
         # Without autograd, with unclipped and unchanging statistics, z = M ((s - mu) / sigma)
@@ -177,7 +196,8 @@ class TransMask(BaseFeaturesExtractor):
         key = (*(v for pair in mask_key for v in pair), *self.standardizer.statistics_key())
         if self._affine_cache is None or self._affine_cache[0] != key:
             scale, shift = self.standardizer.scale_and_shift()
-            self._affine_cache = (key, (mask * scale, mask @ shift))
+            scaled = self._scaled(mask)
+            self._affine_cache = (key, (scaled * scale, scaled @ shift))
         return self._affine_cache[1]
 
     # --- read-out -----------------------------------------------------------------------------

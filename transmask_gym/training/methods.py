@@ -1,7 +1,8 @@
 """The methods registry: a method name to the features extractor in front of the policy head.
 
 - :class:`MethodSpec`: one method (extractor class path and its fixed keywords; plain data).
-- :data:`METHODS`: ``bc``, ``transmask`` (softmax), ``transmask-sparsemax``, ``transmask-entmax15``.
+- :data:`METHODS`: ``bc``, ``transmask`` (softmax), ``transmask-sparsemax``, ``transmask-entmax15``,
+  and ``transmask-l2`` / ``transmask-sparsemax-l2`` (rows of ``M`` scaled to unit L2 norm).
 - :func:`get_method`: looks a name up; an unknown name lists the known ones.
 - :func:`extractor_kwargs`: the method's extractor keywords plus the demonstrations' statistics.
 
@@ -11,8 +12,8 @@ demonstrations, saved with the policy), so BC and TransMASK differ only by the m
 Example:
     >>> get_method("transmask-sparsemax").extractor_kwargs["normalization"]
     'sparsemax'
-    >>> sorted(METHODS)
-    ['bc', 'transmask', 'transmask-entmax15', 'transmask-sparsemax']
+    >>> sorted(METHODS)[:4]
+    ['bc', 'transmask', 'transmask-entmax15', 'transmask-l2']
 """
 
 from __future__ import annotations
@@ -52,13 +53,18 @@ class MethodSpec:
         return cls
 
 
-def _transmask(name: str, normalization: str) -> MethodSpec:
+def _transmask(name: str, normalization: str, row_scale: str = "none") -> MethodSpec:
+    kwargs = {"normalization": normalization, "standardize": "fixed"}
+    if row_scale != "none":
+        kwargs["row_scale"] = row_scale
+    scaled = "" if row_scale == "none" else f", rows scaled to unit {row_scale}"
     return MethodSpec(
         name=name,
         extractor="transmask_gym.masking:TransMask",
-        extractor_kwargs={"normalization": normalization, "standardize": "fixed"},
+        extractor_kwargs=kwargs,
         masked=True,
-        description=f"TransMASK: a learned static {normalization} mask z = M s before the head",
+        description=f"TransMASK: a learned static {normalization} mask z = M s before the head"
+        + scaled,
     )
 
 
@@ -71,6 +77,8 @@ METHODS: dict[str, MethodSpec] = {
     "transmask": _transmask("transmask", "softmax"),
     "transmask-sparsemax": _transmask("transmask-sparsemax", "sparsemax"),
     "transmask-entmax15": _transmask("transmask-entmax15", "entmax15"),
+    "transmask-l2": _transmask("transmask-l2", "softmax", row_scale="l2"),
+    "transmask-sparsemax-l2": _transmask("transmask-sparsemax-l2", "sparsemax", row_scale="l2"),
 }
 
 

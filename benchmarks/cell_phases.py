@@ -1,0 +1,256 @@
+"""Time per phase of one experiment cell (collect, train, evaluate) against each phase's floor.
+
+Usage:
+    uv run python benchmarks/cell_phases.py [--demos 20] [--epochs 30] [--rollouts 20]
+        [--method transmask] [--scenes TransMask/metaworld-pick-place-v0 ...]
+
+For each scene (default: Meta-World pick-place and robosuite Lift, 4 distractors) it runs the
+three phases of :func:`~transmask_gym.training.experiment.run_experiment` as the cell does and,
+in the same run, each phase's floor:
+
+- collect: the scripted expert's episodes (:func:`collect_demonstrations`, no cache) against the
+  raw simulator stepping the same episodes: each kept demonstration's actions replayed into the
+  simulator's own env (Meta-World's env, robosuite's env) after a reset with its seed;
+- train: :func:`train_bc` (imitation's BC loop) against the optimiser steps alone: the same
+  number of batches of the same size, forward, MSE loss, backward and Adam step, on tensors;
+- evaluate: :func:`evaluate_policy_success` on ``id`` against the raw simulator time of the same
+  number of steps plus the batched policy forward passes alone.
+
+Ratios are measured in the same run (the machine is shared: absolute times move with the load of
+other processes; phase and floor are timed back to back, so their ratio moves less). It also
+estimates the full ``benchmarks/sweeps/paper_privileged.yaml`` from the measured per-unit costs
+(per demo, per batch, per evaluation step) scaled to that sweep's sizes. Results go to
+``benchmarks/out/cell_phases.json`` (merged, written atomically).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+import transmask_gym  # noqa: F401  (registers the scenes)
+from benchmarks._timing import write_results
+from transmask_gym.data.collect import CollectConfig, collect_demonstrations
+from transmask_gym.data.scene_config import make_scene_env
+from transmask_gym.masking import fit_standardization
+from transmask_gym.training.bc_train import TrainConfig, train_bc
+from transmask_gym.training.evaluate import evaluate_policy_success
+from transmask_gym.training.methods import get_method
+from transmask_gym.training.policy import build_policy
+
+OUT = Path(__file__).parent / "out" / "cell_phases.json"
+SCENES = ("TransMask/metaworld-pick-place-v0", "TransMask/robosuite-lift-v0")
+GOAL = 1.25
+# benchmarks/sweeps/paper_privileged.yaml: 6 scenes (3 per simulator) x 3 methods x 3 seeds,
+# 100 demos, 200 epochs, 100 rollouts on each of 2 splits; demos shared by the methods of a seed.
+PAPER = {"scenes_per_simulator": 3, "methods": 3, "seeds": 3, "demos": 100, "epochs": 200}
+PAPER_ROLLOUTS, PAPER_SPLITS = 100, 2
+
+
+def _raw_env(scene_env: Any) -> tuple[Any, Any]:
+    """The scene and the simulator's own env inside it (its ``step`` is the raw physics)."""
+    scene = scene_env.unwrapped
+    raw = getattr(scene, "metaworld_env", None) or scene.robosuite_env
+    return scene, raw
+
+
+def raw_replay_seconds(scene_id: str, demos: Any) -> float:
+    """Seconds the simulator's own env takes to step every demonstration's actions."""
+    env = make_scene_env(CollectConfig(scene=scene_id, distractors=4), "id")
+    scene, raw = _raw_env(env)
+    total = 0.0
+    try:
+        for seed, trajectory in zip(demos.seeds, demos.trajectories, strict=True):
+            scene.reset(seed=seed)
+            start = time.perf_counter()
+            for action in trajectory.acts:
+                raw.step(np.asarray(action, dtype=np.float64))
+            total += time.perf_counter() - start
+    finally:
+        env.close()
+    return total
+
+
+def raw_step_seconds(scene_id: str, steps: int, seed: int = 0) -> float:
+    """Median seconds of one raw simulator step (random actions from a seeded reset)."""
+    env = make_scene_env(CollectConfig(scene=scene_id, distractors=4), "id")
+    scene, raw = _raw_env(env)
+    rng = np.random.default_rng(seed)
+    low, high = env.action_space.low, env.action_space.high  # type: ignore[attr-defined]
+    times = []
+    try:
+        scene.reset(seed=seed)
+        for _ in range(steps):
+            action = rng.uniform(low, high).astype(np.float64)
+            start = time.perf_counter()
+            raw.step(action)
+            times.append(time.perf_counter() - start)
+    finally:
+        env.close()
+    return float(np.median(times))
+
+
+def optimiser_floor_seconds(config: TrainConfig, demos: Any, batches: int) -> float:
+    """Seconds of ``batches`` bare Adam steps on the same policy, batch size and loss."""
+    torch.manual_seed(0)
+    observation_space, action_space = demos.spaces()
+    policy = build_policy(
+        get_method(config.method),
+        config.head,
+        observation_space,
+        action_space,
+        fit_standardization(demos.observations()),
+        state_layout=demos.manifest["state_layout"],
+        net_arch=config.net_arch,
+    )
+    obs = torch.as_tensor(np.concatenate([t.obs[:-1] for t in demos.trajectories]))
+    acts = torch.as_tensor(
+        policy.scale_action(np.concatenate([t.acts for t in demos.trajectories]))
+    ).float()
+    optimiser = torch.optim.Adam(policy.parameters(), lr=config.lr)
+    generator = torch.Generator().manual_seed(0)
+    start = time.perf_counter()
+    for _ in range(batches):
+        index = torch.randint(0, obs.shape[0], (config.batch_size,), generator=generator)
+        predicted = policy.get_distribution(obs[index]).mode()
+        loss = 0.5 * ((predicted - acts[index]) ** 2).sum(-1).mean()
+        optimiser.zero_grad(set_to_none=True)
+        loss.backward()
+        optimiser.step()
+    return time.perf_counter() - start
+
+
+def policy_forward_seconds(policy: Any, observation: np.ndarray, calls: int) -> float:
+    """Median seconds of one batched deterministic ``predict``-equivalent forward pass."""
+    batch = torch.as_tensor(observation)
+    times = []
+    with torch.no_grad():
+        for _ in range(calls):
+            start = time.perf_counter()
+            policy._predict(batch, deterministic=True)
+            times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
+def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
+    """The three phases of one cell and their floors."""
+    collect_config = CollectConfig(
+        scene=scene_id, distractors=4, n_demos=args.demos, seed=0, progress=False
+    )
+    start = time.perf_counter()
+    demos = collect_demonstrations(collect_config)
+    collect_s = time.perf_counter() - start
+    collect_floor = raw_replay_seconds(scene_id, demos)
+
+    config = TrainConfig(method=args.method, epochs=args.epochs, progress=False)
+    start = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        trained = train_bc(config, demos)
+    train_s = time.perf_counter() - start
+    batches = int(sum(row["batches"] for row in trained.curve))
+    train_floor = optimiser_floor_seconds(config, demos, batches)
+
+    n_envs = 4
+    start = time.perf_counter()
+    scores = evaluate_policy_success(
+        trained.policy, collect_config, "id", args.rollouts, n_envs=n_envs, progress=False
+    )
+    evaluate_s = time.perf_counter() - start
+    steps = int(sum(outcome["steps"] for outcome in scores["outcomes"]))
+    vec_steps = int(np.ceil(steps / n_envs))
+    step_s = raw_step_seconds(scene_id, 300)
+    observation = np.repeat(demos.trajectories[0].obs[:1], n_envs, axis=0)
+    forward_s = policy_forward_seconds(trained.policy, observation, 300)
+    evaluate_floor = steps * step_s + vec_steps * forward_s
+
+    phases = {
+        "collect": {"seconds": collect_s, "floor_s": collect_floor},
+        "train": {"seconds": train_s, "floor_s": train_floor},
+        "evaluate": {"seconds": evaluate_s, "floor_s": evaluate_floor},
+    }
+    for phase in phases.values():
+        phase["ratio"] = phase["seconds"] / phase["floor_s"]
+    return {
+        "phases": phases,
+        "demos": args.demos,
+        "transitions": demos.n_transitions,
+        "attempts": demos.manifest["attempts"],
+        "epochs": args.epochs,
+        "batches": batches,
+        "rollouts": args.rollouts,
+        "eval_steps": steps,
+        "raw_step_ms": step_s * 1e3,
+        "policy_forward_ms": forward_s * 1e3,
+        "success_rate": scores["success_rate"],
+        "per_unit": {
+            "collect_s_per_demo": collect_s / args.demos,
+            "train_s_per_batch": train_s / batches,
+            "evaluate_s_per_rollout": evaluate_s / args.rollouts,
+            "transitions_per_demo": demos.n_transitions / args.demos,
+        },
+    }
+
+
+def estimate_paper_sweep(per_scene: dict[str, dict[str, Any]], batch_size: int = 64) -> dict:
+    """Seconds of the paper sweep on one worker, each simulator's tasks costed like its bench."""
+    total = 0.0
+    for result in per_scene.values():
+        unit = result["per_unit"]
+        batches = np.ceil(PAPER["demos"] * unit["transitions_per_demo"] / batch_size)
+        cell_train = PAPER["epochs"] * batches * unit["train_s_per_batch"]
+        cell_eval = PAPER_SPLITS * PAPER_ROLLOUTS * unit["evaluate_s_per_rollout"]
+        collect = PAPER["demos"] * unit["collect_s_per_demo"]  # once per scene and seed
+        scenes, seeds, methods = PAPER["scenes_per_simulator"], PAPER["seeds"], PAPER["methods"]
+        total += scenes * seeds * (collect + methods * (cell_train + cell_eval))
+    return {"one_worker_s": total, "two_workers_s": total / 2, "goal_s": 3600}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--scenes", nargs="+", default=list(SCENES))
+    parser.add_argument("--demos", type=int, default=20)
+    parser.add_argument("--epochs", type=int, default=30)
+    parser.add_argument("--rollouts", type=int, default=20)
+    parser.add_argument("--method", default="transmask")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    per_scene = {}
+    for scene_id in args.scenes:
+        result = bench_scene(scene_id, args)
+        per_scene[scene_id] = result
+        print(f"{scene_id}: {args.demos} demos, {args.epochs} epochs, {args.rollouts} rollouts")
+        for name, phase in result["phases"].items():
+            flag = "ok" if phase["ratio"] <= GOAL else f"over the {GOAL}x goal"
+            print(
+                f"  {name:9s} {phase['seconds']:8.2f} s   floor {phase['floor_s']:8.2f} s   "
+                f"ratio {phase['ratio']:5.2f}x  ({flag})"
+            )
+    estimate = estimate_paper_sweep(per_scene)
+    print(
+        "paper_privileged.yaml estimate: "
+        f"{estimate['one_worker_s'] / 60:.0f} min on one worker, "
+        f"{estimate['two_workers_s'] / 60:.0f} min on two (goal 60 min)"
+    )
+    write_results(
+        OUT,
+        args.method,
+        {
+            "scenes": per_scene,
+            "paper_sweep_estimate": estimate,
+            "args": vars(args),
+            "machine": platform.platform(),
+            "note": "shared machine: compare ratios measured in the same run, not absolute times",
+        },
+    )
+
+
+if __name__ == "__main__":
+    main()

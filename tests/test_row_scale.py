@@ -1,0 +1,54 @@
+"""TransMask's row scaling: z keeps the scale of the standardised state under a dense mask."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from transmask_gym.masking import TransMask
+
+
+def _extractor(row_scale: str, n: int = 6) -> TransMask:
+    space = gym.spaces.Box(-10.0, 10.0, shape=(n,), dtype=np.float32)
+    torch.manual_seed(0)
+    return TransMask(
+        space,
+        row_scale=row_scale,
+        standardize="fixed",
+        input_mean=[0.5] * n,
+        input_std=[2.0] * n,
+    )
+
+
+def test_l2_rows_keep_unit_variance_where_the_plain_mask_shrinks_it() -> None:
+    torch.manual_seed(1)
+    states = 0.5 + 2.0 * torch.randn(4096, 6)  # standardised: independent, unit variance
+    plain, scaled = _extractor("none"), _extractor("l2")
+    with torch.no_grad():
+        z_plain, z_scaled = plain(states), scaled(states)
+    # Near-uniform softmax rows average 6 elements: variance about 1/6.
+    assert z_plain.var(dim=0).max() < 0.3
+    np.testing.assert_allclose(z_scaled.var(dim=0).numpy(), 1.0, atol=0.1)
+    np.testing.assert_allclose(scaled.mask().sum(dim=1).detach().numpy(), 1.0, atol=1e-6)
+
+
+def test_fused_rollout_path_matches_the_training_path() -> None:
+    extractor = _extractor("l2")
+    states = torch.randn(5, 6)
+    with torch.no_grad():
+        fused = extractor(states)
+    train = extractor(states)  # autograd on: the unfused path
+    torch.testing.assert_close(fused, train.detach(), rtol=1e-5, atol=1e-5)
+    train.sum().backward()
+    assert all(p.grad is not None for p in extractor.mask_logits.parameters())
+
+
+def test_one_hot_rows_are_unchanged_and_bad_names_are_refused() -> None:
+    extractor = _extractor("l2", n=3)
+    with torch.no_grad():
+        one_hot = torch.eye(3)[[2, 0, 0]]
+        assert torch.equal(extractor._scaled(one_hot), one_hot)
+    with pytest.raises(ValueError, match="Unknown row_scale 'max'"):
+        _extractor("max")

@@ -77,3 +77,11 @@ def test_factor_sweep_report(tmp_path: Path) -> None:
     assert informative["n_constant"] == len(informative["constant"])
     assert "## Mask read-out over the informative elements" in text
     assert "Group AUROC" in text
+
+
+@pytest.mark.parametrize("name", ["lift_fair", "paper_privileged_powered"])
+def test_the_new_sweep_files_validate(name: str) -> None:
+    spec = load_sweep(TINY.with_name(f"{name}.yaml"))
+    assert "id" in spec.settings.splits and len(spec.settings.splits) >= 2
+    if name == "lift_fair":
+        assert spec.settings.experiment["tune_lr"] and spec.settings.experiment["tune_epochs"]

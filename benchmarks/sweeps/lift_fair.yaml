@@ -1,0 +1,29 @@
+# A fair baseline on robosuite Lift: every method gets the same validation search (learning rate
+# x epochs), scored on 20 % of the ID training demonstrations held out from training; the
+# evaluation splits never steer it (transmask_gym/training/tune.py). The chosen lr and epochs of
+# every cell are in its result.json ("tuning"), the report's cells keep them.
+#
+# Without distractors the mask has nothing to remove, so BC and TransMASK should match in ID.
+#   transmask-gym sweep benchmarks/sweeps/lift_fair.yaml --out results/lift_fair
+#   transmask-gym report results/lift_fair
+# Cost: 6 trainings per cell for the search (on 80 of the 100 demos) plus the final one.
+name: lift_fair
+grid:
+  scenes: [TransMask/robosuite-lift-v0]
+  methods: [bc, transmask, transmask-sparsemax]
+  heads: [mlp]
+  n_demos: [100]
+  seeds: [0, 1, 2]
+settings:
+  epochs: 300          # replaced by the search's choice
+  n_rollouts: 50
+  splits: [id, ood-target]
+  scene_kwargs:
+    distractors: 0
+    obs_mode: privileged
+  experiment:
+    batch_size: 64
+    lr: 0.0001         # replaced by the search's choice
+    tune_lr: [0.0001, 0.0003, 0.001]
+    tune_epochs: [100, 300]
+    tune_holdout: 0.2

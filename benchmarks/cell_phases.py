@@ -16,7 +16,9 @@ in the same run, each phase's floor:
 - evaluate: :func:`evaluate_policy_success` on ``id`` against the raw simulator time of the same
   number of steps plus the batched policy forward passes alone.
 
-Ratios are measured in the same run (the machine is shared: absolute times move with the load of
+The first optimiser of a process imports ``torch._dynamo`` (seconds); it is timed apart and
+reported as ``first_optimizer_s``, a cost per worker process, not per cell. Ratios are measured
+in the same run (the machine is shared: absolute times move with the load of
 other processes; phase and floor are timed back to back, so their ratio moves less). It also
 estimates the full ``benchmarks/sweeps/paper_privileged.yaml`` from the measured per-unit costs
 (per demo, per batch, per evaluation step) scaled to that sweep's sizes. Results go to
@@ -149,7 +151,10 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     collect_s = time.perf_counter() - start
     collect_floor = raw_replay_seconds(scene_id, demos)
 
-    config = TrainConfig(method=args.method, epochs=args.epochs, progress=False)
+    batch_size = min(64, demos.n_transitions)
+    config = TrainConfig(
+        method=args.method, epochs=args.epochs, batch_size=batch_size, progress=False
+    )
     start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -222,6 +227,12 @@ def main() -> None:
     parser.add_argument("--method", default="transmask")
     args = parser.parse_args()
     torch.set_num_threads(1)
+    # Once per process: torch's optimisers import torch._dynamo on their first construction.
+    # Timed apart, so that the train phase is what every further cell of a worker pays.
+    start = time.perf_counter()
+    torch.optim.Adam([torch.zeros(1, requires_grad=True)])
+    first_optimizer_s = time.perf_counter() - start
+    print(f"first optimiser in this process (torch._dynamo import): {first_optimizer_s:.1f} s")
     per_scene = {}
     for scene_id in args.scenes:
         result = bench_scene(scene_id, args)
@@ -245,6 +256,7 @@ def main() -> None:
         {
             "scenes": per_scene,
             "paper_sweep_estimate": estimate,
+            "first_optimizer_s": first_optimizer_s,
             "args": vars(args),
             "machine": platform.platform(),
             "note": "shared machine: compare ratios measured in the same run, not absolute times",

@@ -85,3 +85,10 @@ def test_the_new_sweep_files_validate(name: str) -> None:
     assert "id" in spec.settings.splits and len(spec.settings.splits) >= 2
     if name == "lift_fair":
         assert spec.settings.experiment["tune_lr"] and spec.settings.experiment["tune_epochs"]
+
+
+def test_sweep_files_name_known_splits_only() -> None:
+    from transmask_gym.sweep.spec import SweepSpecError
+
+    with pytest.raises(SweepSpecError, match=r"settings.splits\[1\]: unknown split 'ood-tabel'"):
+        load_sweep(TINY, ["settings.splits=[id, ood-tabel]"])

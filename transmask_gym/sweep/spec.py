@@ -173,6 +173,12 @@ def _known_methods() -> list[str]:
     return list(METHODS)
 
 
+def _known_splits() -> list[str]:
+    from transmask_gym.scenes.options import FACTOR_SPLITS
+
+    return list(FACTOR_SPLITS)
+
+
 def _known_heads() -> list[str]:
     from transmask_gym.training.policy import HEADS
 
@@ -302,7 +308,7 @@ def _parse_settings(data: Any, path: str, scenes: Sequence[str]) -> SettingsSpec
     _check_keys(data, path, ("epochs", "n_rollouts"), optional)
     splits: tuple[str, ...] = ("id", "ood")
     if "splits" in data:
-        splits = _list(data["splits"], f"{path}.splits", _str)
+        splits = _list(data["splits"], f"{path}.splits", _name_in(_known_splits, "split"))
     scene_kwargs = _scene_kwargs(data.get("scene_kwargs", {}), f"{path}.scene_kwargs")
     overrides_data = data.get("scene_overrides", {})
     _check_keys(overrides_data, f"{path}.scene_overrides", (), scenes)

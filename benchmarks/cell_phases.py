@@ -81,7 +81,11 @@ def raw_replay_seconds(scene_id: str, demos: Any) -> float:
 
 
 def raw_step_seconds(scene_id: str, steps: int, seed: int = 0) -> float:
-    """Median seconds of one raw simulator step (random actions from a seeded reset)."""
+    """Mean seconds of one raw simulator step (random actions from a seeded reset).
+
+    The mean, not the median: the phase it is compared with is a wall time that includes every
+    pause another process causes, and so must its floor.
+    """
     env = make_scene_env(CollectConfig(scene=scene_id, distractors=4), "id")
     scene, raw = _raw_env(env)
     rng = np.random.default_rng(seed)
@@ -96,7 +100,7 @@ def raw_step_seconds(scene_id: str, steps: int, seed: int = 0) -> float:
             times.append(time.perf_counter() - start)
     finally:
         env.close()
-    return float(np.median(times))
+    return float(np.mean(times))
 
 
 def optimiser_floor_seconds(config: TrainConfig, demos: Any, batches: int) -> float:
@@ -130,7 +134,7 @@ def optimiser_floor_seconds(config: TrainConfig, demos: Any, batches: int) -> fl
 
 
 def policy_forward_seconds(policy: Any, observation: np.ndarray, calls: int) -> float:
-    """Median seconds of one batched deterministic ``predict``-equivalent forward pass."""
+    """Mean seconds of one batched deterministic forward pass (see :func:`raw_step_seconds`)."""
     batch = torch.as_tensor(observation)
     times = []
     with torch.no_grad():
@@ -138,7 +142,7 @@ def policy_forward_seconds(policy: Any, observation: np.ndarray, calls: int) -> 
             start = time.perf_counter()
             policy._predict(batch, deterministic=True)
             times.append(time.perf_counter() - start)
-    return float(np.median(times))
+    return float(np.mean(times))
 
 
 def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
@@ -171,7 +175,7 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     evaluate_s = time.perf_counter() - start
     steps = int(sum(outcome["steps"] for outcome in scores["outcomes"]))
     vec_steps = int(np.ceil(steps / n_envs))
-    step_s = raw_step_seconds(scene_id, 300)
+    step_s = raw_step_seconds(scene_id, min(steps, 480))
     observation = np.repeat(demos.trajectories[0].obs[:1], n_envs, axis=0)
     forward_s = policy_forward_seconds(trained.policy, observation, 300)
     evaluate_floor = steps * step_s + vec_steps * forward_s

@@ -12,7 +12,13 @@
 #
 #   transmask-gym sweep benchmarks/sweeps/paper_privileged_powered.yaml --out results/powered
 #   transmask-gym report results/powered
-# Duration: see the note at the end of this file (from benchmarks/cell_phases.py).
+# Duration (estimate, not run): 6 scenes x 3 methods x 4 seeds = 72 cells. Per cell, from the
+# paper-size cell measured on this machine when idle (DESIGN.md section 5: 300 epochs ~70 s of
+# training, 100 rollouts on 2 splits ~60-90 s): 200 epochs ~47 s, 6 splits ~225 s, so ~270 s;
+# plus 24 demonstration sets at ~10 s. About 5.5 h on one worker, 2.8 h with 2 workers on an
+# idle 2-core machine; paper_privileged.yaml (54 cells, 2 splits) is about 1.9 h / 1 h.
+# benchmarks/cell_phases.py measures the per-unit costs on the machine at hand and prints its
+# own estimate of paper_privileged.yaml.
 name: paper_privileged_powered
 grid:
   scenes:

@@ -79,7 +79,7 @@ def test_factor_sweep_report(tmp_path: Path) -> None:
     assert "Group AUROC" in text
 
 
-@pytest.mark.parametrize("name", ["lift_fair", "paper_privileged_powered"])
+@pytest.mark.parametrize("name", ["lift_fair", "paper_privileged_powered", "extrapolation_0d"])
 def test_the_new_sweep_files_validate(name: str) -> None:
     spec = load_sweep(TINY.with_name(f"{name}.yaml"))
     assert "id" in spec.settings.splits and len(spec.settings.splits) >= 2

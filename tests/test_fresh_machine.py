@@ -154,9 +154,7 @@ def test_progress_is_one_line_per_phase_when_output_is_not_a_terminal(tmp_path):
         *("--n-demos", "2", "--epochs", "12", "--batch-size", "16", "--method", "bc"),
         *("--cache-dir", str(tmp_path / "cache"), "--out", str(tmp_path / "run")),
     ]
-    result = subprocess.run(
-        [sys.executable, *command], capture_output=True, text=True, timeout=600
-    )
+    result = subprocess.run([sys.executable, *command], capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-3000:]
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     phases = [line for line in lines if line.startswith(("collect ", "train "))]

@@ -5,7 +5,9 @@
   columns, mean ± std over seeds of the per-seed task average, with a 95 % t-interval.
 - :func:`per_task_markdown`: the same numbers for each task (what the paper's figures show).
 - :func:`anova_markdown`: repeated-measures ANOVA across methods per split (F, p).
-- :func:`write_report`: writes ``cells.csv``, ``report.md`` and the PNGs into ``DIR/report/``.
+- :func:`write_report`: writes ``cells.csv``, ``report.md`` and the PNGs into ``DIR/report/``;
+  its per-factor table (:mod:`~transmask_gym.sweep.factors`) and power table
+  (:mod:`~transmask_gym.sweep.power`) cover any list of splits.
 """
 
 from __future__ import annotations
@@ -19,7 +21,10 @@ import pandas as pd
 
 from transmask_gym.atomic import atomic_write_text
 from transmask_gym.sweep.cells import CellState
+from transmask_gym.sweep.factors import expert_frame, factor_markdown
+from transmask_gym.sweep.markdown import markdown_table as _markdown_table
 from transmask_gym.sweep.plots import plot_importance_heatmap, plot_success_bars
+from transmask_gym.sweep.power import power_markdown
 from transmask_gym.sweep.results import (
     SweepResults,
     importance_frame,
@@ -58,12 +63,6 @@ class ReportFiles:
 
 def _label(state_type: str, head: str, split: str) -> str:
     return f"{state_type} {head.upper()} {split.upper()}"
-
-
-def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
-    return "\n".join(lines)
 
 
 def _ordered(values: pd.Series, order: Sequence[object]) -> list[object]:
@@ -193,19 +192,74 @@ def _wall_time_markdown(frame: pd.DataFrame) -> str:
     return summary + "\n\n" + _markdown_table(["cell", "wall time (s)"], rows)
 
 
-def _auroc_markdown(frame: pd.DataFrame, methods: Sequence[str]) -> str | None:
+def _auroc_markdown(
+    frame: pd.DataFrame, methods: Sequence[str], column: str = "auroc"
+) -> str | None:
     cells = frame.drop_duplicates("cell_id")
-    if "auroc" not in cells or cells["auroc"].notna().sum() == 0:
+    if column not in cells or cells[column].notna().sum() == 0:
         return None
-    cells = cells[cells["auroc"].notna()]
+    cells = cells[cells[column].notna()]
     columns = [(str(task), {"task": task}) for task in dict.fromkeys(cells["task"])]
     table = _summary_table(
-        cells.assign(success_rate=cells["auroc"].astype(float)),
+        cells.assign(success_rate=cells[column].astype(float)),
         [m for m in methods if m in set(cells["method"])],
         columns,
         lambda rows: summarize(rows["success_rate"].to_numpy()),
     )
     return table
+
+
+def _informative_sections(frame: pd.DataFrame, methods: Sequence[str]) -> list[str]:
+    """AUROC over the elements that vary in the demonstrations, and over whole groups."""
+    element = _auroc_markdown(frame, methods, "informative.auroc")
+    group = _auroc_markdown(frame, methods, "informative.group_auroc")
+    if element is None and group is None:
+        return []
+    cells = frame.drop_duplicates("cell_id")
+    left_out = cells.dropna(subset=["informative.n_constant"]).groupby("task")[
+        "informative.n_constant"
+    ]
+    counts = ", ".join(
+        f"{task}: {int(low)}" + ("" if low == high else f"–{int(high)}")
+        for task, (low, high) in left_out.agg(["min", "max"]).iterrows()
+    )
+    sections = [
+        "## Mask read-out over the informative elements",
+        "Elements whose standard deviation over the training demonstrations is at most "
+        f"{cells['informative.tol'].dropna().iloc[0]:g} carry no signal for the mask and are "
+        f"left out of this AUROC (the layout stays the ground truth). Left out per task: {counts}.",
+    ]
+    if element is not None:
+        sections += ["Element AUROC over the informative elements:", element]
+    if group is not None:
+        sections += ["Group AUROC (mean importance of each group's informative elements):", group]
+    return sections
+
+
+def _factor_sections(results: SweepResults, frame: pd.DataFrame, methods: list[str]) -> list[str]:
+    """The per-factor table per variant and the power table (the comparisons' resolution)."""
+    splits = list(results.spec.settings.splits)
+    expert = expert_frame(results)
+    sections = [
+        "## Per factor: success per split and its change against ID",
+        "Each entry: mean ± std over seeds of the per-seed task average; off ID, (Δ: the same of "
+        "split − ID per task and seed). The expert row is the scripted expert on the same "
+        "episodes: the ceiling.",
+    ]
+    for (state_type, head, n_demos), variant in frame.groupby(_VARIANT, sort=False):
+        sections += [
+            f"### {state_type} state, {str(head).upper()} head, {n_demos} demos",
+            factor_markdown(variant, expert, methods, splits),
+        ]
+    sections += [
+        "## Power: the smallest difference each comparison could detect",
+        "Each method against the first one, per split. MDD at p < 0.05 (two-sided) with power "
+        "0.8: the two-proportion z-test over all episodes (optimistic: ignores seed-to-seed "
+        "variance) and the paired t-test over (task, seed) subjects (the design's own test; uses "
+        "the observed sd of the paired differences).",
+        power_markdown(frame, methods),
+    ]
+    return sections
 
 
 def write_report(directory: str | Path, out: str | Path | None = None) -> ReportFiles:
@@ -271,6 +325,7 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
             f"### {state_type} state, {str(head).upper()} head, {n_demos} demos",
             per_task_markdown(variant, methods),
         ]
+    sections += _factor_sections(results, frame, methods)
     sections += [
         "## Repeated-measures ANOVA across methods",
         "statsmodels `AnovaRM`, dependent variable: success rate; within factor: method; "
@@ -283,6 +338,7 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
             "## Mask read-out: AUROC of the importance against the relevant elements",
             auroc,
         ]
+    sections += _informative_sections(frame, methods)
     importance = importance_frame(results)
     for (task, state_type, head, n_demos), rows in importance.groupby(
         ["task", *_VARIANT], sort=False

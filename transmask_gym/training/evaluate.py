@@ -4,13 +4,15 @@
 - :func:`evaluate_policy_success`: success rate of one policy on one split of one scene.
 - :func:`check_policy_fits_scene`: a clear error when the policy's ``n`` differs from the scene's.
 - :data:`VEC_ENVS`: ``dummy`` (one process) and ``subproc`` (one process per environment).
+- :class:`RolloutPolicy`: what the evaluator needs of a policy (an SB3 policy, or the expert).
 
 Episode ``k`` of a split is reset with ``derive_seeds(seed, "eval/<split>", M)[k]``, whatever the
 number of environments and whichever method is evaluated, so every method meets the same spawns.
 Actions are deterministic (the MLP head's tanh-bounded mean; the diffusion head's DDIM samples
-from seeded noise). Policies that keep state per environment (an observation history, a queue of
-planned actions) get ``policy.reset_episodes([j, ...])`` before the first step and whenever
-environment ``j``'s episode ends; policies without that method are stateless. An episode
+from seeded noise). ``predict`` is told which environments start an episode (SB3's
+``episode_start``: all of them at the first step, then those whose episode just ended), so
+stateful policies (an observation history, a queue of planned actions, an expert's phase) forget
+the last episode of that environment. An episode
 succeeds when ``info["success"]`` is true at any step; it then ends
 (:class:`~transmask_gym.data.scene_config.StopOnSuccess`).
 """
@@ -20,7 +22,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium
 import numpy as np
@@ -35,12 +37,29 @@ from transmask_gym.progress import bars_enabled, phase_done
 __all__ = [
     "VEC_ENVS",
     "EvalConfig",
+    "RolloutPolicy",
     "check_policy_fits_scene",
     "evaluate_policy_success",
     "evaluate_splits",
 ]
 
 VEC_ENVS = ("dummy", "subproc")
+
+
+class RolloutPolicy(Protocol):
+    """A batched policy: SB3's ``predict`` signature and an ``observation_space``."""
+
+    observation_space: gymnasium.Space
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, Any]:
+        """Actions for a batch of observations (one row per environment)."""
+        ...
 
 
 @dataclass
@@ -100,7 +119,7 @@ def _env_factory(scene: SceneConfig, split: str, seeds: list[int]) -> Callable[[
 
 
 def check_policy_fits_scene(
-    policy: BasePolicy, observation_space: gymnasium.Space, scene: str
+    policy: BasePolicy | RolloutPolicy, observation_space: gymnasium.Space, scene: str
 ) -> None:
     """Raises ``ValueError`` when the policy's observation size differs from the scene's.
 
@@ -120,7 +139,7 @@ def check_policy_fits_scene(
 
 
 def evaluate_policy_success(
-    policy: BasePolicy,
+    policy: BasePolicy | RolloutPolicy,
     scene: SceneConfig,
     split: str,
     n_rollouts: int,
@@ -176,7 +195,11 @@ def evaluate_policy_success(
 
 
 def _run_episodes(
-    policy: BasePolicy, venv: VecEnv, queues: list[list[int]], progress: bool, desc: str
+    policy: BasePolicy | RolloutPolicy,
+    venv: VecEnv,
+    queues: list[list[int]],
+    progress: bool,
+    desc: str,
 ) -> list[list[dict[str, Any]]]:
     """Steps ``venv`` until every environment has finished the episodes of its queue."""
     n_envs = len(queues)
@@ -184,12 +207,17 @@ def _run_episodes(
     succeeded = np.zeros(n_envs, dtype=bool)
     steps = np.zeros(n_envs, dtype=np.int64)
     observations = venv.reset()
-    _reset_episodes(policy, range(n_envs))
+    starts = np.ones(n_envs, dtype=bool)
     total = sum(len(queue) for queue in queues)
     with tqdm(total=total, desc=desc, unit="episode", disable=not bars_enabled(progress)) as bar:
         while any(len(outcomes[j]) < len(queues[j]) for j in range(n_envs)):
-            actions, _ = policy.predict(observations, deterministic=True)  # type: ignore[arg-type]
+            actions, _ = policy.predict(
+                observations,  # type: ignore[arg-type]
+                episode_start=starts,
+                deterministic=True,
+            )
             observations, _, dones, infos = venv.step(actions)
+            starts = np.asarray(dones, dtype=bool)
             steps += 1
             for j in range(n_envs):
                 succeeded[j] |= bool(infos[j].get("success", False))
@@ -206,15 +234,7 @@ def _run_episodes(
                         bar.update(1)
                     succeeded[j] = False
                     steps[j] = 0
-            _reset_episodes(policy, np.flatnonzero(dones).tolist())
     return outcomes
-
-
-def _reset_episodes(policy: BasePolicy, env_indices: Sequence[int]) -> None:
-    """Calls the policy's per-environment reset hook (a no-op for stateless policies)."""
-    reset = getattr(policy, "reset_episodes", None)
-    if reset is not None and len(env_indices):
-        reset(list(env_indices))
 
 
 def evaluate_splits(

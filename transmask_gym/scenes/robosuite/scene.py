@@ -4,12 +4,16 @@
   with distractors, switchable table textures, ID/OOD spawn discs and a privileged state with a
   :class:`~transmask_gym.layout.StateLayout`.
 - :func:`osc_pose_config`: robosuite's BASIC composite controller config for the Panda's arm.
+- :data:`EEF_REFERENCE_QUAT`: the hemisphere the end effector's quaternion is kept in.
 
 The model is built once and reset softly (``hard_reset=False``): every reset places the objects
 anew through the sampler and switches the table texture on the live model, in milliseconds.
 
 Privileged observation (float32, positions in robosuite's world frame, metres; quaternions scalar
-first with a non-negative scalar part):
+first; the objects' with a non-negative scalar part, the end effector's in the hemisphere of
+:data:`EEF_REFERENCE_QUAT`, the gripper pointing down, so that it never flips sign as the
+gripper turns about the vertical, as a non-negative scalar part would, the scalar part of a
+downward gripper being near 0):
 
 - ``robot`` (relevant, 9): end-effector xyz, end-effector quaternion, the two finger joints.
 - ``target_pose`` (relevant, 7): the manipulated cube's xyz and quaternion (Stack: cube A).
@@ -49,9 +53,11 @@ except ImportError as _error:  # pragma: no cover - robosuite is a declared depe
 
 from transmask_gym.scenes.robosuite.tasks import TASK_CLASSES
 
-__all__ = ["RobosuiteScene", "osc_pose_config"]
+__all__ = ["EEF_REFERENCE_QUAT", "RobosuiteScene", "osc_pose_config"]
 
 RENDER_MODES = ("rgb_array",)
+# The Panda's end effector pointing down, fingers along y (w, x, y, z): its home orientation.
+EEF_REFERENCE_QUAT = (0.0, 0.7071068, 0.7071068, 0.0)
 _MJOBJ_GEOM = 5  # mujoco.mjtObj.mjOBJ_GEOM
 _HORIZONS = {spec.task: spec.max_episode_steps for spec in ROBOSUITE_SCENES}
 
@@ -69,13 +75,16 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
 
     Args:
         task: ``"Lift"``, ``"Stack"`` or ``"Push"``.
-        split: ``"id"`` (light-wood table, 0.1 m disc) or ``"ood"`` (ceramic table, 0.2 m).
+        split: ``"id"`` (light-wood table, 0.1 m disc), ``"ood"`` (ceramic table, 0.2 m) or a
+            one-factor split (``"ood-texture"``, ``"ood-distractors"``, ``"ood-target"``,
+            ``"ood-lookalike"``, see :func:`~transmask_gym.scenes.options.factor_presets`).
         distractors: Number of distractor boxes (0 to 8).
         table: A texture name (a robosuite texture file stem, see
             :data:`~transmask_gym.scenes.robosuite.presets.TABLE_TEXTURES`), or several to draw
             one per reset; ``None`` keeps the split's.
-        spawn_radius: Spawn disc radius in metres; ``None`` keeps the split's.
-        lookalike: Distractors look like the target (red-wood cubes of its size).
+        spawn_radius: Spawn disc radius in metres of every object; ``None`` keeps the split's.
+        lookalike: Distractors look like the target (red-wood cubes of its size) in every split
+            (``False``: as the split says; only ``ood-lookalike`` turns them into look-alikes).
         obs_mode: ``"privileged"`` (flat state, :attr:`state_layout`) or ``"native"``
             (robosuite's ``object-state`` and ``robot0_proprio-state``, which omit distractors).
         render_mode: ``"rgb_array"`` or ``None``.
@@ -86,6 +95,9 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
             (default): never, and ``gymnasium.make`` adds its time limit (the registered horizon
             of the task, or its own ``max_episode_steps``), as for any gymnasium env.
         hard_reset: Rebuild the model at every reset (robosuite's default; slow, for comparison).
+        target_radius: Spawn radius of the target and the goal alone (wins over
+            ``spawn_radius``); ``None`` keeps the split's.
+        distractor_radius: Spawn radius of the distractors alone; ``None`` keeps the split's.
 
     Example:
         >>> env = RobosuiteScene("Lift", distractors=2)
@@ -119,6 +131,8 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         height: int = 128,
         max_episode_steps: int | None = None,
         hard_reset: bool = False,
+        target_radius: float | None = None,
+        distractor_radius: float | None = None,
     ) -> None:
         if task not in TASK_CLASSES:
             raise ValueError(f"Unknown robosuite task {task!r}; known tasks: {list(TASKS)}.")
@@ -140,6 +154,8 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
             spawn_radius=spawn_radius,
             lookalike=lookalike,
             obs_mode=obs_mode,
+            target_radius=target_radius,
+            distractor_radius=distractor_radius,
         )
         self.task = task
         self.render_mode = render_mode
@@ -152,7 +168,8 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
             distractors=self.options.distractors,
             lookalike=self.options.lookalike,
             tables=declared,
-            spawn_radius=self.options.spawn_radius,
+            spawn_radius=self.options.target_radius,
+            distractor_spawn_radius=self.options.distractor_radius,
             robots="Panda",
             controller_configs=osc_pose_config(),
             has_renderer=False,
@@ -218,7 +235,7 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         mujoco.mju_mat2Quat(eef_quat, data.site_xmat[self._eef_site])
         parts = [
             data.site_xpos[self._eef_site],
-            canonical_quat(eef_quat),
+            canonical_quat(eef_quat, reference=EEF_REFERENCE_QUAT),
             data.qpos[self._finger_qpos],
         ]
         for body in self._object_bodies:

@@ -1,0 +1,46 @@
+# paper_privileged.yaml with seeds sized to detect a 0.1 difference in OOD success, and every
+# factor-wise split (transmask_gym/scenes/options.py factor_presets).
+#
+# Sizing (transmask_gym/sweep/power.py): the comparison is a paired t-test over (task, seed)
+# subjects at p < 0.05, power 0.8. With the sd of the paired per-subject differences at 0.15
+# (seen here: BC vs softmax TransMASK on pick-place without distractors, seeds 0-2, 0.38 / 0.16 /
+# 0.14 apart; 100 rollouts add a binomial sd of about 0.07), subjects_needed(0.1, 0.15) = 20, so
+# 6 tasks x 4 seeds = 24 subjects (MDD 0.090). paper_privileged.yaml's 3 seeds give 18 subjects,
+# MDD 0.105. The report's power table gives the MDD from the sweep's own observed sd.
+#
+# dial-turn runs 3 distractors: 4 look-alike dials do not fit the 0.1 m ID disc (SpawnError).
+#
+#   transmask-gym sweep benchmarks/sweeps/paper_privileged_powered.yaml --out results/powered
+#   transmask-gym report results/powered
+# Duration (estimate, not run): 6 scenes x 3 methods x 4 seeds = 72 cells. Per cell, from the
+# paper-size cell measured on this machine when idle (DESIGN.md section 5: 300 epochs ~70 s of
+# training, 100 rollouts on 2 splits ~60-90 s): 200 epochs ~47 s, 6 splits ~225 s, so ~270 s;
+# plus 24 demonstration sets at ~10 s. About 5.5 h on one worker, 2.8 h with 2 workers on an
+# idle 2-core machine; paper_privileged.yaml (54 cells, 2 splits) is about 1.9 h / 1 h.
+# benchmarks/cell_phases.py measures the per-unit costs on the machine at hand and prints its
+# own estimate of paper_privileged.yaml.
+name: paper_privileged_powered
+grid:
+  scenes:
+    - TransMask/metaworld-pick-place-v0
+    - TransMask/metaworld-push-v0
+    - TransMask/metaworld-dial-turn-v0
+    - TransMask/robosuite-lift-v0
+    - TransMask/robosuite-push-v0
+    - TransMask/robosuite-stack-v0
+  methods: [bc, transmask, transmask-sparsemax]
+  heads: [mlp]
+  n_demos: [100]
+  seeds: [0, 1, 2, 3]
+settings:
+  epochs: 200
+  n_rollouts: 100
+  splits: [id, ood, ood-texture, ood-distractors, ood-target, ood-lookalike]
+  scene_kwargs:
+    distractors: 4
+    obs_mode: privileged
+  scene_overrides:
+    TransMask/metaworld-dial-turn-v0: {distractors: 3}
+  experiment:
+    batch_size: 64
+    lr: 0.0001

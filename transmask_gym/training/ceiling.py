@@ -15,6 +15,7 @@ another seed stream, so a split's ceiling is not the collection's acceptance rat
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from collections.abc import Sequence
@@ -89,6 +90,7 @@ def evaluate_expert_success(
     Returns:
         The same mapping as :func:`~transmask_gym.training.evaluate.evaluate_policy_success`.
     """
+    scene = _privileged_scene(scene)
     probe = make_scene_env(scene, split)
     try:
         count = max(1, min(int(n_envs), int(n_rollouts)))
@@ -99,6 +101,21 @@ def evaluate_expert_success(
     return evaluate_policy_success(
         policy, scene, split, n_rollouts, seed=seed, n_envs=count, progress=progress
     )
+
+
+def _privileged_scene(scene: SceneConfig) -> SceneConfig:
+    """The same scene with the privileged state: the expert acts on it in every mode.
+
+    A visual or boxes mode changes only what the learner observes, not the episodes (the expert
+    reads the privileged state behind the visual wrapper), so the ceiling of a visual scene is
+    its privileged scene's: evaluated there, one stateless expert per environment is exact.
+    """
+    from transmask_gym.scenes.factory import VISUAL_KEYWORDS
+
+    if scene.obs_mode == "privileged":
+        return scene
+    kwargs = {k: v for k, v in scene.scene_kwargs.items() if k not in VISUAL_KEYWORDS}
+    return dataclasses.replace(scene, obs_mode="privileged", scene_kwargs=kwargs)
 
 
 def _ceiling_path(cache_dir: Path, scene: SceneConfig, split: str, n: int, seed: int) -> Path:
@@ -136,6 +153,7 @@ def expert_ceiling(
         Split name to ``{"success_rate", "successes", "episodes", "cache_hit"}``.
     """
     root = Path(cache_dir) if cache_dir else default_cache_dir()
+    scene = _privileged_scene(scene)  # one ceiling for every observation mode of a scene
     ceiling: dict[str, dict[str, Any]] = {}
     for split in splits:
         path = _ceiling_path(root, scene, split, n_rollouts, seed)

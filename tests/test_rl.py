@@ -370,7 +370,13 @@ class _RandomPolicy:
         self.action_space = action_space
         self.rng = np.random.default_rng(0)
 
-    def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, None]:
+    def predict(
+        self,
+        obs: np.ndarray,
+        state: None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
         shape = (len(obs), *self.action_space.shape)
         return self.rng.uniform(-1.0, 1.0, size=shape).astype(np.float32), None
 

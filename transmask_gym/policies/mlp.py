@@ -15,7 +15,7 @@ refuses a checkpoint of another head.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import torch
@@ -52,9 +52,6 @@ class TanhActorCriticPolicy(HeadCheckpointMixin, ActorCriticPolicy):
     def squash_output(self) -> bool:
         """Actions are bounded by tanh, so ``predict`` unscales instead of clipping."""
         return True
-
-    def reset_episodes(self, env_indices: Sequence[int]) -> None:
-        """Stateless head: nothing to forget when an environment's episode ends."""
 
 
 def _lr_never_used(_: float) -> float:

@@ -8,8 +8,9 @@
 A head consumes ``z`` from any features extractor (the method's) and never knows which method
 made it; the pipeline (training, evaluation, the experiment cell, the CLI) asks this registry and
 never branches on a head's name. Every head's policy is an SB3 ``BasePolicy`` with ``predict``,
-``save`` and a ``load`` class method, plus ``reset_episodes(env_indices)`` which the evaluator
-calls when an environment's episode ends (a no-op for stateless heads).
+``save`` and a ``load`` class method; the evaluator passes SB3's ``episode_start`` to
+``predict``, so a head that keeps state per environment forgets it there (stateless heads ignore
+it).
 
 The trainers live in :mod:`transmask_gym.training` (a room above this one), so they are named by
 path and imported only when used.

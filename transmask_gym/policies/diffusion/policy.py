@@ -27,7 +27,9 @@ and whose extractor is ``features_extractor`` (the one the mask read-out sees) u
 ``use_ema`` is false.
 
 Per environment ``j`` the policy keeps the observation history and the queue of planned actions;
-``reset_episodes([j])`` forgets both (the evaluator calls it when ``j``'s episode ends). The
+``reset_episodes([j])`` forgets both; ``predict`` calls it for the rows its ``episode_start``
+flags (the evaluator flags every environment at the first step and each one whose episode just
+ended). The
 sampling noise of an episode is seeded from ``noise_seed`` and the episode's first observation,
 so a rollout is the same whichever environment runs it.
 """

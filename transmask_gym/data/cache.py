@@ -47,7 +47,8 @@ def cache_key(config: CollectConfig) -> str:
     The name holds the scene, split, N and seed, and a hash of every keyword (and the format
     version), so changing any keyword gives another directory. For a visual observation mode
     the hash also covers the resolved visual options (cameras, image size, box source, feature
-    size and the weights actually used: ``"auto"`` counts as ``"imagenet"`` or ``"random"``).
+    size and the weights actually used: ``"auto"`` counts as ``"imagenet"`` or ``"random"``),
+    and for a table mix the resolved tables (a set without a mix keeps its old key).
     """
     identity = {
         "scene": config.scene,
@@ -56,6 +57,8 @@ def cache_key(config: CollectConfig) -> str:
         "n_demos": int(config.n_demos),
         "format_version": FORMAT_VERSION,
     }
+    if config.table_mix:
+        identity["table_mix"] = list(config.table_mix)
     visual = visual_identity(config.keywords(config.split))
     if visual is not None:
         identity["visual"] = visual

@@ -14,10 +14,16 @@ successful when ``info["success"]`` is true at any step (the episode then ends, 
 :class:`~transmask_gym.data.scene_config.StopOnSuccess`). Failed episodes are thrown away and
 counted in the manifest's ``discarded``. Actions are stored clipped to the action space (the
 environment clips them the same way, and a tanh-bounded policy cannot reach beyond it).
+
+With ``table_mix`` (:mod:`~transmask_gym.data.table_mix`) the demonstrations are collected in
+one part per table, split evenly, the parts drawing their episode seeds one after the other
+from the same stream; the manifest then records ``table_mix`` and each demo's table
+(``tables``), and the cache key covers the mix.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -32,6 +38,7 @@ from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
 from transmask_gym.data.storage import DemoSet
+from transmask_gym.data.table_mix import resolve_table_mix, table_counts
 from transmask_gym.experts import Expert, make_expert
 from transmask_gym.observations.wrapper import VisualConfig, find_visual_wrapper
 from transmask_gym.progress import bars_enabled, phase_done
@@ -76,11 +83,31 @@ class CollectConfig(SceneConfig):
         default=False, metadata={"help": "Collect again even if the cache holds the set."}
     )
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})
+    table_mix: tuple[str, ...] = field(
+        default=(),
+        metadata={
+            "help": "Collect the demos split evenly over these tables (textures, or id / ood "
+            "for the split's table), e.g. wood marble; empty: the split's table only."
+        },
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
         if isinstance(self.n_demos, bool) or int(self.n_demos) < 1:
             raise ValueError(f"n_demos must be a positive int, got {self.n_demos!r}.")
+        self.table_mix = tuple(self.table_mix)
+        if self.table_mix:
+            self.table_mix = resolve_table_mix(self.scene, self.table_mix)
+            if "table" in self.scene_kwargs:
+                raise ValueError(
+                    "Set either table_mix or scene_kwargs['table'], not both: table_mix gives "
+                    "each part of the demonstrations its own table."
+                )
+            if int(self.n_demos) < len(self.table_mix):
+                raise ValueError(
+                    f"n_demos={self.n_demos} is fewer than the {len(self.table_mix)} tables of "
+                    "table_mix; collect at least one demo per table."
+                )
         if int(self.seed) < 0:
             raise ValueError(f"seed must be >= 0, got {self.seed!r}.")
         if not self.max_attempts_factor >= 1.0:
@@ -90,6 +117,24 @@ class CollectConfig(SceneConfig):
     def max_attempts(self) -> int:
         """The most episodes tried before :class:`CollectionError`."""
         return math.ceil(self.n_demos * self.max_attempts_factor) + 2
+
+    def parts(self) -> list[tuple[CollectConfig, int]]:
+        """The collections of a table mix (one per table, with its count); else ``[(self, N)]``."""
+        if not self.table_mix:
+            return [(self, int(self.n_demos))]
+        counts = table_counts(self.n_demos, len(self.table_mix))
+        return [
+            (
+                dataclasses.replace(
+                    self,
+                    table_mix=(),
+                    n_demos=count,
+                    scene_kwargs={**self.scene_kwargs, "table": t},
+                ),
+                count,
+            )
+            for t, count in zip(self.table_mix, counts, strict=True)
+        ]
 
 
 def visual_identity(keywords: dict[str, Any]) -> dict[str, Any] | None:
@@ -116,47 +161,55 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
         ValueError: For an unknown scene or bad scene keywords.
     """
     start = time.perf_counter()
-    seeds = derive_seeds(config.seed, "demos", config.max_attempts)
-    env = make_scene_env(config, config.split)
+    parts = config.parts()
+    seeds = iter(derive_seeds(config.seed, "demos", sum(part.max_attempts for part, _ in parts)))
     trajectories: list[Trajectory] = []
     kept_seeds: list[int] = []
+    tables: list[str] = []
     attempts = 0
-    try:
-        expert = make_expert(env)
-        layout = env.get_wrapper_attr("state_layout")
-        visual = find_visual_wrapper(env)
-        visual_entry = None
-        if visual is not None:
-            visual_entry = visual.config.identity() | {
-                "cameras": dict(visual.cameras.items()),
-                "weights_used": visual.weights_used,
-            }
-        low = np.asarray(env.action_space.low, np.float32)  # type: ignore[attr-defined]
-        high = np.asarray(env.action_space.high, np.float32)  # type: ignore[attr-defined]
-        with tqdm(
-            total=config.n_demos,
-            desc=f"collect {config.scene.split('/')[-1]}",
-            unit="demo",
-            disable=not bars_enabled(config.progress),
-        ) as bar:
-            for episode_seed in seeds:
-                if len(trajectories) == config.n_demos:
-                    break
-                attempts += 1
-                trajectory, success = _run_expert_episode(env, expert, episode_seed, low, high)
-                if success:
-                    trajectories.append(trajectory)
-                    kept_seeds.append(episode_seed)
-                    bar.update(1)
-                bar.set_postfix(discarded=attempts - len(trajectories))
-    finally:
-        env.close()
-    if len(trajectories) < config.n_demos:
-        raise CollectionError(
-            f"The expert of {config.scene} succeeded in only {len(trajectories)} of {attempts} "
-            f"episodes, short of n_demos={config.n_demos}; raise max_attempts_factor or check the "
-            "scene keywords."
-        )
+    for part, count in parts:
+        env = make_scene_env(part, part.split)
+        kept = part_attempts = 0
+        try:
+            expert = make_expert(env)
+            layout = env.get_wrapper_attr("state_layout")
+            visual = find_visual_wrapper(env)
+            visual_entry = None
+            if visual is not None:
+                visual_entry = visual.config.identity() | {
+                    "cameras": dict(visual.cameras.items()),
+                    "weights_used": visual.weights_used,
+                }
+            low = np.asarray(env.action_space.low, np.float32)  # type: ignore[attr-defined]
+            high = np.asarray(env.action_space.high, np.float32)  # type: ignore[attr-defined]
+            table = part.scene_kwargs.get("table")
+            with tqdm(
+                total=count,
+                desc=f"collect {config.scene.split('/')[-1]}" + (f" ({table})" if table else ""),
+                unit="demo",
+                disable=not bars_enabled(config.progress),
+            ) as bar:
+                while kept < count and part_attempts < part.max_attempts:
+                    episode_seed = next(seeds)
+                    part_attempts += 1
+                    trajectory, success = _run_expert_episode(env, expert, episode_seed, low, high)
+                    if success:
+                        trajectories.append(trajectory)
+                        kept_seeds.append(episode_seed)
+                        tables.append(str(table))
+                        kept += 1
+                        bar.update(1)
+                    bar.set_postfix(discarded=part_attempts - kept)
+        finally:
+            env.close()
+        attempts += part_attempts
+        if kept < count:
+            where = f" on table {table!r}" if config.table_mix else ""
+            raise CollectionError(
+                f"The expert of {config.scene} succeeded in only {kept} of {part_attempts} "
+                f"episodes{where}, short of n_demos={count}; raise max_attempts_factor or check "
+                "the scene keywords."
+            )
     phase_done(
         config.progress,
         f"collect {config.scene.split('/')[-1]}: {len(trajectories)} demos from {attempts} "
@@ -168,6 +221,7 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
         "split": config.split,
         "seed": int(config.seed),
         "n_demos": int(config.n_demos),
+        **({"table_mix": list(config.table_mix), "tables": tables} if config.table_mix else {}),
         "state_layout": layout.to_dict(),
         **({"visual": visual_entry} if visual_entry is not None else {}),
         "action_space": {"low": low.tolist(), "high": high.tolist()},

@@ -1,0 +1,131 @@
+"""BYOL on camera images with ``byol-pytorch`` and VINN's augmentations.
+
+- :func:`vinn_augmentation`: VINN's views: random resized crop (scale 0.6 to 1), colour jitter
+  (p 0.3), grayscale (p 0.2), Gaussian blur (p 0.2), no flip, then ImageNet normalisation.
+- :func:`resnet18_trunk`: a seeded torchvision ResNet-18 whose ``fc`` is the identity (512-d
+  average-pooled embeddings; no ImageNet weights can be downloaded here).
+- :func:`train_image_byol`: pre-trains the trunk with ``byol_pytorch.BYOL`` on ``(N, H, W, 3)``
+  uint8 images; returns it (eval mode) with the loss of every epoch.
+- :func:`embed_images`: the trunk's embeddings of uint8 images.
+
+VINN (jyopari/VINN) pre-trains a ResNet-50 from ImageNet weights at 224 px with batch 168 and
+Adam 3e-4; on this CPU the trunk is a ResNet-18 at the scene's image size. ``byol-pytorch`` 0.9
+turns simplicial embeddings on by default; VINN has none, so they are off here
+(``use_simplicial_embeddings=False``). The hidden layer is the trunk's ``avgpool``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from torch import nn
+
+from transmask_gym.baselines.byol import BYOLConfig
+
+__all__ = ["embed_images", "resnet18_trunk", "train_image_byol", "vinn_augmentation"]
+
+_MEAN = (0.485, 0.456, 0.406)
+_STD = (0.229, 0.224, 0.225)
+
+
+def vinn_augmentation(image_size: int) -> nn.Module:
+    """VINN's BYOL augmentation of ``(B, 3, H, W)`` float images in ``[0, 1]``."""
+    from torchvision import transforms as T
+
+    return nn.Sequential(
+        T.RandomResizedCrop((image_size, image_size), scale=(0.6, 1.0), antialias=True),
+        T.RandomApply(nn.ModuleList([T.ColorJitter(0.8, 0.8, 0.8, 0.2)]), p=0.3),
+        T.RandomGrayscale(p=0.2),
+        T.RandomApply(nn.ModuleList([T.GaussianBlur((3, 3), (1.0, 2.0))]), p=0.2),
+        T.Normalize(mean=torch.tensor(_MEAN), std=torch.tensor(_STD)),
+    )
+
+
+def resnet18_trunk(seed: int = 0) -> nn.Module:
+    """A seeded, randomly initialised torchvision ResNet-18 with ``fc = Identity`` (512-d)."""
+    from torchvision.models import resnet18
+
+    torch.manual_seed(seed)
+    trunk = resnet18(weights=None)
+    trunk.fc = nn.Identity()
+    return trunk
+
+
+def _to_float(images: np.ndarray) -> torch.Tensor:
+    array = np.asarray(images)
+    if array.ndim != 4 or array.shape[-1] != 3 or array.dtype != np.uint8:
+        raise ValueError(
+            f"Expected (N, H, W, 3) uint8 images, got {array.shape} {array.dtype}; pass the "
+            "camera images as stored with the demonstrations."
+        )
+    return torch.as_tensor(array).permute(0, 3, 1, 2).float() / 255.0
+
+
+def train_image_byol(
+    images: np.ndarray, config: BYOLConfig, seed: int = 0
+) -> tuple[nn.Module, list[float]]:
+    """Pre-trains a ResNet-18 trunk on ``(N, H, W, 3)`` uint8 images with ``byol-pytorch``.
+
+    Args:
+        images: The demonstrations' camera images (square).
+        config: Epochs, batch, lr, EMA decay, projection sizes (``hidden``, ``embed_dim`` and
+            ``noise_std`` are the state BYOL's and unused here).
+        seed: Seed of the trunk, the batches and the augmentations.
+
+    Returns:
+        The trunk (eval mode) and the mean loss of every epoch.
+    """
+    from byol_pytorch import BYOL
+
+    data = _to_float(images)
+    size = int(data.shape[-1])
+    if data.shape[-2] != size:
+        raise ValueError(f"BYOL needs square images, got {tuple(data.shape[-2:])}.")
+    if len(data) < config.batch_size:
+        raise ValueError(
+            f"BYOL needs at least one batch of images: got {len(data)}, batch_size="
+            f"{config.batch_size}."
+        )
+    trunk = resnet18_trunk(seed)
+    augment = vinn_augmentation(size)
+    learner = BYOL(
+        trunk,
+        image_size=size,
+        hidden_layer="avgpool",
+        projection_size=config.projection_size,
+        projection_hidden_size=config.projection_hidden,
+        augment_fn=augment,
+        moving_average_decay=config.ema_decay,
+        use_simplicial_embeddings=False,
+    )
+    optimizer = torch.optim.Adam(learner.parameters(), lr=config.lr)
+    rng = np.random.default_rng(seed)
+    curve: list[float] = []
+    learner.train()
+    for _ in range(config.epochs):
+        order = rng.permutation(len(data))
+        losses = []
+        for start in range(0, len(data) - config.batch_size + 1, config.batch_size):
+            loss = learner(data[order[start : start + config.batch_size]])
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            learner.update_moving_average()
+            losses.append(float(loss.detach()))
+        curve.append(float(np.mean(losses)))
+    trunk.eval()
+    return trunk, curve
+
+
+@torch.no_grad()
+def embed_images(trunk: nn.Module, images: np.ndarray, batch_size: int = 64) -> np.ndarray:
+    """``(N, 512)`` float32 embeddings of ``(N, H, W, 3)`` uint8 images (ImageNet-normalised)."""
+    from torchvision.transforms.functional import normalize
+
+    data = _to_float(images)
+    trunk.eval()
+    parts = [
+        trunk(normalize(data[i : i + batch_size], list(_MEAN), list(_STD)))
+        for i in range(0, len(data), batch_size)
+    ]
+    return torch.cat(parts).numpy().astype(np.float32)

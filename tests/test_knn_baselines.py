@@ -14,8 +14,7 @@ from transmask_gym.baselines.dtw_pairs import (
     pair_weights,
     rank_weights,
 )
-from transmask_gym.baselines.encoders import EncoderExtractor
-from transmask_gym.baselines.knn import KNNPolicy
+from transmask_gym.baselines.knn import KNNPolicy, knn_over_encoder
 from transmask_gym.baselines.supcon import ContrastiveConfig, train_class_encoder
 from transmask_gym.data.cache import cache_key, load_or_collect
 from transmask_gym.data.collect import CollectConfig
@@ -38,22 +37,9 @@ def _bank(demos: DemoSet) -> tuple[np.ndarray, np.ndarray]:
     return demos.observations(), np.concatenate([t.acts for t in demos.trajectories])
 
 
-def _knn(demos: DemoSet, k: int, **kwargs: object) -> KNNPolicy:
-    observations, actions = _bank(demos)
-    encoder, _ = train_state_byol(observations, TINY_BYOL, seed=0)
-    observation_space, action_space = demos.spaces()
-    policy = KNNPolicy(
-        observation_space,
-        action_space,
-        EncoderExtractor,
-        {"encoder": encoder.config()},
-        n_bank=len(observations),
-        k=k,
-        **kwargs,  # type: ignore[arg-type]
-    )
-    policy.features_extractor.load_encoder(encoder)  # type: ignore[operator, union-attr]
-    policy.set_bank(observations, actions)
-    return policy
+def _knn(demos: DemoSet, k: int, temperature: float = 1.0) -> KNNPolicy:
+    encoder, _ = train_state_byol(demos.observations(), TINY_BYOL, seed=0)
+    return knn_over_encoder(encoder, demos, k=k, temperature=temperature)
 
 
 def test_knn_returns_the_demo_action_exactly_on_a_demo_observation(demos: DemoSet) -> None:

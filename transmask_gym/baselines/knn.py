@@ -5,6 +5,8 @@
   demonstration embeddings with their actions.
 - :data:`KNN_METRICS`: ``euclidean`` (VINN) and ``cosine`` (CLASS).
 - :func:`check_k`: the clear error for a ``k`` larger than the demonstration set.
+- :func:`knn_over_encoder`: the policy of a pre-trained :class:`~.encoders.MLPEncoder` whose
+  bank is a demonstration set (every transition's observation and action).
 
 Acting (VINN, Pari et al. 2021; CLASS's kNN policy): embed the observation ``e = f(s)``, take the
 ``k`` bank entries of smallest distance ``d_i`` to ``e``, weigh them
@@ -35,9 +37,11 @@ from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
+from transmask_gym.baselines.encoders import EncoderExtractor, MLPEncoder
+from transmask_gym.data.storage import DemoSet
 from transmask_gym.policies.checkpoint import HeadCheckpointMixin
 
-__all__ = ["KNN_METRICS", "KNNPolicy", "check_k"]
+__all__ = ["KNN_METRICS", "KNNPolicy", "check_k", "knn_over_encoder"]
 
 KNN_METRICS = ("euclidean", "cosine")
 
@@ -176,3 +180,36 @@ class KNNPolicy(HeadCheckpointMixin, BasePolicy):
 
     def _predict(self, observation: Any, deterministic: bool = False) -> torch.Tensor:
         return self(observation, deterministic)
+
+
+def knn_over_encoder(
+    encoder: MLPEncoder,
+    demos: DemoSet,
+    k: int,
+    temperature: float = 1.0,
+    metric: str = "euclidean",
+) -> KNNPolicy:
+    """A :class:`KNNPolicy` over ``encoder`` (frozen) whose bank is every transition of ``demos``.
+
+    Raises:
+        ValueError: For ``k`` larger than the number of transitions, and the like.
+    """
+    observation_space, action_space = demos.spaces()
+    check_k(k, demos.n_transitions)
+    policy = KNNPolicy(
+        observation_space,
+        action_space,
+        EncoderExtractor,
+        {"encoder": encoder.config(), "frozen": True},
+        n_bank=demos.n_transitions,
+        k=k,
+        temperature=temperature,
+        metric=metric,
+    )
+    extractor = policy.features_extractor
+    if not isinstance(extractor, EncoderExtractor):  # pragma: no cover - built just above
+        raise TypeError(f"Expected an EncoderExtractor, got {type(extractor).__name__}.")
+    extractor.load_encoder(encoder)
+    actions = np.concatenate([np.asarray(t.acts, np.float32) for t in demos.trajectories])
+    policy.set_bank(demos.observations(), actions)
+    return policy

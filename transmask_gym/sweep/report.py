@@ -83,7 +83,12 @@ def _summary_table(
     columns: Sequence[tuple[str, Mapping[str, object]]],
     summarize_rows: Callable[[pd.DataFrame], Summary],
 ) -> str:
-    """Method rows; one column per (label, column values its rows have); best mean in bold."""
+    """Method rows; one column per (label, column values its rows have); best mean in bold.
+
+    A method whose cells trained on a mix of tables is labelled ``"<method> (trained on both
+    tables: wood+marble)"``.
+    """
+    marks = _table_mix_marks(frame)
     cells: dict[tuple[str, str], Summary | None] = {}
     for label, where in columns:
         for method in methods:
@@ -96,7 +101,7 @@ def _summary_table(
         best[label] = max(means) if len(set(means)) > 1 else math.nan
     body = []
     for method in methods:
-        row = [method]
+        row = [method + marks.get(method, "")]
         for label, _ in columns:
             summary = cells[(method, label)]
             if summary is None:
@@ -109,6 +114,18 @@ def _summary_table(
             row.append(text)
         body.append(row)
     return _markdown_table(["method", *(label for label, _ in columns)], body)
+
+
+def _table_mix_marks(frame: pd.DataFrame) -> dict[str, str]:
+    """Method to its row-label suffix when its demonstrations came from a mix of tables."""
+    if "table_mix" not in frame:
+        return {}
+    marks = {}
+    for method, rows in frame.groupby("method", sort=False):
+        mixes = sorted({str(m) for m in rows["table_mix"] if isinstance(m, str) and m})
+        if mixes:
+            marks[str(method)] = f" (trained on both tables: {', '.join(mixes)})"
+    return marks
 
 
 def _over_seeds(rows: pd.DataFrame) -> Summary:

@@ -120,8 +120,10 @@ def success_frame(results: SweepResults) -> pd.DataFrame:
     """One row per finished cell and split.
 
     Columns: the cell's axes (:data:`CELL_COLUMNS`), ``split``, ``success_rate``, ``successes``,
-    ``episodes``, ``auroc``, ``wall_time_s``, the scalar ``collapse.*`` diagnostics and the
-    ``informative.*`` scores (AUROC over the elements that vary in the demos, group AUROC).
+    ``episodes``, ``auroc``, ``table_mix`` (``"wood+marble"`` when the demonstrations were
+    collected on a mix of tables, else ``None``), ``wall_time_s``, the scalar ``collapse.*``
+    diagnostics and the ``informative.*`` scores (AUROC over the elements that vary in the
+    demos, group AUROC).
     """
     rows = []
     for cell in results.done:
@@ -136,6 +138,7 @@ def success_frame(results: SweepResults) -> pd.DataFrame:
                     "successes": int(scores["successes"]),
                     "episodes": int(scores["episodes"]),
                     "auroc": result.get("auroc"),
+                    "table_mix": _table_mix(result),
                     "wall_time_s": float(result["wall_time_s"]),
                     **_scalars("collapse", result.get("collapse")),
                     **_scalars("informative", result.get("informative")),
@@ -143,6 +146,12 @@ def success_frame(results: SweepResults) -> pd.DataFrame:
             )
     columns = [*CELL_COLUMNS, "split", "success_rate", "successes", "episodes"]
     return pd.DataFrame(rows, columns=None if rows else columns)
+
+
+def _table_mix(result: Mapping[str, Any]) -> str | None:
+    """``"wood+marble"`` for a cell trained on a table mix, else ``None``."""
+    tables = (result.get("demos") or {}).get("table_mix")
+    return "+".join(str(t) for t in tables) if tables else None
 
 
 def importance_frame(results: SweepResults) -> pd.DataFrame:

@@ -5,8 +5,9 @@
   demonstration embeddings with their actions.
 - :data:`KNN_METRICS`: ``euclidean`` (VINN) and ``cosine`` (CLASS).
 - :func:`check_k`: the clear error for a ``k`` larger than the demonstration set.
-- :func:`knn_over_encoder`: the policy of a pre-trained :class:`~.encoders.MLPEncoder` whose
-  bank is a demonstration set (every transition's observation and action).
+- :func:`knn_policy`: the policy over a pre-trained extractor whose bank is a demonstration set
+  (every transition's observation and action); :func:`knn_over_encoder` for an
+  :class:`~.encoders.MLPEncoder`.
 
 Acting (VINN, Pari et al. 2021; CLASS's kNN policy): embed the observation ``e = f(s)``, take the
 ``k`` bank entries of smallest distance ``d_i`` to ``e``, weigh them
@@ -29,6 +30,7 @@ Example:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -41,7 +43,7 @@ from transmask_gym.baselines.encoders import EncoderExtractor, MLPEncoder
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.policies.checkpoint import HeadCheckpointMixin
 
-__all__ = ["KNN_METRICS", "KNNPolicy", "check_k", "knn_over_encoder"]
+__all__ = ["KNN_METRICS", "KNNPolicy", "check_k", "knn_over_encoder", "knn_policy"]
 
 KNN_METRICS = ("euclidean", "cosine")
 
@@ -182,14 +184,25 @@ class KNNPolicy(HeadCheckpointMixin, BasePolicy):
         return self(observation, deterministic)
 
 
-def knn_over_encoder(
-    encoder: MLPEncoder,
+def knn_policy(
     demos: DemoSet,
+    extractor_class: type[BaseFeaturesExtractor],
+    extractor_kwargs: dict[str, Any],
+    load_weights: Callable[[BaseFeaturesExtractor], None],
     k: int,
     temperature: float = 1.0,
     metric: str = "euclidean",
 ) -> KNNPolicy:
-    """A :class:`KNNPolicy` over ``encoder`` (frozen) whose bank is every transition of ``demos``.
+    """A :class:`KNNPolicy` whose bank is every transition of ``demos``.
+
+    Args:
+        demos: The demonstrations (observations and actions of the bank, spaces).
+        extractor_class: The embedding.
+        extractor_kwargs: Its keywords (plain data).
+        load_weights: Copies the pre-trained weights into the policy's new extractor.
+        k: Neighbours averaged.
+        temperature: Softmax temperature.
+        metric: ``euclidean`` or ``cosine``.
 
     Raises:
         ValueError: For ``k`` larger than the number of transitions, and the like.
@@ -199,17 +212,32 @@ def knn_over_encoder(
     policy = KNNPolicy(
         observation_space,
         action_space,
-        EncoderExtractor,
-        {"encoder": encoder.config(), "frozen": True},
+        extractor_class,
+        extractor_kwargs,
         n_bank=demos.n_transitions,
         k=k,
         temperature=temperature,
         metric=metric,
     )
-    extractor = policy.features_extractor
-    if not isinstance(extractor, EncoderExtractor):  # pragma: no cover - built just above
-        raise TypeError(f"Expected an EncoderExtractor, got {type(extractor).__name__}.")
-    extractor.load_encoder(encoder)
+    load_weights(policy.features_extractor)
     actions = np.concatenate([np.asarray(t.acts, np.float32) for t in demos.trajectories])
     policy.set_bank(demos.observations(), actions)
     return policy
+
+
+def knn_over_encoder(
+    encoder: MLPEncoder,
+    demos: DemoSet,
+    k: int,
+    temperature: float = 1.0,
+    metric: str = "euclidean",
+) -> KNNPolicy:
+    """:func:`knn_policy` over a pre-trained ``encoder`` (frozen, in an ``EncoderExtractor``)."""
+
+    def load(extractor: BaseFeaturesExtractor) -> None:
+        if not isinstance(extractor, EncoderExtractor):  # pragma: no cover - built by knn_policy
+            raise TypeError(f"Expected an EncoderExtractor, got {type(extractor).__name__}.")
+        extractor.load_encoder(encoder)
+
+    kwargs = {"encoder": encoder.config(), "frozen": True}
+    return knn_policy(demos, EncoderExtractor, kwargs, load, k, temperature, metric)

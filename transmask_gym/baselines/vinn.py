@@ -4,11 +4,16 @@
   policy's ``k``, ``temperature`` and ``metric``.
 - :func:`fit_vinn`: pre-trains the encoder on the demonstrations' observations and returns the
   :class:`~.knn.KNNPolicy` over it, with the BYOL loss of every epoch.
+- :func:`uses_images`: whether VINN pre-trains on camera images for a demonstration set.
 
 VINN's reference (jyopari/VINN): Euclidean distance on the raw embeddings, ``k = 5`` on the
-robot, weights ``softmax(-d)`` (temperature 1). Here the observation is the scene's state
-vector (privileged, or the visual state's features), augmented with Gaussian noise; VINN
-itself pre-trains on images (see :mod:`.byol_images`).
+robot, weights ``softmax(-d)`` (temperature 1). What BYOL sees depends on the scene's state:
+
+- ``obs_mode="pixels"`` (the raw camera images are in the state): ``byol-pytorch`` on the
+  images of both cameras with VINN's augmentations (:mod:`.byol_images`); the embedding is the
+  ResNet-18 trunk's 512 numbers per camera, concatenated;
+- any other state (privileged, ``visual`` features, ``boxes``): the state BYOL of
+  :mod:`.byol` on the vector, with Gaussian-noise views.
 
 Example:
     >>> VINNConfig().k, VINNConfig().temperature, VINNConfig().metric
@@ -19,11 +24,25 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
 from transmask_gym.baselines.byol import BYOLConfig, train_state_byol
-from transmask_gym.baselines.knn import KNN_METRICS, KNNPolicy, check_k, knn_over_encoder
+from transmask_gym.baselines.byol_images import (
+    IMAGE_GROUPS,
+    PixelEmbeddingExtractor,
+    pixel_images,
+    train_image_byol,
+)
+from transmask_gym.baselines.knn import (
+    KNN_METRICS,
+    KNNPolicy,
+    check_k,
+    knn_over_encoder,
+    knn_policy,
+)
 from transmask_gym.data.storage import DemoSet
 
-__all__ = ["VINNConfig", "fit_vinn"]
+__all__ = ["VINNConfig", "fit_vinn", "uses_images"]
 
 
 @dataclass
@@ -50,14 +69,36 @@ class VINNConfig(BYOLConfig):
             raise ValueError(f"Unknown kNN metric {self.metric!r}; choose one of {KNN_METRICS}.")
 
 
+def uses_images(demos: DemoSet) -> bool:
+    """Whether ``demos`` hold raw camera images (``obs_mode="pixels"``): VINN's image BYOL."""
+    visual = demos.manifest.get("visual") or {}
+    return visual.get("mode") == "pixels"
+
+
 def fit_vinn(demos: DemoSet, config: VINNConfig, seed: int = 0) -> tuple[KNNPolicy, list[float]]:
-    """BYOL on ``demos``' observations, then the kNN policy over every transition.
+    """BYOL on ``demos``' observations (images or state), then the kNN policy over them.
 
     Raises:
         ValueError: If ``config.k`` exceeds the number of transitions (checked before the
             pre-training), or there are fewer transitions than one BYOL batch.
     """
     check_k(config.k, demos.n_transitions)
-    encoder, curve = train_state_byol(demos.observations(), config, seed=seed)
-    policy = knn_over_encoder(encoder, demos, config.k, config.temperature, config.metric)
+    observations = demos.observations()
+    if not uses_images(demos):
+        encoder, curve = train_state_byol(observations, config, seed=seed)
+        policy = knn_over_encoder(encoder, demos, config.k, config.temperature, config.metric)
+        return policy, curve
+    layout = dict(demos.manifest["state_layout"])
+    images = pixel_images(observations, layout, IMAGE_GROUPS)
+    trunk, curve = train_image_byol(images, config, seed=seed)
+
+    def load(extractor: BaseFeaturesExtractor) -> None:
+        if not isinstance(extractor, PixelEmbeddingExtractor):  # pragma: no cover
+            raise TypeError(f"Expected a PixelEmbeddingExtractor, got {type(extractor)}.")
+        extractor.trunk.load_state_dict(trunk.state_dict())
+
+    kwargs = {"state_layout": layout, "cameras": IMAGE_GROUPS}
+    policy = knn_policy(
+        demos, PixelEmbeddingExtractor, kwargs, load, config.k, config.temperature, config.metric
+    )
     return policy, curve

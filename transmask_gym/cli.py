@@ -53,6 +53,7 @@ from transmask_gym.training import (
     train_policy,
 )
 from transmask_gym.training.demo import DemoConfig, run_demo
+from transmask_gym.training.methods import methods_help
 
 __all__ = [
     "COMMANDS",
@@ -81,11 +82,14 @@ class Command:
             configs is one option that fills both.
         run: Called with one instance of each config, in order; returns an exit status.
         help: One line for ``transmask-gym --help``.
+        epilog: Returns text shown after the options in ``transmask-gym NAME --help`` (e.g.
+            the registry's methods, one per line), or ``None``.
     """
 
     configs: tuple[type, ...]
     run: Callable[..., int]
     help: str
+    epilog: Callable[[], str] | None = None
 
 
 # --- dataclass -> argparse --------------------------------------------------------------------
@@ -304,6 +308,7 @@ COMMANDS: dict[str, Command] = {
         (CollectConfig, TrainConfig, TrainOutput),
         _run_train,
         "Train a policy with behaviour cloning on (cached) demonstrations.",
+        epilog=lambda: f"methods (--method; options: --method-kwargs JSON):\n{methods_help()}",
     ),
     "evaluate": Command(
         (EvaluateTarget, EvalConfig),
@@ -353,6 +358,8 @@ def build_parser() -> argparse.ArgumentParser:
             name,
             help=command.help,
             description=command.help,
+            epilog=command.epilog() if command.epilog else None,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
         )
         seen: set[str] = set()
         for config_class in command.configs:

@@ -1,7 +1,8 @@
 """The TransMask extractor and what surrounds it.
 
 - :class:`TransMask`: the SB3 features extractor ``z = M s``.
-- :class:`NormalizedFlattenExtractor`: the plain-BC baseline with the same standardisation.
+- :class:`NormalizedFlattenExtractor`: the plain-BC baseline with the same standardisation;
+  :class:`StandardizedStateExtractor`: its base, for the baselines' extractors.
 - :func:`fit_standardization`: plain-data input statistics for either extractor.
 - :class:`MSELossCalculator`: the paper's MSE loss for imitation's ``bc.BC``.
 - Read-out: :func:`column_importance`, :func:`importance_by_group`, :func:`importance_auroc`
@@ -11,7 +12,7 @@
 """
 
 from transmask_gym.masking.extractor import TransMask
-from transmask_gym.masking.flatten import NormalizedFlattenExtractor
+from transmask_gym.masking.flatten import NormalizedFlattenExtractor, StandardizedStateExtractor
 from transmask_gym.masking.informative import (
     CONSTANT_STD,
     InformativeScores,
@@ -43,6 +44,7 @@ __all__ = [
     "MaskCollapseWarning",
     "NonFiniteObservationError",
     "NormalizedFlattenExtractor",
+    "StandardizedStateExtractor",
     "TransMask",
     "UndefinedAUROCError",
     "auroc_undefined_reason",

@@ -24,17 +24,13 @@ Example:
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from transmask_gym.registries import parse_options, resolve
+
 __all__ = ["HEADS", "HeadSpec", "check_head", "get_head"]
-
-
-def _resolve(path: str) -> Any:
-    module_name, _, attribute = path.partition(":")
-    return getattr(importlib.import_module(module_name), attribute)
 
 
 @dataclass(frozen=True)
@@ -53,6 +49,10 @@ class HeadSpec:
             when the head takes its options from ``TrainConfig``'s own fields.
         acts: How the policy acts, one line (for ``--help`` and reports).
         description: One line.
+        validation_search: Whether the validation search
+            (:mod:`~transmask_gym.training.tune`, which scores the single-step action the
+            policy's ``_predict`` returns against held-out expert actions) measures this head:
+            true for a head that acts one step from one observation.
     """
 
     name: str
@@ -62,24 +62,25 @@ class HeadSpec:
     options: str | None = None
     acts: str = ""
     description: str = ""
+    validation_search: bool = False
 
     def policy_class(self) -> Any:
         """Imports and returns the policy class."""
-        return _resolve(self.policy)
+        return resolve(self.policy)
 
     def builder(self) -> Callable[..., Any]:
         """Imports and returns the build function."""
-        builder: Callable[..., Any] = _resolve(self.build)
+        builder: Callable[..., Any] = resolve(self.build)
         return builder
 
     def train_function(self) -> Callable[..., Any]:
         """Imports and returns the training function."""
-        trainer: Callable[..., Any] = _resolve(self.trainer)
+        trainer: Callable[..., Any] = resolve(self.trainer)
         return trainer
 
     def options_class(self) -> type | None:
         """Imports and returns the options dataclass, or ``None``."""
-        return None if self.options is None else _resolve(self.options)
+        return None if self.options is None else resolve(self.options)
 
     def parse_options(self, head_kwargs: Mapping[str, Any]) -> Any:
         """``head_kwargs`` as the head's options dataclass (``None`` for a head without one).
@@ -88,23 +89,13 @@ class HeadSpec:
             ValueError: For keywords the head does not know (the message lists the known ones),
                 or keywords given to a head that takes none.
         """
-        import dataclasses
-
-        options_class = self.options_class()
-        if options_class is None:
-            if head_kwargs:
-                raise ValueError(
-                    f"The {self.name} head takes no head_kwargs (got {sorted(head_kwargs)}); "
-                    "set its options through the config's own fields (e.g. net_arch)."
-                )
-            return None
-        known = [f.name for f in dataclasses.fields(options_class)]
-        unknown = sorted(set(head_kwargs) - set(known))
-        if unknown:
-            raise ValueError(
-                f"Unknown head_kwargs {unknown} for the {self.name} head; known: {known}."
-            )
-        return options_class(**head_kwargs)
+        return parse_options(
+            self.options_class(),
+            head_kwargs,
+            what=f"the {self.name} head",
+            keyword="head_kwargs",
+            none_hint="set its options through the config's own fields (e.g. net_arch).",
+        )
 
 
 HEADS: dict[str, HeadSpec] = {
@@ -114,6 +105,7 @@ HEADS: dict[str, HeadSpec] = {
         build="transmask_gym.policies.mlp:build_mlp_policy",
         trainer="transmask_gym.training.bc_train:train_bc",
         acts="one tanh-bounded action per step from z_t (stateless)",
+        validation_search=True,
         description="MLP head (SB3 ActorCriticPolicy, tanh output) trained by imitation's bc.BC",
     ),
     "dp": HeadSpec(

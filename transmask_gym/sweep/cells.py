@@ -58,6 +58,21 @@ _RESULT_KEYS = ("config", "splits", "wall_time_s")
 _NOT_IDENTITY = ("cache_dir", "progress", "vec_env", "expert_ceiling")
 
 
+def _config_defaults() -> dict[str, Any]:
+    """The experiment config's field defaults, as plain JSON data."""
+    import dataclasses
+
+    from transmask_gym.training.experiment import ExperimentConfig
+
+    defaults: dict[str, Any] = {}
+    for spec in dataclasses.fields(ExperimentConfig):
+        if spec.default is not dataclasses.MISSING:
+            defaults[spec.name] = _plain(spec.default)
+        elif spec.default_factory is not dataclasses.MISSING:
+            defaults[spec.name] = _plain(spec.default_factory())
+    return defaults
+
+
 def _plain(value: Any) -> Any:
     """JSON round trip: tuples become lists, keys strings; what a result file would hold."""
     return json.loads(json.dumps(value, sort_keys=True))
@@ -78,6 +93,7 @@ class Cell:
         splits: Evaluation splits.
         scene_kwargs: Scene keywords (without ``split``).
         experiment: Further experiment-config fields shared by the sweep.
+        method_kwargs: The method's options (``settings.method_kwargs.<method>``).
     """
 
     scene: str
@@ -90,6 +106,7 @@ class Cell:
     splits: tuple[str, ...] = ("id", "ood")
     scene_kwargs: Mapping[str, Any] = field(default_factory=dict)
     experiment: Mapping[str, Any] = field(default_factory=dict)
+    method_kwargs: Mapping[str, Any] = field(default_factory=dict)
 
     @property
     def cell_id(self) -> str:
@@ -128,6 +145,7 @@ class Cell:
                 epochs=self.epochs,
                 n_rollouts=self.n_rollouts,
                 splits=tuple(self.splits),
+                method_kwargs=dict(self.method_kwargs),
                 **own,
                 **{"progress": False, **dict(self.experiment)},
             )
@@ -170,6 +188,7 @@ class Cell:
             "splits": list(self.splits),
             "scene_kwargs": dict(self.scene_kwargs),
             "experiment": dict(self.experiment),
+            "method_kwargs": dict(self.method_kwargs),
         }
         return {"cell_id": self.cell_id, **_plain(fields)}
 
@@ -212,6 +231,7 @@ def expand_cells(spec: SweepSpec) -> list[Cell]:
             splits=settings.splits,
             scene_kwargs=_with_state(settings.kwargs_for(scene), state),
             experiment=dict(settings.experiment),
+            method_kwargs=dict(settings.method_kwargs.get(method, {})),
         )
         for scene in grid.scenes
         for state in grid.states or (None,)
@@ -281,8 +301,10 @@ def validate_result(cell: Cell, result: Any) -> None:
     config = result["config"]
     if not isinstance(config, Mapping):
         raise ValueError("the result's 'config' is not a JSON object")
+    defaults = _config_defaults()
     for key, expected in cell.config_fields().items():
-        actual = _plain(config.get(key))
+        # A field added after the result was written counts as its default there.
+        actual = _plain(config[key]) if key in config else defaults.get(key)
         if actual != expected:
             raise ValueError(
                 f"its config has {key}={actual!r}, but the cell asks for {expected!r} (the sweep "

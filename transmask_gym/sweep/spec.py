@@ -28,6 +28,8 @@ left out)::
       scene_overrides:
         TransMask/robosuite-lift-v0: {distractors: 2}
       experiment: {}          # further ExperimentConfig fields, e.g. batch_size
+      method_kwargs:          # per method of the grid, its options (see `train --help`)
+        transmask: {}
 
 Names are checked against the real registries (scenes, methods, heads), so a typo fails before
 anything runs.
@@ -110,6 +112,8 @@ class SettingsSpec:
         scene_overrides: Per scene id, keywords that replace those of ``scene_kwargs``.
         experiment: Further :class:`~transmask_gym.training.experiment.ExperimentConfig` fields
             shared by every cell (e.g. a batch size or a cache directory).
+        method_kwargs: Per method of the grid, its options (``ExperimentConfig.method_kwargs``
+            of that method's cells; a method left out gets its defaults).
     """
 
     epochs: int
@@ -118,6 +122,7 @@ class SettingsSpec:
     scene_kwargs: Mapping[str, Any] = field(default_factory=dict)
     scene_overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     experiment: Mapping[str, Any] = field(default_factory=dict)
+    method_kwargs: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def kwargs_for(self, scene: str) -> dict[str, Any]:
         """The scene keywords of one scene: the shared ones updated by its override."""
@@ -303,8 +308,10 @@ def _parse_grid(data: Any, path: str) -> GridSpec:
     )
 
 
-def _parse_settings(data: Any, path: str, scenes: Sequence[str]) -> SettingsSpec:
-    optional = ("splits", "scene_kwargs", "scene_overrides", "experiment")
+def _parse_settings(
+    data: Any, path: str, scenes: Sequence[str], methods: Sequence[str] = ()
+) -> SettingsSpec:
+    optional = ("splits", "scene_kwargs", "scene_overrides", "experiment", "method_kwargs")
     _check_keys(data, path, ("epochs", "n_rollouts"), optional)
     splits: tuple[str, ...] = ("id", "ood")
     if "splits" in data:
@@ -323,12 +330,15 @@ def _parse_settings(data: Any, path: str, scenes: Sequence[str]) -> SettingsSpec
         # Set by the grid, the settings above, or (scene fields) through ``scene_kwargs``.
         reserved = {f.name for f in dataclasses.fields(SceneConfig)}
         reserved |= {"method", "head", "n_demos", "seed", "epochs", "n_rollouts", "splits"}
+        reserved |= {"method_kwargs"}
         for key in experiment_data if isinstance(experiment_data, Mapping) else ():
             if key in reserved:
-                raise SweepSpecError(
-                    f"{path}.experiment.{key}: set by the grid, the settings or scene_kwargs, "
-                    "not here."
+                where = (
+                    "settings.method_kwargs.<method>"
+                    if key == "method_kwargs"
+                    else ("the grid, the settings or scene_kwargs")
                 )
+                raise SweepSpecError(f"{path}.experiment.{key}: set by {where}, not here.")
         allowed = [name for name in _experiment_fields() if name not in reserved]
         _check_keys(experiment_data, f"{path}.experiment", (), allowed)
     return SettingsSpec(
@@ -338,7 +348,24 @@ def _parse_settings(data: Any, path: str, scenes: Sequence[str]) -> SettingsSpec
         scene_kwargs=scene_kwargs,
         scene_overrides=overrides,
         experiment=dict(experiment_data),
+        method_kwargs=_method_kwargs(
+            data.get("method_kwargs", {}), f"{path}.method_kwargs", methods
+        ),
     )
+
+
+def _method_kwargs(data: Any, path: str, methods: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``settings.method_kwargs``: per method of the grid, a mapping of its options."""
+    _check_keys(data, path, (), methods)
+    out = {}
+    for method, options in data.items():
+        if not isinstance(options, Mapping):
+            raise SweepSpecError(
+                f"{path}.{method}: expected a mapping of options, actual type: "
+                f"{_type_name(options)}."
+            )
+        out[str(method)] = dict(options)
+    return out
 
 
 def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
@@ -357,7 +384,7 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
     """
     _check_keys(data, source, ("grid", "settings"), ("name",))
     grid = _parse_grid(data["grid"], "grid")
-    settings = _parse_settings(data["settings"], "settings", grid.scenes)
+    settings = _parse_settings(data["settings"], "settings", grid.scenes, grid.methods)
     if grid.states:
         clashes = ["settings.scene_kwargs"] if "obs_mode" in settings.scene_kwargs else []
         clashes += [
@@ -377,18 +404,20 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
 
 
 def _check_configs(spec: SweepSpec) -> None:
-    """Builds one experiment config per scene so that bad settings fail before anything runs."""
+    """Builds one experiment config per scene and method: bad settings fail before any run."""
     from transmask_gym.sweep.cells import expand_cells
 
-    checked: set[str] = set()
+    checked: set[tuple[str, str]] = set()
     for cell in expand_cells(spec):
-        if cell.scene in checked:
+        if (cell.scene, cell.method) in checked:
             continue
-        checked.add(cell.scene)
+        checked.add((cell.scene, cell.method))
         try:
             cell.experiment_config()
         except (TypeError, ValueError) as error:
-            raise SweepSpecError(f"settings (for {cell.scene}): {error}") from error
+            raise SweepSpecError(
+                f"settings (for {cell.scene}, method {cell.method}): {error}"
+            ) from error
 
 
 def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str]) -> dict[str, Any]:

@@ -35,6 +35,7 @@ from imitation.util import logger as imitation_logger
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
 from transmask_gym.atomic import atomic_path, atomic_write_json, atomic_write_text
+from transmask_gym.baselines.protocol import auxiliary_loss, training_extractor
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.layout import StateLayout
@@ -42,7 +43,12 @@ from transmask_gym.masking import fit_standardization, make_loss_calculator
 from transmask_gym.policies import get_head
 from transmask_gym.progress import bars_enabled, phase_done
 from transmask_gym.training.methods import METHODS, get_method
-from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS, build_policy
+from transmask_gym.training.policy import (
+    DEFAULT_NET_ARCH,
+    HEADS,
+    build_policy,
+    prepare_representation,
+)
 
 __all__ = [
     "CURVE_FILE",
@@ -82,6 +88,8 @@ class TrainConfig:
         progress: Show progress bars.
         head_kwargs: Options of heads that have an options dataclass (``dp``:
             :class:`~transmask_gym.policies.diffusion.DiffusionConfig` fields).
+        method_kwargs: Options of methods that have an options dataclass (e.g. ``stg``:
+            ``strength``, ``sigma``; see ``transmask-gym train --help``).
     """
 
     method: str = field(
@@ -116,11 +124,18 @@ class TrainConfig:
         default_factory=dict,
         metadata={"help": "Head options as JSON, e.g. '{\"inference_steps\": 10}' for dp."},
     )
+    method_kwargs: dict[str, Any] = field(
+        default_factory=dict,
+        metadata={"help": "Method options as JSON, e.g. '{\"strength\": 0.01}' for stg."},
+    )
 
     def __post_init__(self) -> None:
-        get_method(self.method)
+        method = get_method(self.method)
         get_head(self.head).parse_options(self.head_kwargs)
+        method.check_head(self.head)
+        method.parse_options(self.method_kwargs)
         self.head_kwargs = dict(self.head_kwargs)
+        self.method_kwargs = dict(self.method_kwargs)
         if self.loss not in LOSSES:
             raise ValueError(f"Unknown loss {self.loss!r}; choose one of {list(LOSSES)}.")
         for name in ("epochs", "batch_size"):
@@ -182,8 +197,10 @@ class TrainedPolicy:
                     "directory that `transmask-gym train --out DIR` wrote."
                 )
         metadata = json.loads((directory / TRAINING_FILE).read_text())
-        head = get_head(str(metadata["config"].get("head", "mlp")))
-        policy = head.policy_class().load(str(directory / POLICY_FILE), device="cpu")
+        policy_class = get_method(str(metadata["config"]["method"])).policy_class()
+        if policy_class is None:
+            policy_class = get_head(str(metadata["config"].get("head", "mlp"))).policy_class()
+        policy = policy_class.load(str(directory / POLICY_FILE), device="cpu")
         curve: list[dict[str, float]] = []
         if (directory / CURVE_FILE).is_file():
             rows = csv.DictReader(io.StringIO((directory / CURVE_FILE).read_text()))
@@ -205,7 +222,7 @@ def _curve_csv(curve: list[dict[str, float]]) -> str:
 
 
 class _LossRecorder:
-    """Wraps a loss calculator and remembers each batch's loss, for the training curve."""
+    """A loss calculator plus the extractor's auxiliary loss; records each batch's total."""
 
     def __init__(self, inner: Any) -> None:
         self.inner = inner
@@ -213,6 +230,9 @@ class _LossRecorder:
 
     def __call__(self, policy: ActorCriticPolicy, obs: Any, acts: Any) -> bc.BCTrainingMetrics:
         metrics = self.inner(policy, obs, acts)
+        extra = auxiliary_loss(training_extractor(policy))
+        if extra is not None:
+            metrics = dataclasses.replace(metrics, loss=metrics.loss + extra)
         self.losses.append(float(metrics.loss.detach()))
         return metrics
 
@@ -258,6 +278,9 @@ def train_bc(
 ) -> TrainedPolicy:
     """Trains ``config.method`` on ``demos`` with imitation's ``bc.BC``.
 
+    The method's extractor's ``auxiliary_loss()`` (where it has one) is added to every
+    batch's imitation loss; its ``pretrain`` (where it has one) runs first.
+
     Args:
         config: How to train.
         demos: The demonstrations (their manifest gives the spaces and the state layout).
@@ -297,9 +320,12 @@ def train_bc(
         state_layout=demos.manifest["state_layout"],
         net_arch=config.net_arch,
         activation=config.activation,
+        method_kwargs=config.method_kwargs,
     )
     if not isinstance(policy, ActorCriticPolicy):  # pragma: no cover - the registry's contract
         raise TypeError(f"The mlp head built a {type(policy).__name__}, not an ActorCriticPolicy.")
+    prepare_representation(method, policy, demos, config)
+    policy.set_training_mode(True)
     transitions = rollout.flatten_trajectories(demos.trajectories)
     transitions = dataclasses.replace(
         transitions, acts=policy.scale_action(transitions.acts).astype(np.float32)

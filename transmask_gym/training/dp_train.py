@@ -11,6 +11,8 @@ observations and ``T_p`` actions that never cross an episode boundary
 AdamW step (Chi et al.: lr 1e-4, betas (0.95, 0.999), weight decay 1e-6) under a cosine schedule
 with linear warm-up, then one EMA update (diffusers' ``EMAModel`` with warm-up power 0.75); the
 EMA weights act and are saved. Seeded: the same config and demonstrations give the same weights.
+The method's extractor's ``auxiliary_loss()`` (where it has one) is added to each step's
+diffusion loss, and its ``pretrain`` (where it has one) runs before the first step.
 
 The run directory is the MLP head's (``policy.pt``, ``training.json``, ``training_curve.csv``
 with ``epoch, loss, batches, seconds``, ``checkpoints/epoch_XXXX.pt``, optionally
@@ -29,6 +31,7 @@ import torch
 from tqdm.auto import tqdm
 
 from transmask_gym.atomic import atomic_write_text
+from transmask_gym.baselines.protocol import auxiliary_loss
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.masking import fit_standardization
 from transmask_gym.policies import get_head
@@ -44,7 +47,7 @@ from transmask_gym.training.bc_train import (
     training_metadata,
 )
 from transmask_gym.training.methods import get_method
-from transmask_gym.training.policy import build_policy
+from transmask_gym.training.policy import build_policy, prepare_representation
 
 __all__ = ["DiffusionOptimizer", "minmax_standardization", "train_diffusion"]
 
@@ -116,8 +119,15 @@ class DiffusionOptimizer:
     def step(
         self, obs_seq: torch.Tensor, action_seq: torch.Tensor, generator: torch.Generator
     ) -> float:
-        """One gradient step on a batch of windows, then the EMA update; returns the loss."""
+        """One gradient step on a batch of windows, then the EMA update; returns the loss.
+
+        The loss is the diffusion loss plus the extractor's ``auxiliary_loss()`` where it has
+        one.
+        """
         loss = self.policy.compute_loss(obs_seq, action_seq, generator)
+        extra = auxiliary_loss(self.policy.training_extractor)
+        if extra is not None:
+            loss = loss + extra
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if self.grad_clip:
@@ -163,17 +173,20 @@ def train_diffusion(
     observation_space, action_space = demos.spaces()
     observations = demos.observations().astype(np.float32)
     actions = np.concatenate([np.asarray(t.acts, np.float32) for t in demos.trajectories])
+    method = get_method(config.method)
     policy = build_policy(
-        get_method(config.method),
+        method,
         "dp",
         observation_space,
         action_space,
         _observation_statistics(options, observations),
         state_layout=demos.manifest["state_layout"],
         head_kwargs=config.head_kwargs,
+        method_kwargs=config.method_kwargs,
     )
     if not isinstance(policy, DiffusionPolicy):  # pragma: no cover - the registry's contract
         raise TypeError(f"The dp head built a {type(policy).__name__}.")
+    prepare_representation(method, policy, demos, config)
     policy.set_action_range(actions.min(axis=0), actions.max(axis=0))
     obs_index, act_index = window_indices(
         [len(t) for t in demos.trajectories],

@@ -51,7 +51,7 @@ from transmask_gym.training.methods import METHODS, get_method
 from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS
 from transmask_gym.training.readout import mask_summary, write_mask_heatmap
 from transmask_gym.training.train import train_policy
-from transmask_gym.training.tune import tune_hyperparameters
+from transmask_gym.training.tune import check_validation_search, tune_hyperparameters
 
 __all__ = ["RESULT_FILE", "ExperimentConfig", "run_experiment"]
 
@@ -83,6 +83,8 @@ class ExperimentConfig(SceneConfig):
         tune_lr: Learning rates of a validation search (empty: no search, use ``lr``).
         tune_epochs: Epoch counts of the validation search (empty: use ``epochs``).
         tune_holdout: Fraction of the training demonstrations held out to score the search.
+        method_kwargs: Options of the method (its options dataclass; e.g. ``stg``:
+            ``strength``, ``sigma``).
     """
 
     method: str = field(
@@ -122,22 +124,27 @@ class ExperimentConfig(SceneConfig):
     tune_holdout: float = field(
         default=0.2, metadata={"help": "Fraction of training demos held out for the search."}
     )
+    method_kwargs: dict[str, Any] = field(
+        default_factory=dict,
+        metadata={"help": "Method options as JSON (e.g. stg: strength, sigma)."},
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        get_method(self.method)
+        method = get_method(self.method)
         get_head(self.head).parse_options(self.head_kwargs)
+        method.check_head(self.head)
+        method.parse_options(self.method_kwargs)
+        method.check_state(self.obs_mode)
+        self.method_kwargs = dict(self.method_kwargs)
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"Unknown vec_env {self.vec_env!r}; choose one of {list(VEC_ENVS)}.")
         self.splits = tuple(self.splits)
         self.net_arch = tuple(int(width) for width in self.net_arch)
         self.tune_lr = tuple(float(lr) for lr in self.tune_lr)
         self.tune_epochs = tuple(int(epochs) for epochs in self.tune_epochs)
-        if (self.tune_lr or self.tune_epochs) and self.head != "mlp":
-            raise ValueError(
-                f"The validation search (tune_lr / tune_epochs) scores single-step actions and "
-                f"supports the mlp head only, not head={self.head!r}; leave both empty for it."
-            )
+        if self.tune_lr or self.tune_epochs:
+            check_validation_search(self.method, self.head)
         for name in ("n_demos", "epochs", "n_rollouts", "n_envs"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)!r}.")
@@ -171,6 +178,7 @@ class ExperimentConfig(SceneConfig):
             train_seed=self.seed,
             progress=self.progress,
             head_kwargs=dict(self.head_kwargs),
+            method_kwargs=dict(self.method_kwargs),
         )
 
 

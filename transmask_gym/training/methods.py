@@ -1,56 +1,220 @@
-"""The methods registry: a method name to the features extractor in front of the policy head.
+"""The methods registry: a method is a representation, how it is trained, and how it acts.
 
-- :class:`MethodSpec`: one method (extractor class path and its fixed keywords; plain data).
-- :data:`METHODS`: ``bc``, ``transmask`` (softmax), ``transmask-sparsemax``, ``transmask-entmax15``,
-  and ``transmask-l2`` / ``transmask-sparsemax-l2`` (rows of ``M`` scaled to unit L2 norm).
+- :class:`MethodSpec`: one method (plain data: ``"module:attribute"`` paths, imported lazily,
+  fixed keywords, an options dataclass and capability flags).
+- :data:`METHODS`: ``bc``, the TransMask variants (``transmask`` (softmax),
+  ``transmask-sparsemax``, ``transmask-entmax15``, ``transmask-l2``, ``transmask-sparsemax-l2``)
+  and the baselines of :mod:`transmask_gym.baselines` (``oracle``, ``group-lasso``, ``stg``,
+  ``vae``).
 - :func:`get_method`: looks a name up; an unknown name lists the known ones.
-- :func:`extractor_kwargs`: the method's extractor keywords plus the demonstrations' statistics.
+- :func:`extractor_kwargs`: a method's extractor keywords: fixed ones, its options
+  (``method_kwargs``), the demonstrations' statistics and, where it uses one, the state layout.
+- :func:`methods_help`: one line per method, for ``--help``.
 
-Every method sees the same input standardisation (mean and standard deviation of the
-demonstrations, saved with the policy), so BC and TransMASK differ only by the mask.
+The contract (the pipeline asks this registry and never branches on a method's name):
+
+- **Representation**: an SB3 ``BaseFeaturesExtractor`` (``extractor``), built from plain-data
+  keywords that are saved with the policy. Every method sees the same input standardisation
+  (the demonstrations' mean and standard deviation, or the dp head's min-max), so methods differ
+  only by what they do to the standardised state. It may offer the optional methods of
+  :class:`~transmask_gym.baselines.protocol.MethodExtractor`: ``auxiliary_loss()``, which
+  every head's trainer adds to its imitation loss (imitation's ``bc.BC`` for ``mlp``, the
+  diffusion loop for ``dp``), and ``importance()``, which the read-out (AUROC, the heat-map,
+  the report) uses for any method.
+- **How it is trained**: by the head's trainer (the default), after an optional
+  ``pretrain(extractor, demos, config)`` of the representation (``frozen``: the head's training
+  then leaves it unchanged); or by the method's own ``trainer(config, demos, out_dir)``, which
+  returns a :class:`~transmask_gym.training.TrainedPolicy` (e.g. a method that pre-trains an
+  encoder and then acts non-parametrically).
+- **How it acts**: through the head (``config.head``; ``heads`` limits which), or, with its own
+  ``policy`` class, by itself. Such a policy is an SB3 ``BasePolicy`` with ``predict`` (taking
+  the evaluator's ``episode_start``), ``save(path)`` and a ``load(path, device=...)`` class
+  method, so evaluation, the experiment cell and the sweep take it unchanged.
+- **Capabilities**: ``uses_layout`` / ``needs_layout`` (the extractor gets the scene's
+  ``state_layout``; the oracle cannot work without it), ``needs_images`` (refused, with a clear
+  error, on a state without image features), ``validation_search`` (the held-out search of
+  :mod:`~transmask_gym.training.tune` applies), ``masked`` (a TransMask: the heat-map of ``M``,
+  collapse diagnostics, RL warm starts).
+- **Options**: ``options`` names a dataclass whose fields become extractor keywords;
+  ``method_kwargs`` (``--method-kwargs JSON`` on the command line, ``settings.method_kwargs.
+  <method>`` in a sweep file) must fit it, and its ``__post_init__`` rejects bad values.
+
+Adding a method is one module and one entry. For example, a method that scales each
+standardised element by a learned weight with an L1 penalty::
+
+    # transmask_gym/baselines/scaled.py
+    @dataclass(frozen=True)
+    class ScaledOptions:
+        strength: float = 1e-3
+        def __post_init__(self) -> None:
+            if not self.strength >= 0:
+                raise ValueError(f"strength must be >= 0, got {self.strength!r}.")
+
+    class ScaledExtractor(StandardizedStateExtractor):
+        def __init__(self, observation_space, strength=1e-3, **standardization):
+            self.options = ScaledOptions(strength)          # checks the values
+            n, _ = flat_layout_of_space(observation_space)
+            super().__init__(observation_space, features_dim=n, **standardization)
+            self.weight = nn.Parameter(torch.ones(n))
+        def forward(self, observations):
+            return self.standardized(observations) * self.weight
+        def auxiliary_loss(self):
+            return self.options.strength * self.weight.abs().sum()
+        def importance(self):
+            w = self.weight.detach().abs().numpy()
+            return w / max(w.max(), 1e-12)
+
+    # here, in METHODS
+    "scaled": MethodSpec(
+        name="scaled",
+        extractor="transmask_gym.baselines.scaled:ScaledExtractor",
+        options="transmask_gym.baselines.scaled:ScaledOptions",
+        description="a learned per-element scale with an L1 penalty",
+    ),
 
 Example:
     >>> get_method("transmask-sparsemax").extractor_kwargs["normalization"]
     'sparsemax'
-    >>> sorted(METHODS)[:4]
-    ['bc', 'transmask', 'transmask-entmax15', 'transmask-l2']
+    >>> sorted(METHODS)[:3]
+    ['bc', 'transmask', 'transmask-entmax15']
+    >>> get_method("bc").parse_options({})
 """
 
 from __future__ import annotations
 
-import importlib
-from collections.abc import Mapping
+import dataclasses
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
-__all__ = ["METHODS", "MethodSpec", "extractor_kwargs", "get_method"]
+from transmask_gym.registries import parse_options, resolve
+
+__all__ = [
+    "IMAGE_OBS_MODES",
+    "METHODS",
+    "MethodSpec",
+    "extractor_kwargs",
+    "get_method",
+    "methods_help",
+]
+
+IMAGE_OBS_MODES: tuple[str, ...] = ("visual",)
+"""Observation modes whose state holds image features (what ``needs_images`` asks for)."""
 
 
 @dataclass(frozen=True)
 class MethodSpec:
-    """One method: which extractor, with which fixed keywords.
+    """One method: its representation, how it is trained, how it acts, what it needs.
 
     Attributes:
-        name: Registry name.
+        name: Registry name (``--method``).
         extractor: ``"module:Class"`` of an SB3 ``BaseFeaturesExtractor``.
         extractor_kwargs: Fixed keywords of the extractor (plain data).
-        masked: Whether the extractor is a TransMask (has a mask to read out).
+        options: ``"module:Class"`` of the options dataclass that ``method_kwargs`` must fit
+            (its fields are extractor keywords), or ``None`` for a method without options.
         description: One line for ``--help`` and reports.
+        masked: Whether the extractor is a TransMask (has a mask ``M`` to draw and diagnose).
+        uses_layout: The extractor gets ``state_layout`` (``StateLayout.to_dict()``) when known.
+        needs_layout: The extractor cannot work without ``state_layout`` (implies
+            ``uses_layout``); training without a layout is a clear error.
+        needs_images: The method needs image features in the state (an observation mode of
+            :data:`IMAGE_OBS_MODES`); on a privileged scene it is a clear error.
+        heads: The heads the method works with (``None``: every head of the heads registry).
+        pretrain: ``"module:function"``: ``pretrain(extractor, demos, config)`` trains the
+            representation before the head's trainer starts (``None``: no pre-training).
+        frozen: After ``pretrain``, the head's training leaves the extractor unchanged.
+        trainer: ``"module:function"``: ``train(config, demos, out_dir)`` returning a
+            ``TrainedPolicy``, for a method that does not train through a head's trainer
+            (``None``: the head's trainer).
+        policy: ``"module:Class"`` of the policy a method with its own ``trainer`` acts with
+            (``Class.load(path, device=...)`` reads what ``policy.save(path)`` wrote); ``None``:
+            the head's policy.
+        acts: How a method with its own policy acts, one line (else the head says it).
+        validation_search: Whether the validation search of
+            :mod:`~transmask_gym.training.tune` applies (with a head that allows it).
     """
 
     name: str
     extractor: str
     extractor_kwargs: Mapping[str, Any] = field(default_factory=dict)
-    masked: bool = False
+    options: str | None = None
     description: str = ""
+    masked: bool = False
+    uses_layout: bool = False
+    needs_layout: bool = False
+    needs_images: bool = False
+    heads: tuple[str, ...] | None = None
+    pretrain: str | None = None
+    frozen: bool = False
+    trainer: str | None = None
+    policy: str | None = None
+    acts: str = ""
+    validation_search: bool = True
 
     def extractor_class(self) -> type[BaseFeaturesExtractor]:
         """Imports and returns the extractor class."""
-        module_name, _, class_name = self.extractor.partition(":")
-        cls: type[BaseFeaturesExtractor] = getattr(importlib.import_module(module_name), class_name)
+        cls: type[BaseFeaturesExtractor] = resolve(self.extractor)
         return cls
+
+    def options_class(self) -> type | None:
+        """Imports and returns the options dataclass, or ``None``."""
+        return None if self.options is None else resolve(self.options)
+
+    def parse_options(self, method_kwargs: Mapping[str, Any]) -> Any:
+        """``method_kwargs`` as the method's options dataclass (``None`` for a method without).
+
+        Raises:
+            ValueError: For keywords the method does not know (the message lists the known
+                ones), keywords given to a method that takes none, or a bad value.
+        """
+        return parse_options(
+            self.options_class(),
+            method_kwargs,
+            what=f"the {self.name} method",
+            keyword="method_kwargs",
+            none_hint="pick a method that has options (see `transmask-gym train --help`).",
+        )
+
+    def option_kwargs(self, method_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+        """The extractor keywords ``method_kwargs`` stands for (checked; plain data)."""
+        options = self.parse_options(method_kwargs)
+        if options is None:
+            return {}
+        return {key: _plain(value) for key, value in dataclasses.asdict(options).items()}
+
+    def check_head(self, head: str) -> None:
+        """Raises ``ValueError`` when the method does not work with ``head``."""
+        if self.heads is not None and head not in self.heads:
+            raise ValueError(
+                f"The {self.name} method works with the heads {list(self.heads)}, not "
+                f"head={head!r}."
+            )
+
+    def check_state(self, obs_mode: str) -> None:
+        """Raises ``ValueError`` when the method cannot use a state of ``obs_mode``."""
+        if self.needs_images and obs_mode not in IMAGE_OBS_MODES:
+            raise ValueError(
+                f"The {self.name} method needs image features in the state, but obs_mode="
+                f"{obs_mode!r} has none; use obs_mode one of {list(IMAGE_OBS_MODES)}."
+            )
+
+    def pretrain_function(self) -> Callable[..., Any] | None:
+        """Imports and returns the pre-training function, or ``None``."""
+        return None if self.pretrain is None else resolve(self.pretrain)
+
+    def train_function(self) -> Callable[..., Any] | None:
+        """Imports and returns the method's own trainer, or ``None`` (the head's trains it)."""
+        return None if self.trainer is None else resolve(self.trainer)
+
+    def policy_class(self) -> Any | None:
+        """Imports and returns the method's own policy class, or ``None`` (the head's)."""
+        return None if self.policy is None else resolve(self.policy)
+
+
+def _plain(value: Any) -> Any:
+    return list(value) if isinstance(value, tuple) else value
 
 
 def _transmask(name: str, normalization: str, row_scale: str = "none") -> MethodSpec:
@@ -63,6 +227,7 @@ def _transmask(name: str, normalization: str, row_scale: str = "none") -> Method
         extractor="transmask_gym.masking:TransMask",
         extractor_kwargs=kwargs,
         masked=True,
+        uses_layout=True,
         description=f"TransMASK: a learned static {normalization} mask z = M s before the head"
         + scaled,
     )
@@ -97,15 +262,37 @@ def extractor_kwargs(
     method: MethodSpec,
     standardization: Mapping[str, Any],
     state_layout: Mapping[str, Any] | None = None,
+    method_kwargs: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The full ``features_extractor_kwargs`` of ``method`` (plain data, saved with the policy).
 
     Args:
         method: The method.
         standardization: ``fit_standardization(...)`` of the demonstrations.
-        state_layout: ``StateLayout.to_dict()``; given to masked extractors for their read-out.
+        state_layout: ``StateLayout.to_dict()``; given to extractors that use a layout.
+        method_kwargs: The method's options (checked against its options dataclass).
+
+    Raises:
+        ValueError: For bad ``method_kwargs``, or a method that needs the layout without one.
     """
-    kwargs = {**method.extractor_kwargs, **standardization}
-    if method.masked and state_layout is not None:
+    kwargs = {
+        **method.extractor_kwargs,
+        **method.option_kwargs(method_kwargs or {}),
+        **standardization,
+    }
+    if method.needs_layout and state_layout is None:
+        raise ValueError(
+            f"The {method.name} method needs the scene's state layout (which elements are "
+            "relevant); train it on demonstrations whose manifest has a state_layout."
+        )
+    if (method.uses_layout or method.needs_layout) and state_layout is not None:
         kwargs["state_layout"] = dict(state_layout)
     return kwargs
+
+
+def methods_help() -> str:
+    """``name: description`` for every method, one per line (sorted by name)."""
+    width = max(len(name) for name in METHODS)
+    return "\n".join(
+        f"  {name.ljust(width)}  {METHODS[name].description}" for name in sorted(METHODS)
+    )

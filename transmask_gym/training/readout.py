@@ -1,10 +1,12 @@
-"""What a trained policy's mask says: importance per group, AUROC, collapse, the heat-map.
+"""What a trained policy's representation says: importance per group, AUROC, collapse, figures.
 
 - :func:`mask_extractor`: the policy's TransMask extractor, or ``None`` for unmasked methods.
 - :func:`mask_summary`: importance per state group, AUROC against the layout's ground truth
-  (also over the informative elements alone, and per group) and the collapse diagnostics
-  (plain data, for results JSON).
-- :func:`write_mask_heatmap`: the mask heat-map and importance bars as a PNG.
+  (also over the informative elements alone, and per group) and, for a mask, the collapse
+  diagnostics (plain data, for results JSON); for any method whose extractor has an
+  ``importance()`` (:mod:`transmask_gym.baselines.protocol`).
+- :func:`write_mask_heatmap`: the mask heat-map and importance bars as a PNG (the bars alone for
+  a method with importance but no mask).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.policies import BasePolicy
 
+from transmask_gym.baselines.protocol import importance as extractor_importance
 from transmask_gym.layout import StateLayout
 from transmask_gym.masking import (
     MaskCollapseWarning,
@@ -41,10 +44,27 @@ def mask_extractor(policy: BasePolicy) -> TransMask | None:
     return extractor if isinstance(extractor, TransMask) else None
 
 
+def _importance_and_collapse(policy: BasePolicy) -> tuple[np.ndarray, dict[str, Any] | None] | None:
+    """Per-element importance and (for a mask) its collapse diagnostics; ``None`` without."""
+    extractor = mask_extractor(policy)
+    if extractor is not None:
+        mask = extractor.mask().detach()
+        diagnostics = collapse_diagnostics(mask)
+        if diagnostics.collapsed:
+            warnings.warn(
+                f"The mask collapsed (effective rank {diagnostics.effective_rank:.2f}).",
+                MaskCollapseWarning,
+                stacklevel=3,
+            )
+        return column_importance(mask), diagnostics.to_dict()
+    values = extractor_importance(getattr(policy, "features_extractor", None))
+    return None if values is None else (values, None)
+
+
 def mask_summary(
     policy: BasePolicy, layout: StateLayout, demo_std: np.ndarray | None = None
 ) -> dict[str, Any] | None:
-    """Importance per group, AUROC and collapse diagnostics of the policy's mask.
+    """Importance per group, AUROC and (for a mask) collapse diagnostics of the policy.
 
     Args:
         policy: A trained policy.
@@ -55,22 +75,21 @@ def mask_summary(
 
     Returns:
         ``{"importance": {group: value}, "auroc": float | None, "auroc_undefined": str | None,
-        "collapse": {...}}``, or ``None`` for a policy without a mask. Importance is the paper's
-        column read-out, averaged per group. Where the layout has no irrelevant (or no relevant)
+        "collapse": {...} | None}``, or ``None`` for a policy whose extractor has no importance.
+        Importance is the paper's column read-out for a mask, the extractor's ``importance()``
+        otherwise, averaged per group. Where the layout has no irrelevant (or no relevant)
         element, e.g. a scene without distractors, ``auroc`` is ``None`` and ``auroc_undefined``
-        says why; otherwise ``auroc_undefined`` is ``None``.
+        says why; otherwise ``auroc_undefined`` is ``None``. ``collapse`` is ``None`` for a
+        method without a mask.
     """
-    extractor = mask_extractor(policy)
-    if extractor is None:
+    found = _importance_and_collapse(policy)
+    if found is None:
         return None
-    mask = extractor.mask().detach()
-    importance = column_importance(mask)
-    diagnostics = collapse_diagnostics(mask)
-    if diagnostics.collapsed:
-        warnings.warn(
-            f"The mask collapsed (effective rank {diagnostics.effective_rank:.2f}).",
-            MaskCollapseWarning,
-            stacklevel=2,
+    importance, collapse = found
+    if importance.shape != (layout.size,):
+        raise ValueError(
+            f"The extractor's importance has shape {importance.shape}, but the layout describes "
+            f"{layout.size} elements."
         )
     relevant = layout.relevant_mask()
     undefined = auroc_undefined_reason(relevant)
@@ -78,7 +97,7 @@ def mask_summary(
         "importance": importance_by_group(importance, layout),
         "auroc": None if undefined else float(importance_auroc(importance, relevant)),
         "auroc_undefined": undefined,
-        "collapse": diagnostics.to_dict(),
+        "collapse": collapse,
         "informative": (
             None
             if demo_std is None
@@ -90,10 +109,17 @@ def mask_summary(
 def write_mask_heatmap(
     policy: BasePolicy, layout: StateLayout, path: Path | str, title: str = "TransMask"
 ) -> Path | None:
-    """Writes the mask heat-map PNG; returns its path, or ``None`` for a policy without a mask."""
-    extractor = mask_extractor(policy)
-    if extractor is None:
-        return None
-    from transmask_gym.masking.plotting import plot_mask
+    """Writes the mask heat-map PNG (the importance bars alone for a method without a mask).
 
-    return plot_mask(extractor, path, layout=layout, title=title)
+    Returns:
+        The path, or ``None`` for a policy whose extractor has no importance.
+    """
+    from transmask_gym.masking.plotting import plot_importance, plot_mask
+
+    extractor = mask_extractor(policy)
+    if extractor is not None:
+        return plot_mask(extractor, path, layout=layout, title=title)
+    values = extractor_importance(getattr(policy, "features_extractor", None))
+    if values is None:
+        return None
+    return plot_importance(values, path, layout=layout, title=title)

@@ -5,9 +5,12 @@
   deterministic, tanh-bounded action against the expert's, in the policy's action scale).
 - :class:`TuneResult` / :func:`tune_hyperparameters`: trains once per (lr, epochs) point of a
   grid on the fit set, scores each on the held-out set, and picks the lowest error.
+- :func:`check_validation_search`: refuses a method / head pair the search cannot score.
 
 Only demonstrations from the training split (``id``) are ever used: the evaluation splits never
-steer the choice. Every method gets the same grid, so the search costs each the same.
+steer the choice. Every method gets the same grid, so the search costs each the same. Whether
+the search applies is a capability (:func:`check_validation_search`): of the head (it must act
+one step from one observation, as ``mlp`` does) and of the method.
 """
 
 from __future__ import annotations
@@ -19,12 +22,44 @@ from typing import Any
 
 import numpy as np
 import torch
-from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.policies import BasePolicy
 
 from transmask_gym.data.storage import DemoSet
-from transmask_gym.training.bc_train import TrainConfig, train_bc
+from transmask_gym.policies import get_head
+from transmask_gym.training.bc_train import TrainConfig
+from transmask_gym.training.methods import get_method
+from transmask_gym.training.train import train_policy
 
-__all__ = ["TuneResult", "heldout_mse", "split_demos", "tune_hyperparameters"]
+__all__ = [
+    "TuneResult",
+    "check_validation_search",
+    "heldout_mse",
+    "split_demos",
+    "tune_hyperparameters",
+]
+
+
+def check_validation_search(method: str, head: str) -> None:
+    """Raises ``ValueError`` when the validation search cannot score ``method`` with ``head``.
+
+    Example:
+        >>> check_validation_search("transmask", "mlp")
+        >>> check_validation_search("bc", "dp")  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: The validation search (tune_lr / tune_epochs) scores single-step actions ...
+    """
+    spec = get_method(method)
+    if not spec.validation_search:
+        raise ValueError(
+            f"The validation search (tune_lr / tune_epochs) does not apply to the {method} "
+            "method; leave both empty for it."
+        )
+    if spec.trainer is None and not get_head(head).validation_search:
+        raise ValueError(
+            "The validation search (tune_lr / tune_epochs) scores single-step actions from one "
+            f"observation, which the {head} head does not act on; leave both empty for it."
+        )
 
 
 def split_demos(demos: DemoSet, holdout: float, seed: int) -> tuple[DemoSet, DemoSet]:
@@ -54,7 +89,7 @@ def split_demos(demos: DemoSet, holdout: float, seed: int) -> tuple[DemoSet, Dem
 
 
 @torch.no_grad()
-def heldout_mse(policy: ActorCriticPolicy, demos: DemoSet) -> float:
+def heldout_mse(policy: BasePolicy, demos: DemoSet) -> float:
     """Mean squared error of the policy's deterministic action on ``demos`` (policy scale)."""
     observations = np.concatenate([t.obs[:-1] for t in demos.trajectories]).astype(np.float32)
     actions = np.concatenate([t.acts for t in demos.trajectories]).astype(np.float32)
@@ -107,6 +142,7 @@ def tune_hyperparameters(
     Returns:
         The choice and every point's score; ties go to the earlier point of the grid.
     """
+    check_validation_search(config.method, config.head)
     fit, heldout = split_demos(demos, holdout, config.train_seed)
     points = []
     for lr in tuple(lrs) or (config.lr,):
@@ -114,9 +150,7 @@ def tune_hyperparameters(
             point = dataclasses.replace(
                 config, lr=float(lr), epochs=int(n_epochs), checkpoint_every=0, progress=False
             )
-            trained = train_bc(point, fit)
-            if not isinstance(trained.policy, ActorCriticPolicy):  # train_bc makes one
-                raise TypeError(f"Expected an ActorCriticPolicy, got {type(trained.policy)}.")
+            trained = train_policy(point, fit)
             points.append(
                 {
                     "lr": float(lr),

@@ -185,6 +185,11 @@ class DiffusionPolicy(HeadCheckpointMixin, BasePolicy):
         if value is not None:
             raise AttributeError("The dp head's extractor lives in model / ema_model.")
 
+    @property
+    def training_extractor(self) -> BaseFeaturesExtractor:
+        """The trained network's extractor (its auxiliary loss is added in training)."""
+        return self.model.extractor
+
     def _get_constructor_parameters(self) -> dict[str, Any]:
         return {
             "observation_space": self.observation_space,

@@ -5,10 +5,9 @@
 - :func:`fit_class_encoder`: the pair weights of the demonstrations' future action chunks, and
   the encoder pre-trained on them (with the loss of every step).
 - :func:`fit_class_knn`: that encoder and the :class:`~.knn.KNNPolicy` over it.
-
-The parametric variant puts a head on the frozen encoder (an
-:class:`~.encoders.EncoderExtractor` with ``frozen=True``); the trainer that does it lives with
-the other trainers in :mod:`transmask_gym.training`.
+- :func:`pretrain_class_extractor`: the methods registry's ``pretrain`` hook of the parametric
+  variant: pre-trains a :class:`~.encoders.PretrainedEncoderExtractor` in place, before a head
+  (the MLP) trains on the frozen encoder.
 
 CLASS's reference (sean1295/CLASS): kNN over the top 64 neighbours by cosine distance with
 weights ``softmax(-d / 0.01..0.02)``; it averages 16-step action chunks, this policy averages
@@ -22,13 +21,14 @@ Example:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
-from transmask_gym.baselines.encoders import MLPEncoder
+from transmask_gym.baselines.encoders import MLPEncoder, PretrainedEncoderExtractor
 from transmask_gym.baselines.knn import KNN_METRICS, KNNPolicy, check_k, knn_over_encoder
 from transmask_gym.baselines.supcon import ContrastiveConfig, train_class_encoder
 from transmask_gym.data.storage import DemoSet
 
-__all__ = ["CLASSConfig", "fit_class_encoder", "fit_class_knn"]
+__all__ = ["CLASSConfig", "fit_class_encoder", "fit_class_knn", "pretrain_class_extractor"]
 
 
 @dataclass
@@ -75,3 +75,21 @@ def fit_class_knn(
     encoder, curve = fit_class_encoder(demos, config, seed)
     policy = knn_over_encoder(encoder, demos, config.k, config.temperature, config.metric)
     return policy, curve
+
+
+def pretrain_class_extractor(extractor: Any, demos: DemoSet, config: Any) -> None:
+    """Pre-trains ``extractor``'s encoder with CLASS's loss (the registry's ``pretrain`` hook).
+
+    Args:
+        extractor: A :class:`~.encoders.PretrainedEncoderExtractor`; its ``pretraining``
+            keywords are :class:`~.supcon.ContrastiveConfig` fields.
+        demos: The demonstrations.
+        config: The ``TrainConfig`` (its ``train_seed`` seeds the pre-training).
+    """
+    if not isinstance(extractor, PretrainedEncoderExtractor):
+        raise TypeError(
+            f"CLASS pre-trains a PretrainedEncoderExtractor, got {type(extractor).__name__}."
+        )
+    options = ContrastiveConfig(**extractor.pretraining)
+    encoder, _ = fit_class_encoder(demos, options, seed=int(getattr(config, "train_seed", 0)))
+    extractor.load_encoder(encoder)

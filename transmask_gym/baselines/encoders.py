@@ -4,6 +4,9 @@
   activation); built from plain data (:meth:`MLPEncoder.config`), so SB3 saves it.
 - :class:`EncoderExtractor`: an SB3 ``BaseFeaturesExtractor`` around an :class:`MLPEncoder`,
   frozen by default (a pre-trained representation in front of any head).
+- :class:`PretrainedEncoderExtractor`: the same, built from the methods registry's keywords
+  (the demonstrations' statistics, the encoder's sizes and the method's pre-training options,
+  which it keeps as :attr:`~PretrainedEncoderExtractor.pretraining` for the ``pretrain`` hook).
 - :func:`encoder_config`: the plain-data keywords of an :class:`MLPEncoder` for a demonstration
   set's observations.
 - :func:`embed`: the embeddings of an array of observations, in batches, without gradients.
@@ -32,7 +35,13 @@ from torch import nn
 
 from transmask_gym.masking.standardize import Standardizer, fit_standardization
 
-__all__ = ["EncoderExtractor", "MLPEncoder", "embed", "encoder_config"]
+__all__ = [
+    "EncoderExtractor",
+    "MLPEncoder",
+    "PretrainedEncoderExtractor",
+    "embed",
+    "encoder_config",
+]
 
 
 class MLPEncoder(nn.Module):
@@ -160,3 +169,43 @@ class EncoderExtractor(BaseFeaturesExtractor):
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
         """The embedding of each state."""
         return self.encoder(observations)
+
+
+class PretrainedEncoderExtractor(EncoderExtractor):
+    """An :class:`EncoderExtractor` built from a method's registry keywords.
+
+    The methods registry builds the extractor from the demonstrations' statistics and the
+    method's options; the options that only the pre-training reads are kept, as plain data, in
+    :attr:`pretraining` (saved with the policy like every keyword).
+
+    Args:
+        observation_space: A flat ``Box``.
+        input_mean: Per-element means of the demonstrations.
+        input_std: Their standard deviations.
+        hidden: Hidden widths of the encoder.
+        embed_dim: Embedding size (``z``).
+        frozen: Whether the head's training leaves the encoder unchanged.
+        **pretraining: The method's pre-training options (e.g. CLASS's ``steps``, ``quantile``).
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        input_mean: Sequence[float],
+        input_std: Sequence[float],
+        hidden: Sequence[int] = (256, 256),
+        embed_dim: int = 64,
+        frozen: bool = True,
+        **pretraining: Any,
+    ) -> None:
+        n = int(np.prod(observation_space.shape or (0,)))
+        config = {
+            "input_dim": n,
+            "input_mean": tuple(float(v) for v in input_mean),
+            "input_std": tuple(float(v) for v in input_std),
+            "hidden": tuple(int(w) for w in hidden),
+            "embed_dim": int(embed_dim),
+        }
+        super().__init__(observation_space, config, frozen=frozen)
+        self.pretraining: dict[str, Any] = {"hidden": config["hidden"], "embed_dim": embed_dim}
+        self.pretraining.update(pretraining)

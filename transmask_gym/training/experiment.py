@@ -14,7 +14,8 @@ The result (also returned) is::
      "auroc_undefined": str | None,          # why auroc is None for a masked method
      "informative": {"auroc", "group_auroc", "n_constant", "constant", ...} | None,
      "collapse": {...} | None,               # effective rank, distinct columns, ...
-     "demos": {"cache_hit", "path", "attempts", "discarded", "n_transitions"},
+     "demos": {"cache_hit", "path", "attempts", "discarded", "n_transitions",
+               "table_mix"},                 # the tables of a mix, else None
      "train": {"final_loss", "train_time_s", "epochs", "lr"},
      "tuning": {"lr", "epochs", "points": [...], "n_fit", "n_heldout"} | None,
      "heatmap": "mask.png" | None,
@@ -85,6 +86,9 @@ class ExperimentConfig(SceneConfig):
         tune_holdout: Fraction of the training demonstrations held out to score the search.
         method_kwargs: Options of the method (its options dataclass; e.g. ``stg``:
             ``strength``, ``sigma``).
+        table_mix: Tables the training demos are collected on, split evenly (textures, or
+            ``id`` / ``ood`` for the split's table); ``None``: the method's default (VINN and
+            CLASS: ``id ood``, the others the ``id`` table only); ``none``: the ``id`` table.
     """
 
     method: str = field(
@@ -128,6 +132,13 @@ class ExperimentConfig(SceneConfig):
         default_factory=dict,
         metadata={"help": "Method options as JSON (e.g. stg: strength, sigma)."},
     )
+    table_mix: tuple[str, ...] | None = field(
+        default=None,
+        metadata={
+            "help": "Collect the training demos split evenly over these tables (e.g. id ood, "
+            "or wood marble); default: the method's (vinn, class: id ood); none: id table only."
+        },
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -137,6 +148,9 @@ class ExperimentConfig(SceneConfig):
         method.parse_options(self.method_kwargs)
         method.check_state(self.obs_mode)
         self.method_kwargs = dict(self.method_kwargs)
+        if self.table_mix is not None:
+            self.table_mix = tuple(str(name) for name in self.table_mix)
+        self.collect_config()  # checks the table mix (an unknown texture lists the known ones)
         if self.vec_env not in VEC_ENVS:
             raise ValueError(f"Unknown vec_env {self.vec_env!r}; choose one of {list(VEC_ENVS)}.")
         self.splits = tuple(self.splits)
@@ -163,7 +177,14 @@ class ExperimentConfig(SceneConfig):
             split="id",
             cache_dir=self.cache_dir,
             progress=self.progress,
+            table_mix=self.resolved_table_mix(),
         )
+
+    def resolved_table_mix(self) -> tuple[str, ...]:
+        """The tables the training demos come from (``()``: the ``id`` split's table only)."""
+        if self.table_mix is None:
+            return tuple(get_method(self.method).table_mix)
+        return () if tuple(self.table_mix) == ("none",) else tuple(self.table_mix)
 
     def train_config(self) -> TrainConfig:
         """The training config."""
@@ -242,6 +263,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
             "cache_hit": cache_hit,
             "path": str(demos.path) if demos.path else None,
             **{key: demos.manifest.get(key) for key in ("attempts", "discarded", "n_transitions")},
+            "table_mix": demos.manifest.get("table_mix"),
         },
         "train": {
             "final_loss": trained.metadata["final_loss"],

@@ -5,7 +5,7 @@
 - :data:`METHODS`: ``bc``, the TransMask variants (``transmask`` (softmax),
   ``transmask-sparsemax``, ``transmask-entmax15``, ``transmask-l2``, ``transmask-sparsemax-l2``)
   and the baselines of :mod:`transmask_gym.baselines` (``oracle``, ``group-lasso``, ``stg``,
-  ``vae``).
+  ``vae``, ``vinn``, ``class`` and ``class-mlp``).
 - :func:`get_method`: looks a name up; an unknown name lists the known ones.
 - :func:`extractor_kwargs`: a method's extractor keywords: fixed ones, its options
   (``method_kwargs``), the demonstrations' statistics and, where it uses one, the state layout.
@@ -134,6 +134,10 @@ class MethodSpec:
         acts: How a method with its own policy acts, one line (else the head says it).
         validation_search: Whether the validation search of
             :mod:`~transmask_gym.training.tune` applies (with a head that allows it).
+        table_mix: The tables an experiment collects the method's demonstrations on by default
+            (:mod:`~transmask_gym.data.table_mix`; ``"id"`` / ``"ood"`` are the splits'
+            tables), ``()``: the ``id`` split's table only. VINN and CLASS train on both, as in
+            the paper.
     """
 
     name: str
@@ -152,6 +156,7 @@ class MethodSpec:
     policy: str | None = None
     acts: str = ""
     validation_search: bool = True
+    table_mix: tuple[str, ...] = ()
 
     def extractor_class(self) -> type[BaseFeaturesExtractor]:
         """Imports and returns the extractor class."""
@@ -244,6 +249,41 @@ METHODS: dict[str, MethodSpec] = {
     "transmask-entmax15": _transmask("transmask-entmax15", "entmax15"),
     "transmask-l2": _transmask("transmask-l2", "softmax", row_scale="l2"),
     "transmask-sparsemax-l2": _transmask("transmask-sparsemax-l2", "sparsemax", row_scale="l2"),
+    # Pre-trained representations (VINN, CLASS): trained on the ID and the OOD table.
+    "vinn": MethodSpec(
+        name="vinn",
+        extractor="transmask_gym.baselines.encoders:EncoderExtractor",
+        options="transmask_gym.baselines.vinn:VINNConfig",
+        trainer="transmask_gym.training.knn_train:train_vinn",
+        policy="transmask_gym.baselines.knn:KNNPolicy",
+        acts="the k nearest demo embeddings' actions, weighted softmax(-d / temperature)",
+        validation_search=False,
+        table_mix=("id", "ood"),
+        description="VINN: a BYOL encoder (images on a pixels state, else the state with "
+        "noise views) and a kNN policy over the demos",
+    ),
+    "class": MethodSpec(
+        name="class",
+        extractor="transmask_gym.baselines.encoders:EncoderExtractor",
+        options="transmask_gym.baselines.class_baseline:CLASSConfig",
+        trainer="transmask_gym.training.knn_train:train_class_knn",
+        policy="transmask_gym.baselines.knn:KNNPolicy",
+        acts="the k nearest demo embeddings' actions (cosine), weighted softmax(-d / temperature)",
+        validation_search=False,
+        table_mix=("id", "ood"),
+        description="CLASS: a contrastive encoder (positives: DTW-similar future action chunks) "
+        "and a kNN policy over the demos",
+    ),
+    "class-mlp": MethodSpec(
+        name="class-mlp",
+        extractor="transmask_gym.baselines.encoders:PretrainedEncoderExtractor",
+        options="transmask_gym.baselines.supcon:ContrastiveConfig",
+        pretrain="transmask_gym.baselines.class_baseline:pretrain_class_extractor",
+        frozen=True,
+        heads=("mlp",),
+        table_mix=("id", "ood"),
+        description="CLASS's contrastive encoder, frozen, under the MLP head",
+    ),
 }
 
 

@@ -109,7 +109,7 @@ def test_unknown_scene_and_method(tmp_path: Path, capsys: pytest.CaptureFixture[
         ["collect", "--scene", "TransMask/nope-v0", "--cache-dir", str(tmp_path)], capsys
     )
     assert "known scenes" in scene and METAWORLD in scene
-    method = _error(["train", "--method", "vae", "--cache-dir", str(tmp_path)], capsys)
+    method = _error(["train", "--method", "nope", "--cache-dir", str(tmp_path)], capsys)
     assert "known methods" in method and "transmask-sparsemax" in method
     head = _error(["train", "--head", "diffusion", "--cache-dir", str(tmp_path)], capsys)
     assert "known heads" in head

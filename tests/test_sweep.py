@@ -313,7 +313,7 @@ def test_cells_expand_deterministically_with_cleanrl_names() -> None:
     [
         ([("seeds: [0]", "seeds: [0")], "not valid YAML"),
         ([("settings:", "colour: red\nsettings:")], "unknown key 'colour'; allowed keys"),
-        ([("[bc, transmask]", "[bc, vae]")], "grid.methods[1]: unknown method 'vae'; known: ['bc'"),
+        ([("[bc, transmask]", "[bc, vea]")], "grid.methods[1]: unknown method 'vea'; known: ['bc'"),
         ([("seeds: [0]", "seeds: 0")], "grid.seeds: expected a list, actual type: int"),
         ([("seeds: [0]", "seeds: []")], "grid.seeds: must list at least one value"),
         (
@@ -385,11 +385,11 @@ def test_subcommands_report_user_errors_in_one_line(
     from transmask_gym.cli import main
 
     bad = tmp_path / "bad.yaml"
-    bad.write_text(TINY.read_text().replace("[bc, transmask]", "[bc, vae]"))
+    bad.write_text(TINY.read_text().replace("[bc, transmask]", "[bc, vea]"))
     with pytest.raises(SystemExit) as caught:
         main(["sweep", str(bad), "--out", str(tmp_path / "out")])
     assert caught.value.code == 2
-    assert "grid.methods[1]: unknown method 'vae'" in capsys.readouterr().err
+    assert "grid.methods[1]: unknown method 'vea'" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["report", str(tmp_path)])
     assert "sweep.json is missing" in capsys.readouterr().err

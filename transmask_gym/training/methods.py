@@ -75,9 +75,10 @@ standardised element by a learned weight with an L1 penalty::
 Example:
     >>> get_method("transmask-sparsemax").extractor_kwargs["normalization"]
     'sparsemax'
-    >>> sorted(METHODS)[:3]
-    ['bc', 'transmask', 'transmask-entmax15']
-    >>> get_method("bc").parse_options({})
+    >>> sorted(METHODS)[:4]
+    ['bc', 'group-lasso', 'oracle', 'stg']
+    >>> get_method("stg").parse_options({"sigma": 0.25}).sigma
+    0.25
 """
 
 from __future__ import annotations
@@ -244,6 +245,34 @@ METHODS: dict[str, MethodSpec] = {
     "transmask-entmax15": _transmask("transmask-entmax15", "entmax15"),
     "transmask-l2": _transmask("transmask-l2", "softmax", row_scale="l2"),
     "transmask-sparsemax-l2": _transmask("transmask-sparsemax-l2", "sparsemax", row_scale="l2"),
+    "oracle": MethodSpec(
+        name="oracle",
+        extractor="transmask_gym.baselines.oracle:OracleExtractor",
+        needs_layout=True,
+        description="oracle: the head sees only the elements the layout marks relevant",
+    ),
+    "group-lasso": MethodSpec(
+        name="group-lasso",
+        extractor="transmask_gym.baselines.group_lasso:GroupLassoExtractor",
+        options="transmask_gym.baselines.group_lasso:GroupLassoOptions",
+        uses_layout=True,
+        description="group lasso on a linear first layer, per element or per layout group "
+        "(options: strength, groups, width)",
+    ),
+    "stg": MethodSpec(
+        name="stg",
+        extractor="transmask_gym.baselines.stg:StgExtractor",
+        options="transmask_gym.baselines.stg:StgOptions",
+        description="stochastic gates per element (Yamada et al. 2020; options: strength, "
+        "sigma, init_mean)",
+    ),
+    "vae": MethodSpec(
+        name="vae",
+        extractor="transmask_gym.baselines.vae:VaeExtractor",
+        options="transmask_gym.baselines.vae:VaeOptions",
+        description="VAE bottleneck with a KL term; the head decodes the latent to the action "
+        "(options: latent_dim, beta, hidden)",
+    ),
 }
 
 

@@ -1,0 +1,62 @@
+"""What the baselines' extractors share: option checks and the layout they are given.
+
+- :func:`check_number`: a finite number within bounds, or a ``ValueError`` naming the option.
+- :func:`layout_of`: ``state_layout`` keywords as a :class:`~transmask_gym.StateLayout` that
+  fits the state size.
+
+Example:
+    >>> check_number("sigma", 0.5, minimum=0.0, strict=True)
+    0.5
+    >>> check_number("sigma", 0, minimum=0.0, strict=True)
+    Traceback (most recent call last):
+    ...
+    ValueError: sigma must be a number > 0.0, got 0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from transmask_gym.layout import StateLayout
+
+__all__ = ["check_number", "layout_of"]
+
+
+def check_number(
+    name: str, value: Any, *, minimum: float = -math.inf, strict: bool = False
+) -> float:
+    """``value`` as a float when it is a finite number ``>= minimum`` (``>`` when ``strict``).
+
+    Raises:
+        ValueError: Saying which option, what is allowed and what was given.
+    """
+    sign = ">" if strict else ">="
+    bound = "" if minimum == -math.inf else f" {sign} {minimum}"
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number{bound}, got {value!r}.") from None
+    if isinstance(value, bool) or not math.isfinite(number):
+        raise ValueError(f"{name} must be a number{bound}, got {value!r}.")
+    if number < minimum or (strict and number == minimum):
+        raise ValueError(f"{name} must be a number{bound}, got {value!r}.")
+    return number
+
+
+def layout_of(state_layout: Mapping[str, Any] | None, n: int, method: str) -> StateLayout | None:
+    """The layout of ``state_layout`` (``None`` stays ``None``), checked to describe ``n``.
+
+    Raises:
+        ValueError: If the layout describes another number of elements.
+    """
+    if state_layout is None:
+        return None
+    layout = StateLayout.from_dict(state_layout)
+    if layout.size != n:
+        raise ValueError(
+            f"The {method} extractor's state_layout describes {layout.size} elements, but the "
+            f"observation space has {n}."
+        )
+    return layout

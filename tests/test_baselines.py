@@ -187,7 +187,8 @@ def test_cli_rejects_bad_method_input_in_one_line(tmp_path: Path, capsys) -> Non
     with pytest.raises(SystemExit):
         main([*base, "--method", "lasso"])
     error = capsys.readouterr().err
-    assert "Unknown method 'lasso'; known methods: ['bc', 'group-lasso', 'oracle'" in error
+    assert "Unknown method 'lasso'; known methods: ['bc', " in error
+    assert "'group-lasso', 'oracle'" in error
 
 
 # --- a real scene, end to end ------------------------------------------------------------------

@@ -47,7 +47,8 @@ def cache_key(config: CollectConfig) -> str:
     The name holds the scene, split, N and seed, and a hash of every keyword (and the format
     version), so changing any keyword gives another directory. For a visual observation mode
     the hash also covers the resolved visual options (cameras, image size, box source, feature
-    size and the weights actually used: ``"auto"`` counts as ``"imagenet"`` or ``"random"``).
+    size and the weights actually used: ``"auto"`` counts as ``"imagenet"`` or ``"random"``),
+    and ``store_images=True`` gives its own key (sets without images keep theirs).
     """
     identity = {
         "scene": config.scene,
@@ -59,6 +60,8 @@ def cache_key(config: CollectConfig) -> str:
     visual = visual_identity(config.keywords(config.split))
     if visual is not None:
         identity["visual"] = visual
+    if config.store_images:
+        identity["store_images"] = True
     digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:12]
     slug = config.scene.split("/")[-1]
     return f"{slug}__{config.split}__n{config.n_demos}__seed{config.seed}__{digest}"

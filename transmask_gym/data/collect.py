@@ -5,9 +5,11 @@
 - :class:`CollectionError`: the expert failed too often to reach the requested number.
 - :func:`visual_identity`: the resolved visual options of scene keywords (``None`` if not visual).
 
-A visual scene (``obs_mode="visual"`` / ``"boxes"``) records its features, not its images: the
-stored observations are the visual state vectors, so training never renders. The manifest's
+A visual scene (``obs_mode="visual"`` / ``"boxes"``) records its features: the stored
+observations are the visual state vectors, so training never renders. The manifest's
 ``"visual"`` entry holds the resolved visual options, the cameras and the encoder weights used.
+With ``store_images=True`` the camera images of every kept step are stored beside them,
+compressed (:mod:`transmask_gym.data.images`), for methods that train on pixels.
 
 Every episode ``k`` is reset with ``derive_seeds(seed, "demos", ...)[k]``; an episode counts as
 successful when ``info["success"]`` is true at any step (the episode then ends, see
@@ -19,8 +21,12 @@ environment clips them the same way, and a tanh-bounded policy cannot reach beyo
 from __future__ import annotations
 
 import math
+import shutil
+import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -28,6 +34,7 @@ import numpy as np
 from imitation.data.types import Trajectory
 from tqdm.auto import tqdm
 
+from transmask_gym.data.images import IMAGES_FILE, IMAGES_LAYOUT, ImageRecorder
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
@@ -57,6 +64,8 @@ class CollectConfig(SceneConfig):
         cache_dir: Cache directory (default ``$TRANSMASK_GYM_CACHE`` or ``~/.cache/transmask_gym``).
         refresh: Collect again even when the cache holds the set.
         progress: Show a progress bar.
+        store_images: Also store the camera images of every step, compressed (visual and
+            boxes modes only; see :mod:`transmask_gym.data.images`).
     """
 
     n_demos: int = field(default=10, metadata={"help": "Number of successful demonstrations."})
@@ -76,9 +85,18 @@ class CollectConfig(SceneConfig):
         default=False, metadata={"help": "Collect again even if the cache holds the set."}
     )
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})
+    store_images: bool = field(
+        default=False,
+        metadata={"help": "Also store the camera images, compressed (visual / boxes modes)."},
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.store_images and self.obs_mode not in VISUAL_OBS_MODES:
+            raise ValueError(
+                f"store_images=True needs cameras: use obs_mode in {list(VISUAL_OBS_MODES)}, not "
+                f"obs_mode={self.obs_mode!r}."
+            )
         if isinstance(self.n_demos, bool) or int(self.n_demos) < 1:
             raise ValueError(f"n_demos must be a positive int, got {self.n_demos!r}.")
         if int(self.seed) < 0:
@@ -121,6 +139,7 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
     trajectories: list[Trajectory] = []
     kept_seeds: list[int] = []
     attempts = 0
+    recorder: ImageRecorder | None = None
     try:
         expert = make_expert(env)
         layout = env.get_wrapper_attr("state_layout")
@@ -131,6 +150,13 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
                 "cameras": dict(visual.cameras.items()),
                 "weights_used": visual.weights_used,
             }
+        camera_images: Callable[[], np.ndarray] | None = None
+        if config.store_images and visual is not None:
+            camera_images = visual.camera_images
+            recorder = ImageRecorder(
+                Path(tempfile.mkdtemp(prefix="transmask_images_")) / IMAGES_FILE,
+                roles=[role for role, _ in visual.cameras.items()],
+            )
         low = np.asarray(env.action_space.low, np.float32)  # type: ignore[attr-defined]
         high = np.asarray(env.action_space.high, np.float32)  # type: ignore[attr-defined]
         with tqdm(
@@ -143,15 +169,28 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
                 if len(trajectories) == config.n_demos:
                     break
                 attempts += 1
-                trajectory, success = _run_expert_episode(env, expert, episode_seed, low, high)
+                trajectory, success, frames = _run_expert_episode(
+                    env, expert, episode_seed, low, high, camera_images
+                )
                 if success:
+                    if recorder is not None and frames is not None:
+                        recorder.add_episode(frames)
                     trajectories.append(trajectory)
                     kept_seeds.append(episode_seed)
                     bar.update(1)
                 bar.set_postfix(discarded=attempts - len(trajectories))
+    except BaseException:
+        if recorder is not None:
+            recorder.close()
+            shutil.rmtree(recorder.path.parent, ignore_errors=True)
+        raise
     finally:
         env.close()
+    if recorder is not None:
+        recorder.close()
     if len(trajectories) < config.n_demos:
+        if recorder is not None:
+            shutil.rmtree(recorder.path.parent, ignore_errors=True)
         raise CollectionError(
             f"The expert of {config.scene} succeeded in only {len(trajectories)} of {attempts} "
             f"episodes, short of n_demos={config.n_demos}; raise max_attempts_factor or check the "
@@ -170,6 +209,7 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
         "n_demos": int(config.n_demos),
         "state_layout": layout.to_dict(),
         **({"visual": visual_entry} if visual_entry is not None else {}),
+        **({"images": _images_entry(recorder, visual)} if recorder is not None else {}),
         "action_space": {"low": low.tolist(), "high": high.tolist()},
         "expert": f"{type(expert).__module__}.{type(expert).__qualname__}",
         "attempts": attempts,
@@ -180,22 +220,52 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
         "versions": package_versions(),
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
-    return DemoSet(trajectories=trajectories, manifest=manifest, seeds=kept_seeds)
+    return DemoSet(
+        trajectories=trajectories,
+        manifest=manifest,
+        seeds=kept_seeds,
+        pending_images=None if recorder is None else recorder.path,
+    )
+
+
+def _images_entry(recorder: ImageRecorder, visual: Any) -> dict[str, Any]:
+    """The manifest's ``"images"`` entry (its ``file`` is filled in when the set is saved)."""
+    return {
+        "file": {"name": IMAGES_FILE},
+        "roles": list(recorder.roles),
+        "cameras": dict(visual.cameras.items()),
+        "size": int(visual.config.image_size),
+        "raw_bytes": int(recorder.raw_bytes),
+        "layout": IMAGES_LAYOUT,
+    }
 
 
 def _run_expert_episode(
-    env: gymnasium.Env, expert: Expert, seed: int, low: np.ndarray, high: np.ndarray
-) -> tuple[Trajectory, bool]:
-    """One expert episode from ``env.reset(seed=seed)``; returns it and whether it succeeded."""
+    env: gymnasium.Env,
+    expert: Expert,
+    seed: int,
+    low: np.ndarray,
+    high: np.ndarray,
+    camera_images: Callable[[], np.ndarray] | None = None,
+) -> tuple[Trajectory, bool, np.ndarray | None]:
+    """One expert episode from ``env.reset(seed=seed)``.
+
+    Returns:
+        The trajectory, whether it succeeded, and (with ``camera_images``) its frames, one per
+        observation: ``(T + 1, n_cameras, H, W, 3)``.
+    """
     obs, _ = env.reset(seed=seed)
     expert.reset()
     observations = [np.asarray(obs, np.float32)]
+    frames = [] if camera_images is None else [camera_images()]
     actions = []
     success = terminated = truncated = False
     while not (terminated or truncated):
         action = np.clip(np.asarray(expert(obs), np.float32), low, high)
         obs, _, terminated, truncated, info = env.step(action)
         observations.append(np.asarray(obs, np.float32))
+        if camera_images is not None:
+            frames.append(camera_images())
         actions.append(action)
         success = success or bool(info.get("success", False))
     trajectory = Trajectory(
@@ -204,4 +274,4 @@ def _run_expert_episode(
         infos=None,
         terminal=bool(terminated),
     )
-    return trajectory, success
+    return trajectory, success, np.stack(frames) if frames else None

@@ -23,6 +23,10 @@ versions), ``created``, and ``data_file``:
 ``{"name", "bytes", "sha256"}`` of ``demos.npz``. Loading recomputes the size and hash, so a
 truncated or corrupt file raises :class:`DemoFileError` instead of being used.
 
+A set collected with ``store_images=True`` also holds ``images.npz`` (camera frames per episode,
+compressed) and a manifest ``"images"`` entry with its own ``file`` size and hash; see
+:mod:`transmask_gym.data.images` for that format and its loader.
+
 The directory is written as a temporary sibling and renamed into place, so a crash never leaves
 a half-written set under the final name.
 """
@@ -52,6 +56,7 @@ __all__ = [
     "MANIFEST_FILE",
     "DemoFileError",
     "DemoSet",
+    "check_file",
     "load_demoset",
     "save_demoset",
 ]
@@ -84,12 +89,15 @@ class DemoSet:
             in by :func:`save_demoset`.
         seeds: The reset seed of each episode.
         path: Where the set was loaded from or saved to, if anywhere.
+        pending_images: A freshly collected image archive not yet saved with the set (moved
+            into the set's directory by :func:`save_demoset`).
     """
 
     trajectories: list[Trajectory]
     manifest: dict[str, Any]
     seeds: list[int] = field(default_factory=list)
     path: Path | None = None
+    pending_images: Path | None = None
 
     @property
     def layout(self) -> StateLayout:
@@ -157,6 +165,8 @@ def save_demoset(demos: DemoSet, directory: Path | str) -> Path:
             np.savez(stream, **arrays)
         manifest = dict(demos.manifest)
         manifest["format_version"] = FORMAT_VERSION
+        if "images" in manifest:
+            manifest["images"] = _stage_images(demos, staging)
         manifest["data_file"] = {
             "name": DATA_FILE,
             "bytes": data_path.stat().st_size,
@@ -171,7 +181,25 @@ def save_demoset(demos: DemoSet, directory: Path | str) -> Path:
         raise
     demos.manifest = manifest
     demos.path = directory
+    demos.pending_images = None
     return directory
+
+
+def _stage_images(demos: DemoSet, staging: Path) -> dict[str, Any]:
+    """Moves (fresh) or copies (loaded) the set's image archive into ``staging``."""
+    from transmask_gym.data.images import IMAGES_FILE
+
+    entry = dict(demos.manifest["images"])
+    target = staging / IMAGES_FILE
+    if demos.pending_images is not None:
+        shutil.move(str(demos.pending_images), target)
+        shutil.rmtree(demos.pending_images.parent, ignore_errors=True)
+    elif demos.path is not None:
+        shutil.copyfile(check_file(demos.path, entry["file"]), target)
+    else:
+        raise ValueError("The manifest names images, but the set has no image archive to save.")
+    entry["file"] = {"name": IMAGES_FILE, "bytes": target.stat().st_size, "sha256": _sha256(target)}
+    return entry
 
 
 def _read_manifest(directory: Path) -> dict[str, Any]:
@@ -200,8 +228,12 @@ def _read_manifest(directory: Path) -> dict[str, Any]:
     return manifest
 
 
-def _check_data_file(directory: Path, manifest: dict[str, Any]) -> Path:
-    expected = manifest["data_file"]
+def check_file(directory: Path, expected: dict[str, Any]) -> Path:
+    """The file a manifest entry ``{"name", "bytes", "sha256"}`` names, checked.
+
+    Raises:
+        DemoFileError: When it is missing, of another size, or its sha256 differs.
+    """
     data_path = directory / str(expected.get("name", DATA_FILE))
     if not data_path.is_file():
         raise DemoFileError(directory, f"{data_path.name} is missing")
@@ -236,7 +268,7 @@ def load_demoset(directory: Path | str) -> DemoSet:
     """
     directory = Path(directory)
     manifest = _read_manifest(directory)
-    data_path = _check_data_file(directory, manifest)
+    data_path = check_file(directory, manifest["data_file"])
     try:
         with np.load(data_path, allow_pickle=False) as archive:
             arrays = {name: archive[name] for name in _ARRAYS}

@@ -276,6 +276,18 @@ class VisualObservation(
         model, data = self._scene.model, self._scene.data
         return {role: self._rig.rgb(model, data, camera) for role, camera in self.cameras.items()}
 
+    def camera_images(self) -> np.ndarray:
+        """uint8 ``(n_cameras, size, size, 3)`` images of the current observation, role order.
+
+        In the ``"visual"`` mode these are the frames the image features were computed from (no
+        extra render); in ``"boxes"`` both cameras are rendered now.
+        """
+        roles = [role for role, _ in self.cameras.items()]
+        if self.encoder is not None and all(role in self.last_images for role in roles):
+            return np.stack([self.last_images[role] for role in roles])
+        images = self.images()
+        return np.stack([images[role] for role in roles])
+
     def boxes(self, *, reuse_scene: bool = False) -> np.ndarray:
         """``(2, n_objects, 5)`` boxes now: camera (``env``, ``ego``) by object."""
         model, data = self._scene.model, self._scene.data

@@ -55,7 +55,7 @@ ERROR_FILE = "error.json"
 _SCENE_PREFIX = "TransMask/"
 _SPLIT_KEYS = ("success_rate", "successes", "episodes")
 _RESULT_KEYS = ("config", "splits", "wall_time_s")
-_NOT_IDENTITY = ("cache_dir", "progress", "vec_env", "expert_ceiling")
+_NOT_IDENTITY = ("cache_dir", "progress", "vec_env", "expert_ceiling", "store_images")
 
 
 def _plain(value: Any) -> Any:

@@ -44,6 +44,7 @@ from transmask_gym.data.collect import CollectConfig
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig
 from transmask_gym.policies import get_head
+from transmask_gym.scenes.options import VISUAL_OBS_MODES
 from transmask_gym.training.bc_train import TrainConfig
 from transmask_gym.training.ceiling import expert_ceiling
 from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits
@@ -83,6 +84,9 @@ class ExperimentConfig(SceneConfig):
         tune_lr: Learning rates of a validation search (empty: no search, use ``lr``).
         tune_epochs: Epoch counts of the validation search (empty: use ``epochs``).
         tune_holdout: Fraction of the training demonstrations held out to score the search.
+        store_images: Store the camera images with the training demonstrations (visual and
+            boxes states; a privileged state has no cameras and ignores it, so one sweep can
+            set it for its whole ``states`` axis). It does not change the result.
     """
 
     method: str = field(
@@ -122,6 +126,10 @@ class ExperimentConfig(SceneConfig):
     tune_holdout: float = field(
         default=0.2, metadata={"help": "Fraction of training demos held out for the search."}
     )
+    store_images: bool = field(
+        default=False,
+        metadata={"help": "Store camera images with the demos (visual / boxes states)."},
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -156,6 +164,7 @@ class ExperimentConfig(SceneConfig):
             split="id",
             cache_dir=self.cache_dir,
             progress=self.progress,
+            store_images=self.store_images and self.obs_mode in VISUAL_OBS_MODES,
         )
 
     def train_config(self) -> TrainConfig:

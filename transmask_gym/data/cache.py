@@ -48,7 +48,8 @@ def cache_key(config: CollectConfig) -> str:
     version), so changing any keyword gives another directory. For a visual observation mode
     the hash also covers the resolved visual options (cameras, image size, box source, feature
     size and the weights actually used: ``"auto"`` counts as ``"imagenet"`` or ``"random"``),
-    and for a table mix the resolved tables (a set without a mix keeps its old key).
+    and ``store_images=True`` gives its own key (sets without images keep theirs), and for a
+    table mix the resolved tables (a set without a mix keeps its old key).
     """
     identity = {
         "scene": config.scene,
@@ -62,6 +63,8 @@ def cache_key(config: CollectConfig) -> str:
     visual = visual_identity(config.keywords(config.split))
     if visual is not None:
         identity["visual"] = visual
+    if config.store_images:
+        identity["store_images"] = True
     digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:12]
     slug = config.scene.split("/")[-1]
     return f"{slug}__{config.split}__n{config.n_demos}__seed{config.seed}__{digest}"

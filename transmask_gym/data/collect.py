@@ -5,9 +5,11 @@
 - :class:`CollectionError`: the expert failed too often to reach the requested number.
 - :func:`visual_identity`: the resolved visual options of scene keywords (``None`` if not visual).
 
-A visual scene (``obs_mode="visual"`` / ``"boxes"``) records its features, not its images: the
-stored observations are the visual state vectors, so training never renders. The manifest's
+A visual scene (``obs_mode="visual"`` / ``"boxes"``) records its features: the stored
+observations are the visual state vectors, so training never renders. The manifest's
 ``"visual"`` entry holds the resolved visual options, the cameras and the encoder weights used.
+With ``store_images=True`` the camera images of every kept step are stored beside them,
+compressed (:mod:`transmask_gym.data.images`), for methods that train on pixels.
 
 Every episode ``k`` is reset with ``derive_seeds(seed, "demos", ...)[k]``; an episode counts as
 successful when ``info["success"]`` is true at any step (the episode then ends, see
@@ -25,8 +27,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import shutil
+import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import gymnasium
@@ -34,6 +40,7 @@ import numpy as np
 from imitation.data.types import Trajectory
 from tqdm.auto import tqdm
 
+from transmask_gym.data.images import IMAGES_FILE, IMAGES_LAYOUT, ImageRecorder
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
@@ -64,6 +71,8 @@ class CollectConfig(SceneConfig):
         cache_dir: Cache directory (default ``$TRANSMASK_GYM_CACHE`` or ``~/.cache/transmask_gym``).
         refresh: Collect again even when the cache holds the set.
         progress: Show a progress bar.
+        store_images: Also store the camera images of every step, compressed (visual and
+            boxes modes only; see :mod:`transmask_gym.data.images`).
     """
 
     n_demos: int = field(default=10, metadata={"help": "Number of successful demonstrations."})
@@ -90,9 +99,18 @@ class CollectConfig(SceneConfig):
             "for the split's table), e.g. wood marble; empty: the split's table only."
         },
     )
+    store_images: bool = field(
+        default=False,
+        metadata={"help": "Also store the camera images, compressed (visual / boxes modes)."},
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.store_images and self.obs_mode not in VISUAL_OBS_MODES:
+            raise ValueError(
+                f"store_images=True needs cameras: use obs_mode in {list(VISUAL_OBS_MODES)}, not "
+                f"obs_mode={self.obs_mode!r}."
+            )
         if isinstance(self.n_demos, bool) or int(self.n_demos) < 1:
             raise ValueError(f"n_demos must be a positive int, got {self.n_demos!r}.")
         self.table_mix = tuple(self.table_mix)
@@ -167,49 +185,71 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
     kept_seeds: list[int] = []
     tables: list[str] = []
     attempts = 0
-    for part, count in parts:
-        env = make_scene_env(part, part.split)
-        kept = part_attempts = 0
-        try:
-            expert = make_expert(env)
-            layout = env.get_wrapper_attr("state_layout")
-            visual = find_visual_wrapper(env)
-            visual_entry = None
-            if visual is not None:
-                visual_entry = visual.config.identity() | {
-                    "cameras": dict(visual.cameras.items()),
-                    "weights_used": visual.weights_used,
-                }
-            low = np.asarray(env.action_space.low, np.float32)  # type: ignore[attr-defined]
-            high = np.asarray(env.action_space.high, np.float32)  # type: ignore[attr-defined]
-            table = part.scene_kwargs.get("table")
-            with tqdm(
-                total=count,
-                desc=f"collect {config.scene.split('/')[-1]}" + (f" ({table})" if table else ""),
-                unit="demo",
-                disable=not bars_enabled(config.progress),
-            ) as bar:
-                while kept < count and part_attempts < part.max_attempts:
-                    episode_seed = next(seeds)
-                    part_attempts += 1
-                    trajectory, success = _run_expert_episode(env, expert, episode_seed, low, high)
-                    if success:
-                        trajectories.append(trajectory)
-                        kept_seeds.append(episode_seed)
-                        tables.append(str(table))
-                        kept += 1
-                        bar.update(1)
-                    bar.set_postfix(discarded=part_attempts - kept)
-        finally:
-            env.close()
-        attempts += part_attempts
-        if kept < count:
-            where = f" on table {table!r}" if config.table_mix else ""
-            raise CollectionError(
-                f"The expert of {config.scene} succeeded in only {kept} of {part_attempts} "
-                f"episodes{where}, short of n_demos={count}; raise max_attempts_factor or check "
-                "the scene keywords."
-            )
+    recorder: ImageRecorder | None = None
+    try:
+        for part, count in parts:
+            env = make_scene_env(part, part.split)
+            kept = part_attempts = 0
+            try:
+                expert = make_expert(env)
+                layout = env.get_wrapper_attr("state_layout")
+                visual = find_visual_wrapper(env)
+                visual_entry = None
+                if visual is not None:
+                    visual_entry = visual.config.identity() | {
+                        "cameras": dict(visual.cameras.items()),
+                        "weights_used": visual.weights_used,
+                    }
+                camera_images: Callable[[], np.ndarray] | None = None
+                if config.store_images and visual is not None:
+                    camera_images = visual.camera_images
+                    if recorder is None:
+                        recorder = ImageRecorder(
+                            Path(tempfile.mkdtemp(prefix="transmask_images_")) / IMAGES_FILE,
+                            roles=[role for role, _ in visual.cameras.items()],
+                        )
+                low = np.asarray(env.action_space.low, np.float32)  # type: ignore[attr-defined]
+                high = np.asarray(env.action_space.high, np.float32)  # type: ignore[attr-defined]
+                table = part.scene_kwargs.get("table")
+                with tqdm(
+                    total=count,
+                    desc=f"collect {config.scene.split('/')[-1]}"
+                    + (f" ({table})" if table else ""),
+                    unit="demo",
+                    disable=not bars_enabled(config.progress),
+                ) as bar:
+                    while kept < count and part_attempts < part.max_attempts:
+                        episode_seed = next(seeds)
+                        part_attempts += 1
+                        trajectory, success, frames = _run_expert_episode(
+                            env, expert, episode_seed, low, high, camera_images
+                        )
+                        if success:
+                            if recorder is not None and frames is not None:
+                                recorder.add_episode(frames)
+                            trajectories.append(trajectory)
+                            kept_seeds.append(episode_seed)
+                            tables.append(str(table))
+                            kept += 1
+                            bar.update(1)
+                        bar.set_postfix(discarded=part_attempts - kept)
+            finally:
+                env.close()
+            attempts += part_attempts
+            if kept < count:
+                where = f" on table {table!r}" if config.table_mix else ""
+                raise CollectionError(
+                    f"The expert of {config.scene} succeeded in only {kept} of {part_attempts} "
+                    f"episodes{where}, short of n_demos={count}; raise max_attempts_factor or "
+                    "check the scene keywords."
+                )
+    except BaseException:
+        if recorder is not None:
+            recorder.close()
+            shutil.rmtree(recorder.path.parent, ignore_errors=True)
+        raise
+    if recorder is not None:
+        recorder.close()
     phase_done(
         config.progress,
         f"collect {config.scene.split('/')[-1]}: {len(trajectories)} demos from {attempts} "
@@ -224,6 +264,7 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
         **({"table_mix": list(config.table_mix), "tables": tables} if config.table_mix else {}),
         "state_layout": layout.to_dict(),
         **({"visual": visual_entry} if visual_entry is not None else {}),
+        **({"images": _images_entry(recorder, visual)} if recorder is not None else {}),
         "action_space": {"low": low.tolist(), "high": high.tolist()},
         "expert": f"{type(expert).__module__}.{type(expert).__qualname__}",
         "attempts": attempts,
@@ -234,22 +275,52 @@ def collect_demonstrations(config: CollectConfig) -> DemoSet:
         "versions": package_versions(),
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
-    return DemoSet(trajectories=trajectories, manifest=manifest, seeds=kept_seeds)
+    return DemoSet(
+        trajectories=trajectories,
+        manifest=manifest,
+        seeds=kept_seeds,
+        pending_images=None if recorder is None else recorder.path,
+    )
+
+
+def _images_entry(recorder: ImageRecorder, visual: Any) -> dict[str, Any]:
+    """The manifest's ``"images"`` entry (its ``file`` is filled in when the set is saved)."""
+    return {
+        "file": {"name": IMAGES_FILE},
+        "roles": list(recorder.roles),
+        "cameras": dict(visual.cameras.items()),
+        "size": int(visual.config.image_size),
+        "raw_bytes": int(recorder.raw_bytes),
+        "layout": IMAGES_LAYOUT,
+    }
 
 
 def _run_expert_episode(
-    env: gymnasium.Env, expert: Expert, seed: int, low: np.ndarray, high: np.ndarray
-) -> tuple[Trajectory, bool]:
-    """One expert episode from ``env.reset(seed=seed)``; returns it and whether it succeeded."""
+    env: gymnasium.Env,
+    expert: Expert,
+    seed: int,
+    low: np.ndarray,
+    high: np.ndarray,
+    camera_images: Callable[[], np.ndarray] | None = None,
+) -> tuple[Trajectory, bool, np.ndarray | None]:
+    """One expert episode from ``env.reset(seed=seed)``.
+
+    Returns:
+        The trajectory, whether it succeeded, and (with ``camera_images``) its frames, one per
+        observation: ``(T + 1, n_cameras, H, W, 3)``.
+    """
     obs, _ = env.reset(seed=seed)
     expert.reset()
     observations = [np.asarray(obs, np.float32)]
+    frames = [] if camera_images is None else [camera_images()]
     actions = []
     success = terminated = truncated = False
     while not (terminated or truncated):
         action = np.clip(np.asarray(expert(obs), np.float32), low, high)
         obs, _, terminated, truncated, info = env.step(action)
         observations.append(np.asarray(obs, np.float32))
+        if camera_images is not None:
+            frames.append(camera_images())
         actions.append(action)
         success = success or bool(info.get("success", False))
     trajectory = Trajectory(
@@ -258,4 +329,4 @@ def _run_expert_episode(
         infos=None,
         terminal=bool(terminated),
     )
-    return trajectory, success
+    return trajectory, success, np.stack(frames) if frames else None

@@ -45,6 +45,7 @@ from transmask_gym.data.collect import CollectConfig
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig
 from transmask_gym.policies import get_head
+from transmask_gym.scenes.options import VISUAL_OBS_MODES
 from transmask_gym.training.bc_train import TrainConfig
 from transmask_gym.training.ceiling import expert_ceiling
 from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits
@@ -89,6 +90,9 @@ class ExperimentConfig(SceneConfig):
         table_mix: Tables the training demos are collected on, split evenly (textures, or
             ``id`` / ``ood`` for the split's table); ``None``: the method's default (VINN and
             CLASS: ``id ood``, the others the ``id`` table only); ``none``: the ``id`` table.
+        store_images: Store the camera images with the training demonstrations (visual and
+            boxes states; a privileged state has no cameras and ignores it, so one sweep can
+            set it for its whole ``states`` axis). It does not change the result.
     """
 
     method: str = field(
@@ -139,6 +143,10 @@ class ExperimentConfig(SceneConfig):
             "or wood marble); default: the method's (vinn, class: id ood); none: id table only."
         },
     )
+    store_images: bool = field(
+        default=False,
+        metadata={"help": "Store camera images with the demos (visual / boxes states)."},
+    )
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -178,6 +186,7 @@ class ExperimentConfig(SceneConfig):
             cache_dir=self.cache_dir,
             progress=self.progress,
             table_mix=self.resolved_table_mix(),
+            store_images=self.store_images and self.obs_mode in VISUAL_OBS_MODES,
         )
 
     def resolved_table_mix(self) -> tuple[str, ...]:

@@ -1,5 +1,5 @@
-"""VINN and CLASS building blocks on real demonstrations: kNN policy, BYOL, DTW pair weights,
-CLASS's contrastive loss, and the collection's table mix."""
+"""VINN and CLASS on real demonstrations: the kNN policy, BYOL, DTW pair weights, CLASS's
+contrastive loss, the collection's table mix, and the three registry methods end to end."""
 
 from __future__ import annotations
 
@@ -8,19 +8,28 @@ import pytest
 import torch
 
 from transmask_gym.baselines.byol import BYOLConfig, train_state_byol
+from transmask_gym.baselines.class_baseline import fit_class_encoder
 from transmask_gym.baselines.dtw_pairs import (
     dtw_distances,
     future_action_chunks,
     pair_weights,
     rank_weights,
 )
+from transmask_gym.baselines.encoders import EncoderExtractor, MLPEncoder, encoder_config
 from transmask_gym.baselines.knn import KNNPolicy, knn_over_encoder
+from transmask_gym.baselines.protocol import training_extractor
 from transmask_gym.baselines.supcon import ContrastiveConfig, train_class_encoder
 from transmask_gym.data.cache import cache_key, load_or_collect
 from transmask_gym.data.collect import CollectConfig
+from transmask_gym.data.scene_config import SceneConfig
 from transmask_gym.data.storage import DemoSet
+from transmask_gym.training.bc_train import TrainConfig, TrainedPolicy
+from transmask_gym.training.evaluate import evaluate_policy_success
+from transmask_gym.training.experiment import ExperimentConfig, run_experiment
+from transmask_gym.training.train import train_policy
 
 SCENE = "TransMask/metaworld-pick-place-v0"
+torch.set_num_threads(1)  # small networks: one thread is fastest on a shared CPU
 TINY_BYOL = BYOLConfig(
     epochs=20, batch_size=32, hidden=(32,), embed_dim=8, projection_size=16, projection_hidden=32
 )
@@ -72,8 +81,9 @@ def test_knn_averages_k_neighbours_with_softmax_of_minus_distance(demos: DemoSet
 
 
 def test_knn_rejects_k_larger_than_the_demo_set(demos: DemoSet) -> None:
+    encoder = MLPEncoder(**encoder_config(demos.observations(), hidden=(4,), embed_dim=2))
     with pytest.raises(ValueError, match="larger than the demonstration set"):
-        _knn(demos, k=demos.n_transitions + 1)
+        knn_over_encoder(encoder, demos, k=demos.n_transitions + 1)
 
 
 def test_state_byol_loss_decreases(demos: DemoSet) -> None:
@@ -123,3 +133,78 @@ def test_table_mix_rejects_an_unknown_texture_and_a_second_table_keyword() -> No
         CollectConfig(scene=SCENE, table_mix=("id", "ood"), scene_kwargs={"table": "granite"})
     with pytest.raises(ValueError, match="at least two different tables"):
         CollectConfig(scene=SCENE, table_mix=("wood", "id"))
+
+
+# --- the registry's vinn / class / class-mlp, end to end on a real scene ----------------------
+
+TINY_OPTIONS = {
+    "vinn": {"epochs": 3, "batch_size": 32, "hidden": [32], "embed_dim": 8, "k": 3},
+    "class": {"steps": 20, "batch_size": 64, "hidden": [32], "embed_dim": 8, "k": 8},
+    "class-mlp": {"steps": 20, "batch_size": 64, "hidden": [32], "embed_dim": 8},
+}
+
+
+@pytest.mark.parametrize("method", sorted(TINY_OPTIONS))
+def test_each_method_trains_evaluates_and_round_trips_on_a_real_scene(
+    demos: DemoSet, tmp_path, method: str
+) -> None:
+    config = TrainConfig(
+        method=method, epochs=1, batch_size=32, progress=False, method_kwargs=TINY_OPTIONS[method]
+    )
+    trained = train_policy(config, demos, tmp_path / "run")
+    loaded = TrainedPolicy.load(tmp_path / "run")
+    assert type(loaded.policy) is type(trained.policy)
+    observations = demos.observations()
+    np.testing.assert_array_equal(
+        loaded.policy.predict(observations, deterministic=True)[0],
+        trained.policy.predict(observations, deterministic=True)[0],
+    )
+    scene = SceneConfig(scene=SCENE, distractors=1, scene_kwargs={"max_episode_steps": 15})
+    runs = [
+        evaluate_policy_success(policy, scene, "ood", 2, seed=3, n_envs=2, progress=False)
+        for policy in (trained.policy, loaded.policy)
+    ]
+    assert runs[0]["episodes"] == 2 and runs[0]["outcomes"] == runs[1]["outcomes"]
+    if method == "class-mlp":  # the head trained on the frozen, pre-trained encoder
+        options = ContrastiveConfig(**TINY_OPTIONS[method])
+        encoder, _ = fit_class_encoder(demos, options, seed=0)
+        extractor = training_extractor(loaded.policy)
+        assert isinstance(extractor, EncoderExtractor)
+        for key, value in encoder.state_dict().items():
+            torch.testing.assert_close(extractor.encoder.state_dict()[key], value)
+    else:
+        assert isinstance(loaded.policy, KNNPolicy)
+        assert loaded.metadata["acts"]["k"] == TINY_OPTIONS[method]["k"]
+
+
+def test_experiment_cell_of_vinn_collects_on_both_tables(tmp_path) -> None:
+    config = ExperimentConfig(
+        scene=SCENE,
+        method="vinn",
+        distractors=1,
+        n_demos=2,
+        n_rollouts=1,
+        n_envs=1,
+        epochs=1,
+        cache_dir=str(tmp_path / "cache"),
+        progress=False,
+        expert_ceiling=False,
+        method_kwargs=TINY_OPTIONS["vinn"],
+    )
+    result = run_experiment(config, tmp_path / "cell")
+    assert result["demos"]["table_mix"] == ["wood", "marble"]
+    assert set(result["splits"]) == {"id", "ood"}
+    plain = ExperimentConfig(scene=SCENE, method="vinn", table_mix=("none",), n_demos=2)
+    assert plain.collect_config().table_mix == ()
+    assert ExperimentConfig(scene=SCENE, method="bc").collect_config().table_mix == ()
+
+
+def test_knn_methods_reject_k_larger_than_the_demo_set_and_an_unknown_table(demos) -> None:
+    for method in ("vinn", "class"):
+        config = TrainConfig(method=method, progress=False, method_kwargs={"k": 10**6})
+        with pytest.raises(ValueError, match="larger than the demonstration set"):
+            train_policy(config, demos)
+    with pytest.raises(ValueError, match="unknown table texture"):
+        ExperimentConfig(scene=SCENE, method="vinn", table_mix=("wood", "plaid"))
+    with pytest.raises(ValueError, match="Unknown method_kwargs"):
+        TrainConfig(method="class", method_kwargs={"neighbours": 3})

@@ -3,6 +3,8 @@ contrastive loss, the collection's table mix, and the three registry methods end
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -21,7 +23,7 @@ from transmask_gym.baselines.protocol import training_extractor
 from transmask_gym.baselines.supcon import ContrastiveConfig, train_class_encoder
 from transmask_gym.data.cache import cache_key, load_or_collect
 from transmask_gym.data.collect import CollectConfig
-from transmask_gym.data.scene_config import SceneConfig
+from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.training.bc_train import TrainConfig, TrainedPolicy
 from transmask_gym.training.evaluate import evaluate_policy_success
@@ -208,3 +210,48 @@ def test_knn_methods_reject_k_larger_than_the_demo_set_and_an_unknown_table(demo
         ExperimentConfig(scene=SCENE, method="vinn", table_mix=("wood", "plaid"))
     with pytest.raises(ValueError, match="Unknown method_kwargs"):
         TrainConfig(method="class", method_kwargs={"neighbours": 3})
+
+
+@pytest.mark.slow
+def test_vinn_image_mode_byol_on_stored_images_acts_on_the_scenes_own_features(tmp_path) -> None:
+    visual = {"image_size": 32, "image_weights": "random"}
+    collect = CollectConfig(
+        scene=SCENE,
+        distractors=1,
+        n_demos=2,
+        obs_mode="visual",
+        store_images=True,
+        scene_kwargs=visual,
+        cache_dir=str(tmp_path / "cache"),
+        progress=False,
+    )
+    demos, _ = load_or_collect(collect)
+    options = {"epochs": 2, "batch_size": 32, "projection_size": 16, "projection_hidden": 32}
+    config = TrainConfig(method="vinn", progress=False, method_kwargs={**options, "k": 1})
+    trained = train_policy(config, demos, tmp_path / "run")
+    assert trained.curve[-1]["loss"] < trained.curve[0]["loss"]
+    extra = trained.metadata["evaluation_scene_kwargs"]
+    assert extra == {"image_weights": str((tmp_path / "run" / "vinn_image_trunk.pt").resolve())}
+    loaded = TrainedPolicy.load(tmp_path / "run")
+    # The scene, made with the BYOL trunk, computes the bank's features: k = 1 on a demo's
+    # first observation returns that demo's first action exactly.
+    scene = SceneConfig(scene=SCENE, distractors=1, obs_mode="visual", scene_kwargs=visual | extra)
+    env = make_scene_env(scene, "id")
+    try:
+        obs, _ = env.reset(seed=demos.seeds[1])
+    finally:
+        env.close()
+    first = demos.trajectories[0].acts.shape[0]
+    np.testing.assert_array_equal(
+        loaded.policy.predict(obs, deterministic=True)[0], demos.trajectories[1].acts[0]
+    )
+    assert loaded.policy.bank_embeddings.shape[0] == first + len(demos.trajectories[1].acts)
+    result = evaluate_policy_success(
+        loaded.policy,
+        dataclasses.replace(scene, scene_kwargs=scene.scene_kwargs | {"max_episode_steps": 5}),
+        "ood",
+        1,
+        n_envs=1,
+        progress=False,
+    )
+    assert result["episodes"] == 1

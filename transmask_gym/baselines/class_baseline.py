@@ -21,10 +21,11 @@ Example:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from transmask_gym.baselines.encoders import MLPEncoder, PretrainedEncoderExtractor
-from transmask_gym.baselines.knn import KNN_METRICS, KNNPolicy, check_k, knn_over_encoder
+from transmask_gym.baselines.knn import KNN_METRICS, KNNFit, check_k, knn_over_encoder
 from transmask_gym.baselines.supcon import ContrastiveConfig, train_class_encoder
 from transmask_gym.data.storage import DemoSet
 
@@ -64,9 +65,11 @@ def fit_class_encoder(
 
 
 def fit_class_knn(
-    demos: DemoSet, config: CLASSConfig, seed: int = 0
-) -> tuple[KNNPolicy, list[float]]:
+    demos: DemoSet, config: CLASSConfig, seed: int = 0, weights_dir: Path | str | None = None
+) -> KNNFit:
     """The pre-trained encoder and the kNN policy over every transition of ``demos``.
+
+    ``weights_dir`` is unused (the encoder's weights travel inside the policy).
 
     Raises:
         ValueError: If ``config.k`` exceeds the number of transitions (checked first).
@@ -74,7 +77,7 @@ def fit_class_knn(
     check_k(config.k, demos.n_transitions)
     encoder, curve = fit_class_encoder(demos, config, seed)
     policy = knn_over_encoder(encoder, demos, config.k, config.temperature, config.metric)
-    return policy, curve
+    return KNNFit(policy, curve)
 
 
 def pretrain_class_extractor(extractor: Any, demos: DemoSet, config: Any) -> None:

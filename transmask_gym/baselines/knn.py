@@ -4,6 +4,7 @@
   ``episode_start``) over a features extractor (the method's pre-trained encoder) and a bank of
   demonstration embeddings with their actions.
 - :data:`KNN_METRICS`: ``euclidean`` (VINN) and ``cosine`` (CLASS).
+- :class:`KNNFit`: a fitted kNN method (policy, pre-training loss, evaluation scene keywords).
 - :func:`check_k`: the clear error for a ``k`` larger than the demonstration set.
 - :func:`knn_policy`: the policy over a pre-trained extractor whose bank is a demonstration set
   (every transition's observation and action); :func:`knn_over_encoder` for an
@@ -31,6 +32,7 @@ Example:
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -43,7 +45,7 @@ from transmask_gym.baselines.encoders import EncoderExtractor, MLPEncoder
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.policies.checkpoint import HeadCheckpointMixin
 
-__all__ = ["KNN_METRICS", "KNNPolicy", "check_k", "knn_over_encoder", "knn_policy"]
+__all__ = ["KNN_METRICS", "KNNFit", "KNNPolicy", "check_k", "knn_over_encoder", "knn_policy"]
 
 KNN_METRICS = ("euclidean", "cosine")
 
@@ -184,6 +186,22 @@ class KNNPolicy(HeadCheckpointMixin, BasePolicy):
         return self(observation, deterministic)
 
 
+@dataclass
+class KNNFit:
+    """A fitted kNN method.
+
+    Attributes:
+        policy: The kNN policy.
+        curve: The pre-training loss (per BYOL epoch, or per contrastive step).
+        scene_kwargs: Scene keywords the policy needs at evaluation (VINN's image mode:
+            ``image_weights``), ``{}`` otherwise.
+    """
+
+    policy: KNNPolicy
+    curve: list[float]
+    scene_kwargs: dict[str, Any] = field(default_factory=dict)
+
+
 def knn_policy(
     demos: DemoSet,
     extractor_class: type[BaseFeaturesExtractor],
@@ -192,6 +210,7 @@ def knn_policy(
     k: int,
     temperature: float = 1.0,
     metric: str = "euclidean",
+    observations: np.ndarray | None = None,
 ) -> KNNPolicy:
     """A :class:`KNNPolicy` whose bank is every transition of ``demos``.
 
@@ -203,6 +222,8 @@ def knn_policy(
         k: Neighbours averaged.
         temperature: Softmax temperature.
         metric: ``euclidean`` or ``cosine``.
+        observations: The bank's observations, one per transition (default: the demos'
+            own; VINN's image mode passes them with the re-encoded image features).
 
     Raises:
         ValueError: For ``k`` larger than the number of transitions, and the like.
@@ -221,7 +242,7 @@ def knn_policy(
     )
     load_weights(policy.features_extractor)
     actions = np.concatenate([np.asarray(t.acts, np.float32) for t in demos.trajectories])
-    policy.set_bank(demos.observations(), actions)
+    policy.set_bank(demos.observations() if observations is None else observations, actions)
     return policy
 
 

@@ -2,17 +2,22 @@
 
 - :class:`VINNConfig`: the BYOL pre-training (:class:`~.byol.BYOLConfig` fields) plus the kNN
   policy's ``k``, ``temperature`` and ``metric``.
-- :func:`fit_vinn`: pre-trains the encoder on the demonstrations' observations and returns the
-  :class:`~.knn.KNNPolicy` over it, with the BYOL loss of every epoch.
+- :func:`fit_vinn`: pre-trains on the demonstrations and returns the
+  :class:`~.knn.KNNPolicy` over them.
 - :func:`uses_images`: whether VINN pre-trains on camera images for a demonstration set.
 
 VINN's reference (jyopari/VINN): Euclidean distance on the raw embeddings, ``k = 5`` on the
-robot, weights ``softmax(-d)`` (temperature 1). What BYOL sees depends on the scene's state:
+robot, weights ``softmax(-d)`` (temperature 1). What BYOL sees depends on the demonstrations:
 
-- ``obs_mode="pixels"`` (the raw camera images are in the state): ``byol-pytorch`` on the
-  images of both cameras with VINN's augmentations (:mod:`.byol_images`); the embedding is the
-  ResNet-18 trunk's 512 numbers per camera, concatenated;
-- any other state (privileged, ``visual`` features, ``boxes``): the state BYOL of
+- a ``visual`` state collected with ``store_images=True`` (:mod:`transmask_gym.data.images`):
+  ``byol-pytorch`` on the stored images of both cameras with VINN's augmentations
+  (:mod:`.byol_images`). The trained ResNet-18 trunk is saved as a ``state_dict`` file; the
+  scene's own image encoder loads it (``image_weights=<file>``, with the scene's ``image_dim``
+  projection and ``feature_seed``), so the bank's image features (re-encoded from the stored
+  frames) and the ones the policy meets at evaluation come from the same function. The kNN
+  compares the ``image_env`` / ``image_ego`` features only; :attr:`~.knn.KNNFit.scene_kwargs`
+  carries ``image_weights`` to the evaluation.
+- any other state (privileged, ``boxes``, ``visual`` without stored images): the state BYOL of
   :mod:`.byol` on the vector, with Gaussian-noise views.
 
 Example:
@@ -23,26 +28,30 @@ Example:
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+import numpy as np
+import torch
 
 from transmask_gym.baselines.byol import BYOLConfig, train_state_byol
 from transmask_gym.baselines.byol_images import (
     IMAGE_GROUPS,
-    PixelEmbeddingExtractor,
-    pixel_images,
+    ROLE_GROUPS,
+    ImageFeatureExtractor,
     train_image_byol,
 )
 from transmask_gym.baselines.knn import (
     KNN_METRICS,
-    KNNPolicy,
+    KNNFit,
     check_k,
     knn_over_encoder,
     knn_policy,
 )
 from transmask_gym.data.storage import DemoSet
 
-__all__ = ["VINNConfig", "fit_vinn", "uses_images"]
+__all__ = ["TRUNK_FILE", "VINNConfig", "fit_vinn", "uses_images"]
+
+TRUNK_FILE = "vinn_image_trunk.pt"
 
 
 @dataclass
@@ -70,35 +79,63 @@ class VINNConfig(BYOLConfig):
 
 
 def uses_images(demos: DemoSet) -> bool:
-    """Whether ``demos`` hold raw camera images (``obs_mode="pixels"``): VINN's image BYOL."""
+    """Whether ``demos`` are a ``visual`` state with stored camera images (VINN's image BYOL)."""
     visual = demos.manifest.get("visual") or {}
-    return visual.get("mode") == "pixels"
+    return visual.get("mode") == "visual" and demos.manifest.get("images") is not None
 
 
-def fit_vinn(demos: DemoSet, config: VINNConfig, seed: int = 0) -> tuple[KNNPolicy, list[float]]:
-    """BYOL on ``demos``' observations (images or state), then the kNN policy over them.
+def fit_vinn(
+    demos: DemoSet, config: VINNConfig, seed: int = 0, weights_dir: Path | str | None = None
+) -> KNNFit:
+    """BYOL on ``demos`` (their images, or their states), then the kNN policy over them.
+
+    Args:
+        demos: The demonstrations (saved, for the image mode: the images live beside them).
+        config: VINN's options.
+        seed: Seed of the pre-training.
+        weights_dir: Where the image mode saves the trunk (:data:`TRUNK_FILE`); required then.
 
     Raises:
         ValueError: If ``config.k`` exceeds the number of transitions (checked before the
-            pre-training), or there are fewer transitions than one BYOL batch.
+            pre-training), there are fewer transitions than one BYOL batch, or the image mode
+            has no ``weights_dir``.
     """
     check_k(config.k, demos.n_transitions)
-    observations = demos.observations()
     if not uses_images(demos):
-        encoder, curve = train_state_byol(observations, config, seed=seed)
+        encoder, curve = train_state_byol(demos.observations(), config, seed=seed)
         policy = knn_over_encoder(encoder, demos, config.k, config.temperature, config.metric)
-        return policy, curve
-    layout = dict(demos.manifest["state_layout"])
-    images = pixel_images(observations, layout, IMAGE_GROUPS)
-    trunk, curve = train_image_byol(images, config, seed=seed)
+        return KNNFit(policy, curve)
+    if weights_dir is None:
+        raise ValueError("VINN's image mode saves its trained trunk: pass weights_dir.")
+    from transmask_gym.data.images import load_demo_images
+    from transmask_gym.observations.features import ImageEncoder
 
-    def load(extractor: BaseFeaturesExtractor) -> None:
-        if not isinstance(extractor, PixelEmbeddingExtractor):  # pragma: no cover
-            raise TypeError(f"Expected a PixelEmbeddingExtractor, got {type(extractor)}.")
-        extractor.trunk.load_state_dict(trunk.state_dict())
-
-    kwargs = {"state_layout": layout, "cameras": IMAGE_GROUPS}
-    policy = knn_policy(
-        demos, PixelEmbeddingExtractor, kwargs, load, config.k, config.temperature, config.metric
+    images = load_demo_images(demos)
+    frames = {role: images.stacked(role) for role in images.roles if role in ROLE_GROUPS}
+    trunk, curve = train_image_byol(np.concatenate(list(frames.values())), config, seed=seed)
+    path = Path(weights_dir).resolve() / TRUNK_FILE
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save(trunk.state_dict(), path)
+    visual = demos.manifest["visual"]
+    image_encoder = ImageEncoder(
+        weights=str(path), dim=int(visual["image_dim"]), seed=int(visual["feature_seed"])
     )
-    return policy, curve
+    layout = demos.layout
+    observations = demos.observations().copy()
+    for role, stack in frames.items():
+        features = np.concatenate(
+            [image_encoder(stack[i : i + 64]) for i in range(0, len(stack), 64)]
+        )
+        observations[:, layout.group(ROLE_GROUPS[role]).slice] = features
+    groups = [ROLE_GROUPS[role] for role in frames]
+    policy = knn_policy(
+        demos,
+        ImageFeatureExtractor,
+        {"state_layout": layout.to_dict(), "groups": tuple(groups or IMAGE_GROUPS)},
+        lambda extractor: None,
+        config.k,
+        config.temperature,
+        config.metric,
+        observations=observations,
+    )
+    return KNNFit(policy, curve, {"image_weights": str(path)})

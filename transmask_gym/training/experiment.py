@@ -28,7 +28,9 @@ episodes; with ``tune_lr`` / ``tune_epochs`` a validation search on held-out tra
 (:mod:`~transmask_gym.training.tune`) picks ``lr`` and ``epochs`` first, with the same grid for
 every method. The evaluation episodes of a seed are the same for every method, and the scripted
 expert's success on the same episodes (``expert``, cached per scene, split, seed and episode
-count) is the ceiling the report reads them against.
+count) is the ceiling the report reads them against. A trained policy that needs scene keywords
+of its own (``training.json``'s ``evaluation_scene_kwargs``: VINN's image mode names the file of
+its BYOL-trained image trunk as ``image_weights``) is evaluated on the scene with them added.
 """
 
 from __future__ import annotations
@@ -233,9 +235,13 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
         )
         train_config = dataclasses.replace(train_config, lr=tuning.lr, epochs=tuning.epochs)
     trained = train_policy(train_config, demos, out / "policy")
+    scene = config.scene_config()
+    # Keywords the trained policy needs in its scene (VINN's image mode: its image trunk).
+    extra = trained.metadata.get("evaluation_scene_kwargs") or {}
+    scene.scene_kwargs = {**scene.scene_kwargs, **extra}
     splits = evaluate_splits(
         trained.policy,
-        config.scene_config(),
+        scene,
         config.splits,
         config.n_rollouts,
         seed=config.seed,

@@ -13,10 +13,16 @@ from ``config.method_kwargs``; ``config.head``, ``epochs``, ``lr`` and ``batch_s
 head's training) do not apply. The training curve holds the pre-training loss, one row per
 BYOL epoch or per block of contrastive steps (``batches`` steps each), ``seconds`` being the
 mean time of a row.
+
+A fit may need scene keywords at evaluation (VINN's image mode: ``image_weights``, the file of
+its BYOL-trained trunk in the run directory, or in a temporary directory without one); they
+are recorded as ``training.json``'s ``evaluation_scene_kwargs`` and merged into its
+``keywords``, which the experiment cell and ``transmask-gym evaluate`` use.
 """
 
 from __future__ import annotations
 
+import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -25,7 +31,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from transmask_gym.baselines.knn import KNNPolicy
+from transmask_gym.baselines.knn import KNNFit
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.progress import phase_done
 from transmask_gym.training.bc_train import TrainConfig, TrainedPolicy, training_metadata
@@ -40,14 +46,16 @@ def _train_knn(
     config: TrainConfig,
     demos: DemoSet,
     out_dir: Path | str | None,
-    fit: Callable[[DemoSet, Any, int], tuple[KNNPolicy, list[float]]],
+    fit: Callable[[DemoSet, Any, int, Path | str], KNNFit],
     rows: Callable[[list[float]], list[tuple[float, int]]],
 ) -> TrainedPolicy:
     start = time.perf_counter()
     if config.torch_threads:
         torch.set_num_threads(config.torch_threads)
     options = get_method(config.method).parse_options(config.method_kwargs)
-    policy, losses = fit(demos, options, int(config.train_seed))
+    weights_dir = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="knn_"))
+    fitted = fit(demos, options, int(config.train_seed), weights_dir)
+    policy, losses = fitted.policy, fitted.curve
     seconds = (time.perf_counter() - start) / max(len(losses), 1)
     curve = [
         {"epoch": i + 1, "loss": loss, "batches": count, "seconds": seconds * count}
@@ -61,6 +69,9 @@ def _train_knn(
     )
     metadata = training_metadata(config, demos, curve, start)
     metadata["acts"] = {"k": policy.k, "temperature": policy.temperature, "metric": policy.metric}
+    if fitted.scene_kwargs:  # what the evaluation's scene needs (VINN's image trunk)
+        metadata["evaluation_scene_kwargs"] = dict(fitted.scene_kwargs)
+        metadata["keywords"] = {**metadata["keywords"], **fitted.scene_kwargs}
     trained = TrainedPolicy(policy=policy, metadata=metadata, curve=curve)
     if out_dir is not None:
         trained.save(out_dir)

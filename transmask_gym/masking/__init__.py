@@ -2,6 +2,8 @@
 
 - :class:`TransMask`: the SB3 features extractor ``z = M s``.
 - :class:`NormalizedFlattenExtractor`: the plain-BC baseline with the same standardisation.
+- :class:`PixelTransMask`, :class:`PixelFlattenExtractor`: the same two over a trainable
+  ResNet-18 encoder of the raw pixels (``obs_mode="pixels"``, :mod:`.pixels`).
 - :func:`fit_standardization`: plain-data input statistics for either extractor.
 - :class:`MSELossCalculator`: the paper's MSE loss for imitation's ``bc.BC``.
 - Read-out: :func:`column_importance`, :func:`importance_by_group`, :func:`importance_auroc`
@@ -23,6 +25,7 @@ from transmask_gym.masking.losses import (
     make_loss_calculator,
     nll_loss_calculator,
 )
+from transmask_gym.masking.pixels import PixelFlattenExtractor, PixelTransMask
 from transmask_gym.masking.readout import (
     CollapseDiagnostics,
     MaskCollapseWarning,
@@ -43,6 +46,8 @@ __all__ = [
     "MaskCollapseWarning",
     "NonFiniteObservationError",
     "NormalizedFlattenExtractor",
+    "PixelFlattenExtractor",
+    "PixelTransMask",
     "TransMask",
     "UndefinedAUROCError",
     "auroc_undefined_reason",

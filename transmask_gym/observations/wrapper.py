@@ -6,11 +6,21 @@
   :class:`~transmask_gym.layout.StateLayout` (attribute ``state_layout``).
 - :func:`visual_layout`: that layout.
 - :func:`find_visual_wrapper`: the :class:`VisualObservation` in a wrapper stack, if any.
-- :data:`VISUAL_MODES`: ``("visual", "boxes")``.
+- :data:`VISUAL_MODES`: ``("visual", "boxes", "pixels")``.
 
 Modes: ``"visual"`` is the paper's ``[phi_env, phi_ego, phi_seg, x]``; ``"boxes"`` is
-``[phi_seg, x]`` (no image features, no RGB render). ``x`` is the wrapped env's groups named in
-``keep`` (default: ``robot``, the proprioception), cut out of its privileged observation.
+``[phi_seg, x]`` (no image features, no RGB render); ``"pixels"`` is ``[pixels_env, pixels_ego,
+phi_seg, x]`` with the raw camera images in place of their features, for an encoder trained
+through the policy loss (:class:`transmask_gym.masking.PixelTransMask`). ``x`` is the wrapped
+env's groups named in ``keep`` (default: ``robot``, the proprioception), cut out of its
+privileged observation.
+
+The ``"pixels"`` observation stays one flat float32 vector (not a ``Dict`` with uint8 images):
+groups ``image_env`` and ``image_ego`` each hold one camera's RGB image flattened in
+``(H, W, 3)`` order, values 0..255, then the boxes and ``x``. So every stage that reads flat
+states (demonstration storage, standardisation, the extractors' ``Box`` contract, BC, the
+evaluator, ``check_env``) takes it unchanged; the price is 4 bytes per pixel in stored
+demonstrations (24 KB per step at 32 x 32, 169 KB at 84 x 84).
 
 Layout and ground truth: ``image_env`` and ``image_ego`` are irrelevant (they mix every object
 with the table and background); ``box/<object>/<camera>`` takes the object's relevance (robot,
@@ -68,7 +78,7 @@ __all__ = [
     "visual_layout",
 ]
 
-VISUAL_MODES = ("visual", "boxes")
+VISUAL_MODES = ("visual", "boxes", "pixels")
 BOX_SOURCES = ("rendered", "projected")
 
 
@@ -77,7 +87,8 @@ class VisualConfig:
     """The visual state's options.
 
     Attributes:
-        mode: ``"visual"`` (images, boxes, robot) or ``"boxes"`` (boxes, robot).
+        mode: ``"visual"`` (image features, boxes, robot), ``"boxes"`` (boxes, robot) or
+            ``"pixels"`` (raw images, boxes, robot).
         image_size: Square camera image size in pixels, 32 to 512.
         box_source: ``"rendered"`` (segmentation render) or ``"projected"`` (geometry bounds
             through the camera, no render; blind to occlusion).
@@ -122,6 +133,11 @@ class VisualConfig:
         """Whether the state holds image features."""
         return self.mode == "visual"
 
+    @property
+    def pixels(self) -> bool:
+        """Whether the state holds the raw images."""
+        return self.mode == "pixels"
+
     def identity(self) -> dict[str, Any]:
         """What determines the state's numbers (for cache keys and manifests), weights resolved."""
         out = asdict(self)
@@ -129,6 +145,8 @@ class VisualConfig:
         out.pop("device")
         out.pop("encoder_threads")
         out["image_weights"] = resolve_weights(self.image_weights) if self.images else None
+        if self.pixels:  # no fixed features: the policy's extractor owns the encoder
+            out["image_dim"] = out["feature_seed"] = None
         return out
 
 
@@ -137,8 +155,9 @@ def visual_layout(
 ) -> StateLayout:
     """The layout of the visual state built from ``base`` (the wrapped env's layout)."""
     sizes: list[tuple[str, int, bool]] = []
-    if config.images:
-        sizes += [("image_env", config.image_dim, False), ("image_ego", config.image_dim, False)]
+    if config.images or config.pixels:
+        dim = config.image_dim if config.images else config.image_size**2 * 3
+        sizes += [("image_env", dim, False), ("image_ego", dim, False)]
     for obj in objects:
         for role in ("env", "ego"):
             sizes.append((f"box/{obj.name}/{role}", BOX_SIZE, obj.relevant))
@@ -195,7 +214,7 @@ class VisualObservation(
             ego=config.ego_camera or roles.ego,  # type: ignore[union-attr]
         )
         check_cameras(scene.model, [roles.env, roles.ego])
-        if config.images or config.box_source == "rendered":
+        if config.images or config.pixels or config.box_source == "rendered":
             from transmask_gym._gl import require_gl
 
             require_gl(f"The {config.mode!r} state ({config.box_source} boxes)")
@@ -261,6 +280,8 @@ class VisualObservation(
         for group in layout.groups:
             if group.name.startswith("box/"):
                 low[group.slice], high[group.slice] = 0.0, 1.0
+            elif self.config.pixels and group.name in ("image_env", "image_ego"):
+                low[group.slice], high[group.slice] = 0.0, 255.0
         if isinstance(base, spaces.Box):
             start = layout.size - sum(s.stop - s.start for s in self._keep)
             for piece in self._keep:
@@ -283,7 +304,8 @@ class VisualObservation(
         extra render); in ``"boxes"`` both cameras are rendered now.
         """
         roles = [role for role, _ in self.cameras.items()]
-        if self.encoder is not None and all(role in self.last_images for role in roles):
+        rendered = self.config.images or self.config.pixels
+        if rendered and all(role in self.last_images for role in roles):
             return np.stack([self.last_images[role] for role in roles])
         images = self.images()
         return np.stack([images[role] for role in roles])
@@ -313,7 +335,7 @@ class VisualObservation(
         self.privileged_observation = privileged
         parts: list[np.ndarray] = []
         boxes: np.ndarray
-        if self.encoder is not None:
+        if self.config.images or self.config.pixels:
             model, data = self._scene.model, self._scene.data
             if model is not self._model:
                 self._bind()
@@ -329,7 +351,10 @@ class VisualObservation(
                     seg_boxes.append(
                         segmentation_boxes(seg, self._geom_map, self._site_map, len(self.objects))
                     )
-            parts.append(self.encoder(np.stack(features_in)).ravel())
+            if self.encoder is not None:
+                parts.append(self.encoder(np.stack(features_in)).ravel())
+            else:  # pixels: the raw images, flattened (H, W, 3) per camera
+                parts.extend(image.ravel().astype(np.float32) for image in features_in)
             boxes = np.stack(seg_boxes) if seg_boxes else self.boxes()
         else:
             boxes = self.boxes()

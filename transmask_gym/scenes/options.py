@@ -47,7 +47,7 @@ __all__ = [
 
 MAX_DISTRACTORS = 8
 DEFAULT_DISTRACTORS = 4
-VISUAL_OBS_MODES = ("visual", "boxes")
+VISUAL_OBS_MODES = ("visual", "boxes", "pixels")
 """Modes built by wrapping the privileged scene (``transmask_gym.observations``)."""
 OBS_MODES = ("privileged", "native", *VISUAL_OBS_MODES)
 # The splits :func:`factor_presets` defines: ID, the combined OOD shift, then one factor each.

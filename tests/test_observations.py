@@ -327,3 +327,66 @@ def test_a_visual_experiment_runs_end_to_end(tmp_path: Path) -> None:
     assert set(result["splits"]) == {"id", "ood"}
     assert "image_env" in result["importance"]
     assert json.loads((tmp_path / "cell" / "result.json").read_text())["visual"]["mode"] == "visual"
+
+
+def test_evaluation_pins_the_weights_training_used(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from torchvision.models import resnet18
+
+    from transmask_gym.data import SceneConfig
+    from transmask_gym.training.evaluate import pin_visual_weights
+
+    monkeypatch.setenv("TORCH_HOME", str(tmp_path))
+    scene = SceneConfig(scene=MW, obs_mode="visual", scene_kwargs={"image_weights": "auto"})
+    # Trained on random init (no ImageNet then); ImageNet is cached by evaluation time.
+    imagenet_weights_file().parent.mkdir(parents=True)
+    torch.save(resnet18().state_dict(), imagenet_weights_file())
+    assert ImageEncoder(weights="auto", dim=8).weights_used == "imagenet"
+    pinned = pin_visual_weights(scene, {"image_weights": "random"})
+    assert pinned.scene_kwargs["image_weights"] == "random"
+    assert pin_visual_weights(scene, {"image_weights": "imagenet"}).scene_kwargs == {
+        "image_weights": "imagenet"
+    }
+    assert pin_visual_weights(scene, None) is scene
+    # Trained on ImageNet, evaluated where it is gone: refused, naming both.
+    imagenet_weights_file().unlink()
+    with pytest.raises(ValueError, match="trained on image features of 'imagenet' weights"):
+        pin_visual_weights(scene, {"image_weights": "imagenet"})
+    with pytest.raises(ValueError, match="cannot be loaded here"):
+        pin_visual_weights(scene, {"image_weights": f"file:{tmp_path / 'gone.pt'}"})
+
+
+def test_the_encoder_never_changes_the_callers_torch_threads() -> None:
+    import threading
+
+    previous = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        images = np.random.default_rng(0).integers(0, 255, (2, 32, 32, 3), dtype=np.uint8)
+        seen: list[int] = []
+
+        def record() -> None:
+            seen.append(torch.get_num_threads())
+
+        def watch(stop: threading.Event) -> None:
+            # Threads that start using torch during the forward pass read the process-wide count.
+            while not stop.is_set():
+                fresh = threading.Thread(target=record)
+                fresh.start()
+                fresh.join()
+
+        one = ImageEncoder(weights="random", dim=8, threads=1)
+        one(images)
+        stop = threading.Event()
+        watcher = threading.Thread(target=watch, args=(stop,))
+        watcher.start()
+        features = np.stack([one(images) for _ in range(3)])[0]
+        stop.set()
+        watcher.join()
+        assert torch.get_num_threads() == 2 and seen and set(seen) == {2}
+        np.testing.assert_allclose(
+            features, ImageEncoder(weights="random", dim=8, threads=0)(images), rtol=1e-5
+        )
+    finally:
+        torch.set_num_threads(previous)

@@ -53,6 +53,7 @@ from transmask_gym.training import (
     train_policy,
 )
 from transmask_gym.training.demo import DemoConfig, run_demo
+from transmask_gym.training.evaluate import pin_visual_weights
 
 __all__ = [
     "COMMANDS",
@@ -258,6 +259,7 @@ def _run_evaluate(target: EvaluateTarget, evaluation: EvalConfig) -> int:
     scene = SceneConfig(
         scene=target.scene or trained.metadata["scene"], scene_kwargs=keywords, **base
     )
+    scene = pin_visual_weights(scene, trained.metadata.get("visual"))
     splits = evaluate_splits(
         trained.policy,
         scene,

@@ -2,6 +2,7 @@
 
 - :class:`ImageEncoder`: ``(B, H, W, 3)`` uint8 images -> ``(B, dim)`` float32 features.
 - :func:`resolve_weights`: what a ``weights`` option means here and now (no network, ever).
+- :func:`pin_weights`: the ``weights`` option that gives the weights a policy was trained with.
 - :func:`imagenet_weights_file`: where torchvision's own cache keeps the ImageNet weights.
 - :func:`get_encoder`: one shared encoder per (weights, dim, seed) in a process.
 - :func:`build_trunk`, :func:`projection_matrix`, :func:`image_normalizer`: the pieces, shared
@@ -50,6 +51,7 @@ __all__ = [
     "get_encoder",
     "image_normalizer",
     "imagenet_weights_file",
+    "pin_weights",
     "projection_matrix",
     "resolve_weights",
 ]
@@ -100,6 +102,34 @@ def resolve_weights(weights: str) -> str:
             "file: pass the path of a ResNet-18 state_dict (torch.save(model.state_dict(), p))."
         )
     return f"file:{path.resolve()}"
+
+
+def pin_weights(used: str) -> str:
+    """The ``weights`` option that loads ``used`` (a :func:`resolve_weights` result) now.
+
+    Evaluating a policy must feed it the features it was trained on: ``"auto"`` would follow
+    whatever torchvision's cache holds at evaluation time.
+
+    Raises:
+        ValueError: When those weights cannot be had here (ImageNet not cached, file gone).
+
+    >>> pin_weights("random")
+    'random'
+    """
+    option = used.removeprefix("file:")
+    try:
+        now = resolve_weights(option)
+    except ValueError as error:
+        raise ValueError(
+            f"The policy was trained on image features of {used!r} weights, which cannot be "
+            f"loaded here ({error}) Evaluate where they are, or train again with these weights."
+        ) from error
+    if now != used:
+        raise ValueError(
+            f"The policy was trained on image features of {used!r} weights, but "
+            f"image_weights={option!r} now resolves to {now!r}."
+        )
+    return option
 
 
 class ImageEncoder:

@@ -3,6 +3,7 @@
 - :class:`EvalConfig`: rollouts per split, splits, seed, number and kind of environments.
 - :func:`evaluate_policy_success`: success rate of one policy on one split of one scene.
 - :func:`check_policy_fits_scene`: a clear error when the policy's ``n`` differs from the scene's.
+- :func:`pin_visual_weights`: the scene with the image weights a policy was trained with.
 - :data:`VEC_ENVS`: ``dummy`` (one process) and ``subproc`` (one process per environment).
 - :class:`RolloutPolicy`: what the evaluator needs of a policy (an SB3 policy, or the expert).
 
@@ -19,8 +20,9 @@ succeeds when ``info["success"]`` is true at any step; it then ends
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -41,9 +43,30 @@ __all__ = [
     "check_policy_fits_scene",
     "evaluate_policy_success",
     "evaluate_splits",
+    "pin_visual_weights",
 ]
 
 VEC_ENVS = ("dummy", "subproc")
+
+
+def pin_visual_weights(scene: SceneConfig, visual: Mapping[str, Any] | None) -> SceneConfig:
+    """``scene`` with ``image_weights`` set to the weights training used (``visual`` metadata).
+
+    A policy trained on image features with ``image_weights="auto"`` was trained on whatever
+    that resolved to then (``visual["image_weights"]``: ``"imagenet"``, ``"random"`` or
+    ``"file:<path>"``); its evaluation asks for exactly those, never for ``"auto"`` again.
+
+    Raises:
+        ValueError: When those weights cannot be had here (see
+            :func:`~transmask_gym.observations.features.pin_weights`).
+    """
+    used = (visual or {}).get("image_weights")
+    if used is None:
+        return scene
+    from transmask_gym.observations.features import pin_weights
+
+    kwargs = dict(scene.scene_kwargs) | {"image_weights": pin_weights(str(used))}
+    return dataclasses.replace(scene, scene_kwargs=kwargs)
 
 
 class RolloutPolicy(Protocol):

@@ -47,7 +47,7 @@ from transmask_gym.policies import get_head
 from transmask_gym.scenes.options import VISUAL_OBS_MODES
 from transmask_gym.training.bc_train import TrainConfig
 from transmask_gym.training.ceiling import expert_ceiling
-from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits
+from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits, pin_visual_weights
 from transmask_gym.training.methods import METHODS, get_method
 from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS
 from transmask_gym.training.readout import mask_summary, write_mask_heatmap
@@ -206,7 +206,7 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
     trained = train_policy(train_config, demos, out / "policy")
     splits = evaluate_splits(
         trained.policy,
-        config.scene_config(),
+        pin_visual_weights(config.scene_config(), trained.metadata.get("visual")),
         config.splits,
         config.n_rollouts,
         seed=config.seed,

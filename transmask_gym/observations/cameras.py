@@ -1,7 +1,9 @@
 """Off-screen rendering of a scene's cameras: RGB images and segmentation from one GL context.
 
-- :class:`CameraRig`: renders named cameras of a live MuJoCo model at one square size, with
-  shadows and reflections off by default, right side up.
+- :class:`CameraRig`: renders named cameras of a live MuJoCo model at one size (square unless
+  ``height`` is given), with shadows and reflections off by default, right side up. The visual
+  state and the Meta-World scenes' own ``render`` (:mod:`transmask_gym.scenes.metaworld.rendering`)
+  both render through it.
 - :func:`check_image_size`: the accepted image sizes (:data:`MIN_IMAGE_SIZE` to
   :data:`MAX_IMAGE_SIZE` pixels).
 - :func:`check_cameras`: a clear error for a camera the model lacks.
@@ -81,10 +83,11 @@ def sync_material_textures(renderer: Any, model: Any) -> None:
 
 
 class CameraRig:
-    """RGB and segmentation renders of named cameras, all at one square size.
+    """RGB and segmentation renders of named cameras, all at one size.
 
     Args:
-        size: Image width and height in pixels.
+        size: Image width (and height, unless ``height`` is given) in pixels.
+        height: Image height in pixels, if not ``size``.
         geom_groups: Geom groups to show (robosuite hides its collision group 0).
         site_groups: Site groups to show.
         shadows: Render shadows (off by default: they cost about 5x on a CPU).
@@ -95,6 +98,7 @@ class CameraRig:
         self,
         size: int,
         *,
+        height: int | None = None,
         geom_groups: Sequence[int] = (0, 1, 2),
         site_groups: Sequence[int] = (0, 1, 2),
         shadows: bool = False,
@@ -102,7 +106,11 @@ class CameraRig:
     ) -> None:
         import mujoco
 
-        self.size = check_image_size(size)
+        for label, value in (("size", size), ("height", size if height is None else height)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"CameraRig {label} must be a positive int, got {value!r}.")
+        self.size = self.width = int(size)
+        self.height = int(size if height is None else height)
         self.option = mujoco.MjvOption()
         self.option.geomgroup[:] = 0
         self.option.geomgroup[list(geom_groups)] = 1
@@ -119,10 +127,10 @@ class CameraRig:
 
         if self._renderer is None or self._model is not model:
             self.close()
-            if model.vis.global_.offwidth < self.size or model.vis.global_.offheight < self.size:
-                model.vis.global_.offwidth = max(model.vis.global_.offwidth, self.size)
-                model.vis.global_.offheight = max(model.vis.global_.offheight, self.size)
-            self._renderer = mujoco.Renderer(model, height=self.size, width=self.size)
+            view = model.vis.global_
+            view.offwidth = max(view.offwidth, self.width)
+            view.offheight = max(view.offheight, self.height)
+            self._renderer = mujoco.Renderer(model, height=self.height, width=self.width)
             flags = self._renderer.scene.flags
             flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.shadows
             flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = self.reflections
@@ -131,7 +139,7 @@ class CameraRig:
         return self._renderer
 
     def rgb(self, model: Any, data: Any, camera: str) -> np.ndarray:
-        """``(size, size, 3)`` uint8 image of ``camera``, right side up."""
+        """``(height, width, 3)`` uint8 image of ``camera``, right side up."""
         renderer = self._get(model)
         renderer.disable_segmentation_rendering()
         renderer.update_scene(data, camera=camera, scene_option=self.option)
@@ -142,7 +150,7 @@ class CameraRig:
     def segmentation(
         self, model: Any, data: Any, camera: str, *, reuse: bool = False
     ) -> np.ndarray:
-        """``(size, size, 2)`` int32: object id and object type per pixel (``-1``: background).
+        """``(height, width, 2)`` int32: object id and object type per pixel (``-1``: background).
 
         Args:
             model: The live model.

@@ -1,13 +1,13 @@
 """Off-screen rendering of a scene: RGB images and segmentation, from one GL context.
 
-- :class:`SceneRenderer`: a lazily created ``mujoco.Renderer`` for a fixed camera and size.
+- :class:`SceneRenderer`: a scene's default camera and size over a
+  :class:`~transmask_gym.observations.cameras.CameraRig` (created lazily).
 
-Images come right side up (``mujoco.Renderer`` flips MuJoCo's bottom-up buffer). The GL back end
-is whatever ``MUJOCO_GL`` names (``import transmask_gym`` picks OSMesa on a headless CPU machine;
-set ``MUJOCO_GL=egl`` on a GPU). All textures are uploaded when the context is made; since MuJoCo
-3.2 the context also keeps its own copy of the materials' texture ids (``MjrContext.mat_texid``),
-so before each render the model's ``mat_texid`` is copied into it (80 integers): a table-texture
-switch is a write to ``model.mat_texid`` and never re-uploads a texture.
+Images come right side up. The GL back end is whatever ``MUJOCO_GL`` names (``import
+transmask_gym`` picks OSMesa on a headless CPU machine; set ``MUJOCO_GL=egl`` on a GPU). The rig
+copies the model's ``mat_texid`` into the rendering context before each render, so a
+table-texture switch is a write to ``model.mat_texid`` and never re-uploads a texture. Unlike the
+visual state's renders, these keep MuJoCo's shadows and reflections.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from transmask_gym.observations.cameras import sync_material_textures
+from transmask_gym.observations.cameras import CameraRig
 
 __all__ = ["SceneRenderer"]
 
@@ -46,41 +46,26 @@ class SceneRenderer:
         self.camera = camera
         self.width = width
         self.height = height
-        self._renderer: Any = None
+        self._rig = CameraRig(width, height=height, shadows=True, reflections=True)
+        self._gl_checked = False
 
-    def _get(self) -> Any:
-        if self._renderer is None:
-            import mujoco
-
+    def _check_gl(self) -> None:
+        if not self._gl_checked:
             from transmask_gym._gl import require_gl
 
             require_gl("Rendering a Meta-World scene")
-
-            self._renderer = mujoco.Renderer(self._model, height=self.height, width=self.width)
-        sync_material_textures(self._renderer, self._model)
-        return self._renderer
+            self._gl_checked = True
 
     def rgb(self, data: Any, camera: str | None = None) -> np.ndarray:
         """``(H, W, 3)`` uint8 image of ``camera`` (default: the renderer's)."""
-        renderer = self._get()
-        renderer.disable_segmentation_rendering()
-        renderer.update_scene(data, camera=camera or self.camera)
-        image: np.ndarray = renderer.render()
-        return image
+        self._check_gl()
+        return self._rig.rgb(self._model, data, camera or self.camera)
 
     def segmentation(self, data: Any, camera: str | None = None) -> np.ndarray:
         """``(H, W, 2)`` int32: MuJoCo object id and object type per pixel (``-1``: background)."""
-        renderer = self._get()
-        renderer.enable_segmentation_rendering()
-        try:
-            renderer.update_scene(data, camera=camera or self.camera)
-            image: np.ndarray = renderer.render()
-        finally:
-            renderer.disable_segmentation_rendering()
-        return image
+        self._check_gl()
+        return self._rig.segmentation(self._model, data, camera or self.camera)
 
     def close(self) -> None:
         """Frees the GL context (safe to call twice)."""
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self._rig.close()

@@ -26,7 +26,7 @@ from transmask_gym.data.collect import CollectConfig
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.training.bc_train import TrainConfig, TrainedPolicy
-from transmask_gym.training.evaluate import evaluate_policy_success
+from transmask_gym.training.evaluate import evaluate_policy_success, pin_visual_weights
 from transmask_gym.training.experiment import ExperimentConfig, run_experiment
 from transmask_gym.training.train import train_policy
 
@@ -230,12 +230,16 @@ def test_vinn_image_mode_byol_on_stored_images_acts_on_the_scenes_own_features(t
     config = TrainConfig(method="vinn", progress=False, method_kwargs={**options, "k": 1})
     trained = train_policy(config, demos, tmp_path / "run")
     assert trained.curve[-1]["loss"] < trained.curve[0]["loss"]
-    extra = trained.metadata["evaluation_scene_kwargs"]
-    assert extra == {"image_weights": str((tmp_path / "run" / "vinn_image_trunk.pt").resolve())}
+    trunk = (tmp_path / "run" / "vinn_image_trunk.pt").resolve()
     loaded = TrainedPolicy.load(tmp_path / "run")
-    # The scene, made with the BYOL trunk, computes the bank's features: k = 1 on a demo's
-    # first observation returns that demo's first action exactly.
-    scene = SceneConfig(scene=SCENE, distractors=1, obs_mode="visual", scene_kwargs=visual | extra)
+    assert loaded.metadata["visual"]["image_weights"] == f"file:{trunk}"
+    # The evaluation pins the scene's encoder to the BYOL trunk, which computed the bank's
+    # features: k = 1 on a demo's first observation returns that demo's first action exactly.
+    scene = pin_visual_weights(
+        SceneConfig(scene=SCENE, distractors=1, obs_mode="visual", scene_kwargs=visual),
+        loaded.metadata["visual"],
+    )
+    assert scene.scene_kwargs["image_weights"] == str(trunk)
     env = make_scene_env(scene, "id")
     try:
         obs, _ = env.reset(seed=demos.seeds[1])

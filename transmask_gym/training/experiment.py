@@ -28,9 +28,7 @@ episodes; with ``tune_lr`` / ``tune_epochs`` a validation search on held-out tra
 (:mod:`~transmask_gym.training.tune`) picks ``lr`` and ``epochs`` first, with the same grid for
 every method. The evaluation episodes of a seed are the same for every method, and the scripted
 expert's success on the same episodes (``expert``, cached per scene, split, seed and episode
-count) is the ceiling the report reads them against. A trained policy that needs scene keywords
-of its own (``training.json``'s ``evaluation_scene_kwargs``: VINN's image mode names the file of
-its BYOL-trained image trunk as ``image_weights``) is evaluated on the scene with them added.
+count) is the ceiling the report reads them against.
 """
 
 from __future__ import annotations
@@ -50,7 +48,7 @@ from transmask_gym.policies import get_head
 from transmask_gym.scenes.options import VISUAL_OBS_MODES
 from transmask_gym.training.bc_train import TrainConfig
 from transmask_gym.training.ceiling import expert_ceiling
-from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits
+from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits, pin_visual_weights
 from transmask_gym.training.methods import METHODS, get_method
 from transmask_gym.training.policy import DEFAULT_NET_ARCH, HEADS
 from transmask_gym.training.readout import mask_summary, write_mask_heatmap
@@ -235,13 +233,9 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
         )
         train_config = dataclasses.replace(train_config, lr=tuning.lr, epochs=tuning.epochs)
     trained = train_policy(train_config, demos, out / "policy")
-    scene = config.scene_config()
-    # Keywords the trained policy needs in its scene (VINN's image mode: its image trunk).
-    extra = trained.metadata.get("evaluation_scene_kwargs") or {}
-    scene.scene_kwargs = {**scene.scene_kwargs, **extra}
     splits = evaluate_splits(
         trained.policy,
-        scene,
+        pin_visual_weights(config.scene_config(), trained.metadata.get("visual")),
         config.splits,
         config.n_rollouts,
         seed=config.seed,

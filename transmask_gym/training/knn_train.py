@@ -14,10 +14,11 @@ head's training) do not apply. The training curve holds the pre-training loss, o
 BYOL epoch or per block of contrastive steps (``batches`` steps each), ``seconds`` being the
 mean time of a row.
 
-A fit may need scene keywords at evaluation (VINN's image mode: ``image_weights``, the file of
-its BYOL-trained trunk in the run directory, or in a temporary directory without one); they
-are recorded as ``training.json``'s ``evaluation_scene_kwargs`` and merged into its
-``keywords``, which the experiment cell and ``transmask-gym evaluate`` use.
+VINN's image mode acts on image features of its own BYOL-trained trunk (saved in the run
+directory, or in a temporary directory without one): ``training.json`` records it as the
+``visual`` entry's ``image_weights`` (``"file:<path>"``) and in ``keywords``, so the experiment
+cell and ``transmask-gym evaluate`` pin the evaluation scene's encoder to it
+(:func:`~transmask_gym.training.evaluate.pin_visual_weights`).
 """
 
 from __future__ import annotations
@@ -69,9 +70,10 @@ def _train_knn(
     )
     metadata = training_metadata(config, demos, curve, start)
     metadata["acts"] = {"k": policy.k, "temperature": policy.temperature, "metric": policy.metric}
-    if fitted.scene_kwargs:  # what the evaluation's scene needs (VINN's image trunk)
-        metadata["evaluation_scene_kwargs"] = dict(fitted.scene_kwargs)
-        metadata["keywords"] = {**metadata["keywords"], **fitted.scene_kwargs}
+    weights = fitted.scene_kwargs.get("image_weights")
+    if weights is not None:  # the policy acts on features of its own trunk: evaluation pins it
+        metadata["visual"] = {**(metadata.get("visual") or {}), "image_weights": f"file:{weights}"}
+        metadata["keywords"] = {**metadata["keywords"], "image_weights": weights}
     trained = TrainedPolicy(policy=policy, metadata=metadata, curve=curve)
     if out_dir is not None:
         trained.save(out_dir)

@@ -259,3 +259,24 @@ def test_vinn_image_mode_byol_on_stored_images_acts_on_the_scenes_own_features(t
         progress=False,
     )
     assert result["episodes"] == 1
+
+
+@pytest.mark.slow
+def test_vinn_on_a_pixels_state_embeds_the_images_in_the_state(tmp_path) -> None:
+    collect = CollectConfig(
+        scene=SCENE,
+        distractors=1,
+        n_demos=2,
+        obs_mode="pixels",
+        scene_kwargs={"image_size": 32},
+        cache_dir=str(tmp_path / "cache"),
+        progress=False,
+    )
+    demos, _ = load_or_collect(collect)
+    options = {"epochs": 2, "batch_size": 32, "projection_size": 16, "projection_hidden": 32}
+    config = TrainConfig(method="vinn", progress=False, method_kwargs={**options, "k": 1})
+    train_policy(config, demos, tmp_path / "run")
+    loaded = TrainedPolicy.load(tmp_path / "run")
+    assert type(loaded.policy.features_extractor).__name__ == "PixelEmbeddingExtractor"
+    observations, actions = _bank(demos)
+    np.testing.assert_array_equal(loaded.policy.predict(observations)[0], actions)

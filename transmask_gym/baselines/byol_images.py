@@ -8,6 +8,10 @@
   uint8 images; returns it (eval mode) with the loss of every epoch.
 - :class:`ImageFeatureExtractor`: an SB3 features extractor that keeps the image-feature groups
   of a ``visual`` state (what VINN's kNN compares).
+- :class:`PixelEmbeddingExtractor`: an SB3 features extractor that cuts the camera images out
+  of a flat ``obs_mode="pixels"`` state (groups ``image_env`` / ``image_ego``, each an
+  ``(H, W, 3)`` image flattened, values 0..255) and concatenates a ResNet-18 trunk's embedding
+  of each; :func:`pixel_images`: those images of a batch of flat states, uint8 ``(N, H, W, 3)``.
 - :data:`IMAGE_GROUPS`: ``image_env``, ``image_ego``; :data:`ROLE_GROUPS`: camera role to group.
 
 VINN (jyopari/VINN) pre-trains a ResNet-50 from ImageNet weights at 224 px with batch 168 and
@@ -18,6 +22,7 @@ turns simplicial embeddings on by default; VINN has none, so they are off here
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -34,6 +39,8 @@ __all__ = [
     "IMAGE_GROUPS",
     "ROLE_GROUPS",
     "ImageFeatureExtractor",
+    "PixelEmbeddingExtractor",
+    "pixel_images",
     "resnet18_trunk",
     "train_image_byol",
     "vinn_augmentation",
@@ -173,3 +180,86 @@ class ImageFeatureExtractor(BaseFeaturesExtractor):
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
         """``(B, n)`` visual states to their ``(B, features_dim)`` image features."""
         return observations.index_select(1, self.index)
+
+
+def _image_slices(layout: StateLayout, cameras: Sequence[str]) -> tuple[list[slice], int]:
+    """The slices of the camera groups in a pixels state and their (square) image size."""
+    missing = [name for name in cameras if name not in layout.names]
+    if missing:
+        raise ValueError(
+            f"The state has no camera image group(s) {missing} (groups: {layout.names[:6]}...); "
+            "an image method needs a scene with obs_mode='pixels'."
+        )
+    slices, sizes = [], set()
+    for name in cameras:
+        group = layout.group(name)
+        side = math.isqrt(group.size // 3)
+        if side * side * 3 != group.size:
+            raise ValueError(
+                f"Group {name!r} holds {group.size} numbers, not an (H, H, 3) image; an image "
+                "method needs obs_mode='pixels' (raw images), not image features."
+            )
+        slices.append(group.slice)
+        sizes.add(side)
+    if len(sizes) != 1:
+        raise ValueError(f"The cameras' images differ in size: {sorted(sizes)}.")
+    return slices, sizes.pop()
+
+
+def pixel_images(
+    observations: np.ndarray, state_layout: Mapping[str, Any], cameras: Sequence[str]
+) -> np.ndarray:
+    """The camera images of ``(N, n)`` pixels states: ``(N * len(cameras), H, W, 3)`` uint8."""
+    slices, side = _image_slices(StateLayout.from_dict(state_layout), cameras)
+    array = np.asarray(observations)
+    images = [array[:, part].reshape(len(array), side, side, 3) for part in slices]
+    return np.clip(np.concatenate(images), 0, 255).round().astype(np.uint8)
+
+
+class PixelEmbeddingExtractor(BaseFeaturesExtractor):
+    """A ResNet-18 trunk's embedding of each camera image of a flat pixels state, concatenated.
+
+    The trunk's weights come from the policy's ``state_dict`` (VINN copies the BYOL-trained
+    trunk in); it always runs in eval mode (its batch norms use their running statistics).
+
+    Args:
+        observation_space: The flat ``Box`` of an ``obs_mode="pixels"`` scene.
+        state_layout: ``StateLayout.to_dict()`` of that scene.
+        cameras: The image groups embedded (default both).
+    """
+
+    mean: torch.Tensor
+    std: torch.Tensor
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        state_layout: Mapping[str, Any],
+        cameras: Sequence[str] = IMAGE_GROUPS,
+    ) -> None:
+        layout = StateLayout.from_dict(state_layout)
+        if observation_space.shape != (layout.size,):
+            raise ValueError(
+                f"The layout describes {layout.size} elements, the observation space "
+                f"{observation_space.shape}."
+            )
+        self._slices, self.image_size = _image_slices(layout, cameras)
+        super().__init__(observation_space, features_dim=512 * len(self._slices))
+        self.trunk = resnet18_trunk(0)
+        self.trunk.requires_grad_(False)
+        self.register_buffer("mean", torch.tensor(_MEAN).view(1, 3, 1, 1))
+        self.register_buffer("std", torch.tensor(_STD).view(1, 3, 1, 1))
+
+    def train(self, mode: bool = True) -> PixelEmbeddingExtractor:
+        """Keeps the trunk in eval mode whatever ``mode`` (a frozen, pre-trained embedding)."""
+        super().train(mode)
+        self.trunk.eval()
+        return self
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        """``(B, n)`` pixels states to ``(B, 512 * cameras)`` embeddings."""
+        side, parts = self.image_size, []
+        for part in self._slices:
+            images = observations[:, part].reshape(-1, side, side, 3).permute(0, 3, 1, 2)
+            parts.append(self.trunk((images / 255.0 - self.mean) / self.std))
+        return torch.cat(parts, dim=1)

@@ -17,6 +17,10 @@ robot, weights ``softmax(-d)`` (temperature 1). What BYOL sees depends on the de
   frames) and the ones the policy meets at evaluation come from the same function. The kNN
   compares the ``image_env`` / ``image_ego`` features only; :attr:`~.knn.KNNFit.scene_kwargs`
   carries ``image_weights`` to the evaluation.
+- a ``pixels`` state (the raw camera images are in the state): ``byol-pytorch`` on the images
+  of both cameras cut out of the demonstrations' states; the kNN embeds each observation's
+  images with the trained trunk (:class:`~.byol_images.PixelEmbeddingExtractor`, 512 numbers
+  per camera), whose weights travel inside the policy;
 - any other state (privileged, ``boxes``, ``visual`` without stored images): the state BYOL of
   :mod:`.byol` on the vector, with Gaussian-noise views.
 
@@ -29,6 +33,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -38,6 +43,8 @@ from transmask_gym.baselines.byol_images import (
     IMAGE_GROUPS,
     ROLE_GROUPS,
     ImageFeatureExtractor,
+    PixelEmbeddingExtractor,
+    pixel_images,
     train_image_byol,
 )
 from transmask_gym.baselines.knn import (
@@ -79,9 +86,26 @@ class VINNConfig(BYOLConfig):
 
 
 def uses_images(demos: DemoSet) -> bool:
-    """Whether ``demos`` are a ``visual`` state with stored camera images (VINN's image BYOL)."""
+    """Whether VINN's BYOL sees camera images (a ``pixels`` state, or stored ``visual`` ones)."""
     visual = demos.manifest.get("visual") or {}
-    return visual.get("mode") == "visual" and demos.manifest.get("images") is not None
+    stored = visual.get("mode") == "visual" and demos.manifest.get("images") is not None
+    return stored or visual.get("mode") == "pixels"
+
+
+def _fit_pixels(demos: DemoSet, config: VINNConfig, seed: int) -> KNNFit:
+    """VINN on a ``pixels`` state: BYOL on the images in the states, the trunk in the policy."""
+    layout = dict(demos.manifest["state_layout"])
+    images = pixel_images(demos.observations(), layout, IMAGE_GROUPS)
+    trunk, curve = train_image_byol(images, config, seed=seed)
+
+    def load(extractor: Any) -> None:
+        extractor.trunk.load_state_dict(trunk.state_dict())
+
+    kwargs = {"state_layout": layout, "cameras": IMAGE_GROUPS}
+    policy = knn_policy(
+        demos, PixelEmbeddingExtractor, kwargs, load, config.k, config.temperature, config.metric
+    )
+    return KNNFit(policy, curve)
 
 
 def fit_vinn(
@@ -105,6 +129,8 @@ def fit_vinn(
         encoder, curve = train_state_byol(demos.observations(), config, seed=seed)
         policy = knn_over_encoder(encoder, demos, config.k, config.temperature, config.metric)
         return KNNFit(policy, curve)
+    if (demos.manifest.get("visual") or {}).get("mode") == "pixels":
+        return _fit_pixels(demos, config, seed)
     if weights_dir is None:
         raise ValueError("VINN's image mode saves its trained trunk: pass weights_dir.")
     from transmask_gym.data.images import load_demo_images

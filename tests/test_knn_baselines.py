@@ -4,6 +4,8 @@ contrastive loss, the collection's table mix, and the three registry methods end
 from __future__ import annotations
 
 import dataclasses
+import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -280,3 +282,21 @@ def test_vinn_on_a_pixels_state_embeds_the_images_in_the_state(tmp_path) -> None
     assert type(loaded.policy.features_extractor).__name__ == "PixelEmbeddingExtractor"
     observations, actions = _bank(demos)
     np.testing.assert_array_equal(loaded.policy.predict(observations)[0], actions)
+
+
+def test_train_command_collects_vinn_demos_on_both_tables_unless_told_none(tmp_path) -> None:
+    from transmask_gym.cli import main
+
+    base = ["train", "--scene", SCENE, "--distractors", "1", "--n-demos", "2", "--method", "vinn"]
+    base += ["--cache-dir", str(tmp_path / "cache"), "--no-progress"]
+    base += ["--method-kwargs", '{"epochs": 1, "batch_size": 16, "k": 2}']
+    assert main([*base, "--out", str(tmp_path / "mixed")]) == 0
+    assert main([*base, "--table-mix", "none", "--out", str(tmp_path / "plain")]) == 0
+    mixed = json.loads((tmp_path / "mixed" / "training.json").read_text())
+    plain = json.loads((tmp_path / "plain" / "training.json").read_text())
+    assert mixed["demos"]["path"] != plain["demos"]["path"]
+    manifests = [
+        json.loads((Path(run["demos"]["path"]) / "manifest.json").read_text())
+        for run in (mixed, plain)
+    ]
+    assert manifests[0]["tables"] == ["wood", "marble"] and "table_mix" not in manifests[1]

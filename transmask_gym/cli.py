@@ -54,7 +54,7 @@ from transmask_gym.training import (
 )
 from transmask_gym.training.demo import DemoConfig, run_demo
 from transmask_gym.training.evaluate import pin_visual_weights
-from transmask_gym.training.methods import methods_help
+from transmask_gym.training.methods import get_method, methods_help
 
 __all__ = [
     "COMMANDS",
@@ -240,6 +240,9 @@ def _run_collect(config: CollectConfig) -> int:
 
 
 def _run_train(collect: CollectConfig, train: TrainConfig, output: TrainOutput) -> int:
+    default_mix = get_method(train.method).table_mix
+    if collect.table_mix is None and default_mix:  # VINN / CLASS: the ID and the OOD table
+        collect = dataclasses.replace(collect, table_mix=tuple(default_mix))
     demos = load_demoset(output.demos) if output.demos else load_or_collect(collect)[0]
     trained = train_policy(train, demos, output.out)
     print(

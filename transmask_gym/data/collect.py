@@ -92,11 +92,12 @@ class CollectConfig(SceneConfig):
         default=False, metadata={"help": "Collect again even if the cache holds the set."}
     )
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})
-    table_mix: tuple[str, ...] = field(
-        default=(),
+    table_mix: tuple[str, ...] | None = field(
+        default=None,
         metadata={
             "help": "Collect the demos split evenly over these tables (textures, or id / ood "
-            "for the split's table), e.g. wood marble; empty: the split's table only."
+            "for the split's table), e.g. wood marble; none: the split's table only (train: "
+            "default the method's, vinn / class: id ood)."
         },
     )
     store_images: bool = field(
@@ -113,7 +114,9 @@ class CollectConfig(SceneConfig):
             )
         if isinstance(self.n_demos, bool) or int(self.n_demos) < 1:
             raise ValueError(f"n_demos must be a positive int, got {self.n_demos!r}.")
-        self.table_mix = tuple(self.table_mix)
+        if self.table_mix is not None:
+            names = tuple(str(name) for name in self.table_mix)
+            self.table_mix = () if names == ("none",) else names
         if self.table_mix:
             self.table_mix = resolve_table_mix(self.scene, self.table_mix)
             if "table" in self.scene_kwargs:

@@ -264,3 +264,27 @@ def test_experiment_cell_reports_the_baselines_importance(
     assert (tmp_path / "mask.png").stat().st_size > 1000
     saved = json.loads((tmp_path / "policy" / "training.json").read_text())
     assert saved["config"]["method_kwargs"] == {"strength": 0.05}
+
+
+def test_the_baselines_sweep_file_validates_at_full_and_small_size() -> None:
+    from transmask_gym.sweep.cells import expand_cells
+    from transmask_gym.sweep.spec import load_sweep
+
+    path = Path(__file__).parents[1] / "benchmarks" / "sweeps" / "baselines_privileged.yaml"
+    spec = load_sweep(path)
+    assert spec.grid.methods == ("bc", "vae", "oracle", "group-lasso", "stg", "transmask")
+    assert spec.settings.splits == ("id", "ood", "ood-distractors", "ood-target")
+    small = load_sweep(
+        path,
+        [
+            "grid.scenes=[TransMask/metaworld-pick-place-v0, TransMask/robosuite-lift-v0]",
+            "grid.seeds=[0]",
+            "grid.n_demos=[30]",
+            "settings.epochs=100",
+            "settings.n_rollouts=20",
+            "settings.scene_overrides={}",
+        ],
+    )
+    cells = {cell.method: cell.experiment_config() for cell in expand_cells(small)}
+    assert len(expand_cells(small)) == 12
+    assert cells["stg"].method_kwargs == {"strength": 0.01, "sigma": 0.5}

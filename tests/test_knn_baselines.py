@@ -300,3 +300,29 @@ def test_train_command_collects_vinn_demos_on_both_tables_unless_told_none(tmp_p
         for run in (mixed, plain)
     ]
     assert manifests[0]["tables"] == ["wood", "marble"] and "table_mix" not in manifests[1]
+
+
+def test_report_marks_the_rows_trained_on_both_tables() -> None:
+    import pandas as pd
+
+    from transmask_gym.sweep.report import table1_markdown
+
+    rows = [
+        {
+            "method": method,
+            "state_type": "privileged",
+            "head": "mlp",
+            "split": split,
+            "task": "pick-place",
+            "seed": seed,
+            "success_rate": 0.5,
+            "table_mix": mix,
+        }
+        for method, mix in (("bc", None), ("vinn", "wood+marble"))
+        for split in ("id", "ood")
+        for seed in (0, 1)
+    ]
+    table = table1_markdown(pd.DataFrame(rows), ["bc", "vinn"], ["mlp"])
+    lines = {line.split("|")[1].strip(): line for line in table.splitlines() if "|" in line}
+    assert "vinn (trained on both tables: wood+marble)" in lines
+    assert "bc" in lines and "bc (trained" not in table

@@ -31,6 +31,7 @@ Example:
 
 from __future__ import annotations
 
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -117,12 +118,12 @@ def fit_vinn(
         demos: The demonstrations (saved, for the image mode: the images live beside them).
         config: VINN's options.
         seed: Seed of the pre-training.
-        weights_dir: Where the image mode saves the trunk (:data:`TRUNK_FILE`); required then.
+        weights_dir: Where the image mode saves the trunk (:data:`TRUNK_FILE`; default a new
+            temporary directory).
 
     Raises:
         ValueError: If ``config.k`` exceeds the number of transitions (checked before the
-            pre-training), there are fewer transitions than one BYOL batch, or the image mode
-            has no ``weights_dir``.
+            pre-training), or there are fewer transitions than one BYOL batch.
     """
     check_k(config.k, demos.n_transitions)
     if not uses_images(demos):
@@ -132,7 +133,7 @@ def fit_vinn(
     if (demos.manifest.get("visual") or {}).get("mode") == "pixels":
         return _fit_pixels(demos, config, seed)
     if weights_dir is None:
-        raise ValueError("VINN's image mode saves its trained trunk: pass weights_dir.")
+        weights_dir = tempfile.mkdtemp(prefix="vinn_")
     from transmask_gym.data.images import load_demo_images
     from transmask_gym.observations.features import ImageEncoder
 

@@ -16,14 +16,13 @@ mean time of a row.
 
 VINN's image mode acts on image features of its own BYOL-trained trunk (saved in the run
 directory, or in a temporary directory without one): ``training.json`` records it as the
-``visual`` entry's ``image_weights`` (``"file:<path>"``) and in ``keywords``, so the experiment
+``visual`` entry's ``image_weights`` (``"file:<path>"``), so the experiment
 cell and ``transmask-gym evaluate`` pin the evaluation scene's encoder to it
 (:func:`~transmask_gym.training.evaluate.pin_visual_weights`).
 """
 
 from __future__ import annotations
 
-import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -47,15 +46,14 @@ def _train_knn(
     config: TrainConfig,
     demos: DemoSet,
     out_dir: Path | str | None,
-    fit: Callable[[DemoSet, Any, int, Path | str], KNNFit],
+    fit: Callable[[DemoSet, Any, int, Path | str | None], KNNFit],
     rows: Callable[[list[float]], list[tuple[float, int]]],
 ) -> TrainedPolicy:
     start = time.perf_counter()
     if config.torch_threads:
         torch.set_num_threads(config.torch_threads)
     options = get_method(config.method).parse_options(config.method_kwargs)
-    weights_dir = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="knn_"))
-    fitted = fit(demos, options, int(config.train_seed), weights_dir)
+    fitted = fit(demos, options, int(config.train_seed), out_dir)
     policy, losses = fitted.policy, fitted.curve
     seconds = (time.perf_counter() - start) / max(len(losses), 1)
     curve = [
@@ -73,7 +71,6 @@ def _train_knn(
     weights = fitted.scene_kwargs.get("image_weights")
     if weights is not None:  # the policy acts on features of its own trunk: evaluation pins it
         metadata["visual"] = {**(metadata.get("visual") or {}), "image_weights": f"file:{weights}"}
-        metadata["keywords"] = {**metadata["keywords"], "image_weights": weights}
     trained = TrainedPolicy(policy=policy, metadata=metadata, curve=curve)
     if out_dir is not None:
         trained.save(out_dir)

@@ -12,7 +12,11 @@ hits all alike):
 - ``boxes_projected``: the step with projected boxes (no rendering);
 - ``visual``: the full visual step (two RGB renders, two segmentation renders reusing their
   scenes, ResNet-18 features of both images in one batch, boxes);
-- per camera: RGB renders/s, segmentation renders/s; the encoder alone (batch of 2);
+- ``visual_before``: the same step as the previous version made it (multisampled RGB renders,
+  ``antialias=True``, and the trunk in NCHW-contiguous memory), for a before/after ratio in the
+  same run;
+- per camera: RGB renders/s (also multisampled, ``rgb_<camera>_msaa``), segmentation renders/s;
+  the encoder alone (batch of 2; also with the NCHW trunk, ``encoder_batch2_nchw``);
 - projected boxes alone (both cameras, every object).
 
 Each step figure is also given as a ratio to the privileged step. Goals on the 2-core CPU: full
@@ -36,7 +40,7 @@ import numpy as np
 
 import transmask_gym
 from benchmarks._timing import interleaved, time_call, write_results
-from transmask_gym.observations import find_visual_wrapper
+from transmask_gym.observations import CameraRig, ImageEncoder, find_visual_wrapper
 
 OUT = Path(__file__).parent / "out" / "visual_overhead.json"
 SCENES = ("TransMask/metaworld-pick-place-v0", "TransMask/robosuite-lift-v0")
@@ -57,6 +61,8 @@ def call_batch(function: Any, count: int) -> list[float]:
 
 def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     """All timings of one scene (see the module docstring)."""
+    import torch
+
     common = {"distractors": 4}
     visual = {"image_size": args.size, "device": args.device}
     envs = {
@@ -66,6 +72,9 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
             scene_id, obs_mode="boxes", box_source="projected", **common, **visual
         ),
         "visual": transmask_gym.make_scene(scene_id, obs_mode="visual", **common, **visual),
+        "visual_before": transmask_gym.make_scene(
+            scene_id, obs_mode="visual", antialias=True, **common, **visual
+        ),
     }
     rng = np.random.default_rng(0)
     space = envs["privileged"].action_space
@@ -79,15 +88,26 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     rig, encoder = wrapper._rig, wrapper.encoder
     assert encoder is not None
     images = np.stack(list(wrapper.images().values()))
+    # The previous encoder: the same weights, the trunk in NCHW-contiguous memory.
+    nchw = ImageEncoder(weights=wrapper.weights_used.removeprefix("file:"), dim=encoder.dim)
+    nchw.net.to(memory_format=torch.contiguous_format)
+    before = find_visual_wrapper(envs["visual_before"])
+    assert before is not None
+    before.encoder = nchw
+    msaa_rig = CameraRig(args.size, multisample=True)  # its own context on the visual model
     operations = {name: partial(step_batch, env, actions) for name, env in envs.items()}
     for role, camera in wrapper.cameras.items():
         operations[f"rgb_{role}"] = partial(
             call_batch, lambda c=camera: rig.rgb(scene.model, scene.data, c), args.steps
         )
+        operations[f"rgb_{role}_msaa"] = partial(
+            call_batch, lambda c=camera: msaa_rig.rgb(scene.model, scene.data, c), args.steps
+        )
         operations[f"segmentation_{role}"] = partial(
             call_batch, lambda c=camera: rig.segmentation(scene.model, scene.data, c), args.steps
         )
     operations["encoder_batch2"] = partial(call_batch, lambda: encoder(images), args.steps)
+    operations["encoder_batch2_nchw"] = partial(call_batch, lambda: nchw(images), args.steps)
     projected_scene: Any = envs["boxes_projected"].unwrapped
     operations["projected_boxes"] = partial(call_batch, lambda: projected.boxes(), args.steps * 10)
     with warnings.catch_warnings():
@@ -96,11 +116,21 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     del projected_scene
     for env in envs.values():
         env.close()
+    msaa_rig.close()
     base = timings["privileged"].median_ms
     out: dict[str, Any] = {name: t.to_dict() for name, t in timings.items()}
     out["ratio_to_privileged"] = {
         name: round(timings[name].median_ms / base, 2)
         for name in ("boxes", "boxes_projected", "visual")
+    }
+    out["ratio_to_before"] = {
+        name: round(timings[name].median_ms / timings[previous].median_ms, 3)
+        for name, previous in (
+            ("visual", "visual_before"),
+            ("encoder_batch2", "encoder_batch2_nchw"),
+            ("rgb_env", "rgb_env_msaa"),
+            ("rgb_ego", "rgb_ego_msaa"),
+        )
     }
     out["renders_per_s"] = {
         name: round(1e3 / timings[name].median_ms, 1)
@@ -142,15 +172,18 @@ def main() -> None:
         result = bench_scene(scene_id, args) | {"machine": machine, "size": args.size}
         ratio = result["ratio_to_privileged"]
         print(f"{scene_id} ({args.size}x{args.size}, weights {result['weights_used']}):")
-        for name in ("privileged", "boxes", "boxes_projected", "visual"):
+        for name in ("privileged", "boxes", "boxes_projected", "visual", "visual_before"):
             extra = f"  ({ratio[name]:.1f}x privileged)" if name in ratio else ""
             print(f"  step {name:16s} {result[name]['median_ms']:8.2f} ms{extra}")
-        for name in ("rgb_env", "rgb_ego", "segmentation_env", "segmentation_ego"):
+        names = ("rgb_env", "rgb_env_msaa", "rgb_ego", "rgb_ego_msaa")
+        for name in (*names, "segmentation_env", "segmentation_ego"):
             print(
                 f"  {name:21s} {result[name]['median_ms']:8.2f} ms "
                 f"({result['renders_per_s'][name]:.0f}/s)"
             )
         print(f"  encoder (batch 2)     {result['encoder_batch2']['median_ms']:8.2f} ms")
+        print(f"  encoder NCHW (before) {result['encoder_batch2_nchw']['median_ms']:8.2f} ms")
+        print(f"  after / before: {result['ratio_to_before']}")
         print(f"  projected boxes       {result['projected_boxes']['median_ms']:8.3f} ms")
         print(f"  goals: {result['goals']}")
         section = f"{scene_id.split('/')[-1]}@{args.device}x{args.size}"

@@ -92,6 +92,8 @@ class CameraRig:
         site_groups: Site groups to show.
         shadows: Render shadows (off by default: they cost about 5x on a CPU).
         reflections: Render reflections (off by default).
+        multisample: Multisample as the model's ``vis.quality.offsamples`` says (off by
+            default: the rig's context is made with 0 samples, ~40 % faster RGB on a CPU).
     """
 
     def __init__(
@@ -103,6 +105,7 @@ class CameraRig:
         site_groups: Sequence[int] = (0, 1, 2),
         shadows: bool = False,
         reflections: bool = False,
+        multisample: bool = False,
     ) -> None:
         import mujoco
 
@@ -118,6 +121,7 @@ class CameraRig:
         self.option.sitegroup[list(site_groups)] = 1
         self.shadows = bool(shadows)
         self.reflections = bool(reflections)
+        self.multisample = bool(multisample)
         self._renderer: Any = None
         self._model: Any = None
         self._scene_camera: str | None = None
@@ -130,7 +134,14 @@ class CameraRig:
             view = model.vis.global_
             view.offwidth = max(view.offwidth, self.width)
             view.offheight = max(view.offheight, self.height)
-            self._renderer = mujoco.Renderer(model, height=self.height, width=self.width)
+            samples = view_samples = model.vis.quality.offsamples
+            if not self.multisample:
+                view_samples = 0  # read when the context is made: set it for this one only
+            model.vis.quality.offsamples = view_samples
+            try:
+                self._renderer = mujoco.Renderer(model, height=self.height, width=self.width)
+            finally:
+                model.vis.quality.offsamples = samples
             flags = self._renderer.scene.flags
             flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self.shadows
             flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = self.reflections

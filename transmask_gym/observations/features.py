@@ -23,7 +23,9 @@ Nothing here downloads: torchvision's download is never called. The resolved cho
 scene records in its layout's manifest entries and the demonstration cache key.
 
 The trunk is torchvision's ``resnet18`` with ``fc`` removed (512 numbers after global average
-pooling), in eval mode, fed ImageNet-normalised images at their own size. Unless ``dim == 512``,
+pooling), in eval mode, fed ImageNet-normalised images at their own size, in ``channels_last``
+memory format (the same numbers to float rounding; about 25 % faster on this CPU, see
+``benchmarks/visual_overhead.py``). Unless ``dim == 512``,
 the 512 numbers are multiplied by a fixed Gaussian matrix (seeded, scaled by ``1/sqrt(dim)``).
 
 Threads: with ``threads=k`` on CPU the forward pass runs in one worker thread of this module
@@ -175,7 +177,8 @@ class ImageEncoder:
             raise ValueError(f"threads must be an int >= 0 (0: torch's setting), got {threads!r}.")
         self.threads = int(threads)
         self.weights_used = resolve_weights(weights)
-        self.net = build_trunk(weights, self.seed, resolved=self.weights_used).eval().to(device)
+        net = build_trunk(weights, self.seed, resolved=self.weights_used).eval().to(device)
+        self.net = net.to(memory_format=torch.channels_last)
         self.device = device
         self.normalize = image_normalizer().to(device)
         self.projection: Any = None
@@ -199,7 +202,7 @@ class ImageEncoder:
 
         with torch.inference_mode():
             batch = self.normalize(torch.as_tensor(array, device=self.device))
-            features = self.net(batch)
+            features = self.net(batch.contiguous(memory_format=torch.channels_last))
             if self.projection is not None:
                 features = features @ self.projection
             out: np.ndarray = features.cpu().numpy().astype(np.float32, copy=False)
@@ -349,7 +352,7 @@ def _warn_random_once() -> None:
         "seeded random initialisation (recorded as image_weights='random'). Put the weights "
         "file there or pass image_weights=<path> for ImageNet features.",
         UserWarning,
-        stacklevel=3,
+        stacklevel=4,
     )
 
 

@@ -100,6 +100,10 @@ class VisualConfig:
         keep: Groups of the wrapped observation appended as ``x``.
         shadows: Render shadows.
         reflections: Render reflections.
+        antialias: Multisample the RGB renders as MuJoCo's model asks (``offsamples``, 4 in
+            the TransMask scenes); off by default: 4x multisampling costs about 40 % of an RGB
+            render on a CPU (OSMesa), and an 84 x 84 image differs by ~2/255 per pixel on
+            average. Segmentation is never multisampled, so boxes do not depend on it.
         device: Torch device of the encoder.
         encoder_threads: Torch CPU threads of the encoder's forward pass (0: torch's setting).
     """
@@ -115,6 +119,7 @@ class VisualConfig:
     keep: tuple[str, ...] = ("robot",)
     shadows: bool = False
     reflections: bool = False
+    antialias: bool = False
     device: str = "cpu"
     encoder_threads: int = 1
 
@@ -144,6 +149,8 @@ class VisualConfig:
         out["keep"] = list(self.keep)
         out.pop("device")
         out.pop("encoder_threads")
+        if self.mode == "boxes":  # no RGB render: the boxes' cache keys stay as they were
+            out.pop("antialias")
         out["image_weights"] = resolve_weights(self.image_weights) if self.images else None
         if self.pixels:  # no fixed features: the policy's extractor owns the encoder
             out["image_dim"] = out["feature_seed"] = None
@@ -235,6 +242,7 @@ class VisualObservation(
             site_groups=getattr(scene, "site_groups", DEFAULT_SITE_GROUPS),
             shadows=config.shadows,
             reflections=config.reflections,
+            multisample=config.antialias,
         )
         self.encoder = (
             get_encoder(

@@ -31,6 +31,7 @@ VISUAL_KEYWORDS = (
     "ego_camera",
     "shadows",
     "reflections",
+    "antialias",
     "device",
     "encoder_threads",
 )

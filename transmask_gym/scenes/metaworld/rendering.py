@@ -46,7 +46,9 @@ class SceneRenderer:
         self.camera = camera
         self.width = width
         self.height = height
-        self._rig = CameraRig(width, height=height, shadows=True, reflections=True)
+        self._rig = CameraRig(
+            width, height=height, shadows=True, reflections=True, multisample=True
+        )
         self._gl_checked = False
 
     def _check_gl(self) -> None:

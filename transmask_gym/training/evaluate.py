@@ -16,6 +16,12 @@ stateful policies (an observation history, a queue of planned actions, an expert
 the last episode of that environment. An episode
 succeeds when ``info["success"]`` is true at any step; it then ends
 (:class:`~transmask_gym.data.scene_config.StopOnSuccess`).
+
+Each split gets freshly constructed environments (a split's spawn regions and tables are fixed
+at construction), but what is slow in a construction, compiling the MuJoCo model, happens once
+per distinct model in a process (:mod:`transmask_gym.scenes.model_cache`): the ``n_envs``
+environments of a split and every split with the same model (all but ``ood-lookalike``, and on
+robosuite those with the same declared tables) take a private copy of one compiled model.
 """
 
 from __future__ import annotations

@@ -87,10 +87,20 @@ class _SceneHooks:
     def _initialize_simulation(self) -> tuple[Any, Any]:
         import mujoco
 
-        spec = mujoco.MjSpec.from_file(self.fullpath)
-        edit_spec(spec, self._scene_edit, metaworld_textures_dir())
-        model = spec.compile()
-        calibrate_wrist_camera(model)
+        from transmask_gym.scenes.model_cache import cached_model
+
+        textures = metaworld_textures_dir()
+
+        def compile_model() -> Any:
+            spec = mujoco.MjSpec.from_file(self.fullpath)
+            edit_spec(spec, self._scene_edit, textures)
+            compiled = spec.compile()
+            calibrate_wrist_camera(compiled)
+            return compiled
+
+        # The same task file and edit compile to the same model: splits share it.
+        key = ("metaworld", self.fullpath, self._scene_edit, str(textures))
+        model = cached_model(key, compile_model)
         return model, mujoco.MjData(model)
 
     def reset_model(self) -> np.ndarray:

@@ -39,6 +39,7 @@ from transmask_gym.observations.objects import (
     visual_object,
 )
 from transmask_gym.scenes.common import canonical_quat, upright
+from transmask_gym.scenes.model_cache import cached_xml_compiles
 from transmask_gym.scenes.options import reject_visual_mode, resolve_scene_options
 from transmask_gym.scenes.robosuite.catalog import ROBOSUITE_SCENES
 from transmask_gym.scenes.robosuite.presets import ROBOSUITE_PRESETS, TABLE_TEXTURES, TASKS
@@ -164,25 +165,26 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         self.max_episode_steps = max_episode_steps
         declared = tuple(dict.fromkeys(self.options.tables))
         task_class: Any = TASK_CLASSES[task]  # a robosuite env class with the scene mixin
-        self._env: Any = task_class(
-            distractors=self.options.distractors,
-            lookalike=self.options.lookalike,
-            tables=declared,
-            spawn_radius=self.options.target_radius,
-            distractor_spawn_radius=self.options.distractor_radius,
-            robots="Panda",
-            controller_configs=osc_pose_config(),
-            has_renderer=False,
-            has_offscreen_renderer=render_mode is not None,
-            use_camera_obs=False,
-            use_object_obs=True,
-            reward_shaping=True,
-            ignore_done=True,
-            hard_reset=bool(hard_reset),
-            horizon=_HORIZONS[task],  # unused: ignore_done=True, the time limit truncates
-            control_freq=20,
-            seed=0,
-        )
+        with cached_xml_compiles():  # the robot's and the scene's model, compiled once each
+            self._env: Any = task_class(
+                distractors=self.options.distractors,
+                lookalike=self.options.lookalike,
+                tables=declared,
+                spawn_radius=self.options.target_radius,
+                distractor_spawn_radius=self.options.distractor_radius,
+                robots="Panda",
+                controller_configs=osc_pose_config(),
+                has_renderer=False,
+                has_offscreen_renderer=render_mode is not None,
+                use_camera_obs=False,
+                use_object_obs=True,
+                reward_shaping=True,
+                ignore_done=True,
+                hard_reset=bool(hard_reset),
+                horizon=_HORIZONS[task],  # unused: ignore_done=True, the time limit truncates
+                control_freq=20,
+                seed=0,
+            )
         if render_mode is not None and camera not in self._env.sim.model.camera_names:
             cameras = list(self._env.sim.model.camera_names)
             self._env.close()

@@ -189,3 +189,46 @@ def test_the_pixel_extractors_refuse_a_layout_without_raw_images() -> None:
             PixelFlattenExtractor(wrong, state_layout=layout)
     finally:
         env.close()
+
+
+@pytest.fixture(scope="module")
+def pixel_demos(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    from transmask_gym.data import CollectConfig, load_or_collect
+
+    config = CollectConfig(
+        scene=MW,
+        n_demos=1,
+        distractors=1,
+        obs_mode="pixels",
+        scene_kwargs={"image_size": SIZE, "max_episode_steps": 80},
+        cache_dir=str(tmp_path_factory.mktemp("pixel-cache")),
+        progress=False,
+    )
+    return load_or_collect(config)[0]
+
+
+@pytest.mark.parametrize(
+    "method", ["transmask-sparsemax-pixels", pytest.param("bc-pixels", marks=pytest.mark.slow)]
+)
+def test_the_pixel_methods_train_through_the_pipeline(
+    method: str, pixel_demos: Any, tmp_path: Path
+) -> None:
+    from transmask_gym.training import TrainConfig, TrainedPolicy, mask_summary, train_policy
+
+    demos = pixel_demos
+    assert demos.manifest["visual"]["mode"] == "pixels"
+    config = TrainConfig(method=method, epochs=1, batch_size=16, progress=False, net_arch=(16,))
+    trained = train_policy(config, demos, tmp_path / "run")
+    summary = mask_summary(trained.policy, demos.layout, demos.observations().std(axis=0))
+    loaded = TrainedPolicy.load(tmp_path / "run")
+    obs = demos.trajectories[0].obs[:4]
+    expected, _ = trained.policy.predict(obs, deterministic=True)
+    np.testing.assert_allclose(
+        loaded.policy.predict(obs, deterministic=True)[0], expected, atol=1e-6
+    )
+    if method == "bc-pixels":
+        assert summary is None
+        return
+    assert summary is not None
+    assert summary["importance"]["image_env"] >= 0 and "box/target/env" in summary["importance"]
+    assert summary["informative"] is None  # the demos' pixel spread is not the masked state's

@@ -79,6 +79,8 @@ class TrainConfig:
         torch_threads: ``torch.set_num_threads`` for training (0 keeps torch's default). One
             thread is fastest for these small networks; with more threads than idle cores,
             every small op waits on the others (seen here: 10 us vs 560 us per op).
+        device: Torch device of the mlp head's training (``"cuda"`` for the pixel methods on
+            a GPU); the trained policy stays there.
         progress: Show progress bars.
         head_kwargs: Options of heads that have an options dataclass (``dp``:
             :class:`~transmask_gym.policies.diffusion.DiffusionConfig` fields).
@@ -110,6 +112,9 @@ class TrainConfig:
     )
     torch_threads: int = field(
         default=1, metadata={"help": "torch threads (0: torch's default; 1 is fastest here)."}
+    )
+    device: str = field(
+        default="cpu", metadata={"help": "Torch device of training (cuda for the pixel methods)."}
     )
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})
     head_kwargs: dict[str, Any] = field(
@@ -313,7 +318,7 @@ def train_bc(
             demonstrations=transitions,
             batch_size=config.batch_size,
             optimizer_kwargs={"lr": config.lr},
-            device="cpu",
+            device=config.device,
             custom_logger=imitation_logger.configure(log_dir, format_strs=[]),
         )
         recorder = _LossRecorder(make_loss_calculator(config.loss))

@@ -84,6 +84,7 @@ class ExperimentConfig(SceneConfig):
         tune_lr: Learning rates of a validation search (empty: no search, use ``lr``).
         tune_epochs: Epoch counts of the validation search (empty: use ``epochs``).
         tune_holdout: Fraction of the training demonstrations held out to score the search.
+        train_device: Torch device of training (``"cuda"`` for the pixel methods on a GPU).
         store_images: Store the camera images with the training demonstrations (visual and
             boxes states; a privileged state has no cameras and ignores it, so one sweep can
             set it for its whole ``states`` axis). It does not change the result.
@@ -129,6 +130,9 @@ class ExperimentConfig(SceneConfig):
     store_images: bool = field(
         default=False,
         metadata={"help": "Store camera images with the demos (visual / boxes states)."},
+    )
+    train_device: str = field(
+        default="cpu", metadata={"help": "Torch device of training (cuda for pixel methods)."}
     )
 
     def __post_init__(self) -> None:
@@ -180,6 +184,7 @@ class ExperimentConfig(SceneConfig):
             train_seed=self.seed,
             progress=self.progress,
             head_kwargs=dict(self.head_kwargs),
+            device=self.train_device,
         )
 
 

@@ -2,7 +2,9 @@
 
 - :class:`MethodSpec`: one method (extractor class path and its fixed keywords; plain data).
 - :data:`METHODS`: ``bc``, ``transmask`` (softmax), ``transmask-sparsemax``, ``transmask-entmax15``,
-  and ``transmask-l2`` / ``transmask-sparsemax-l2`` (rows of ``M`` scaled to unit L2 norm).
+  and ``transmask-l2`` / ``transmask-sparsemax-l2`` (rows of ``M`` scaled to unit L2 norm);
+  ``bc-pixels``, ``transmask-pixels``, ``transmask-sparsemax-pixels``: the same over a trainable
+  ResNet-18 per camera, for ``obs_mode="pixels"`` (:mod:`transmask_gym.masking.pixels`).
 - :func:`get_method`: looks a name up; an unknown name lists the known ones.
 - :func:`extractor_kwargs`: the method's extractor keywords plus the demonstrations' statistics.
 
@@ -13,7 +15,7 @@ Example:
     >>> get_method("transmask-sparsemax").extractor_kwargs["normalization"]
     'sparsemax'
     >>> sorted(METHODS)[:4]
-    ['bc', 'transmask', 'transmask-entmax15', 'transmask-l2']
+    ['bc', 'bc-pixels', 'transmask', 'transmask-entmax15']
 """
 
 from __future__ import annotations
@@ -38,6 +40,8 @@ class MethodSpec:
         extractor_kwargs: Fixed keywords of the extractor (plain data).
         masked: Whether the extractor is a TransMask (has a mask to read out).
         description: One line for ``--help`` and reports.
+        needs_layout: The extractor needs the state layout even without a mask (the pixel
+            extractors: it says where the images are).
     """
 
     name: str
@@ -45,6 +49,7 @@ class MethodSpec:
     extractor_kwargs: Mapping[str, Any] = field(default_factory=dict)
     masked: bool = False
     description: str = ""
+    needs_layout: bool = False
 
     def extractor_class(self) -> type[BaseFeaturesExtractor]:
         """Imports and returns the extractor class."""
@@ -53,18 +58,23 @@ class MethodSpec:
         return cls
 
 
-def _transmask(name: str, normalization: str, row_scale: str = "none") -> MethodSpec:
+def _transmask(
+    name: str, normalization: str, row_scale: str = "none", pixels: bool = False
+) -> MethodSpec:
     kwargs = {"normalization": normalization, "standardize": "fixed"}
     if row_scale != "none":
         kwargs["row_scale"] = row_scale
     scaled = "" if row_scale == "none" else f", rows scaled to unit {row_scale}"
+    encoder = " over a trainable ResNet-18 per camera (obs_mode=pixels)" if pixels else ""
     return MethodSpec(
         name=name,
-        extractor="transmask_gym.masking:TransMask",
+        extractor=f"transmask_gym.masking:{'PixelTransMask' if pixels else 'TransMask'}",
         extractor_kwargs=kwargs,
         masked=True,
         description=f"TransMASK: a learned static {normalization} mask z = M s before the head"
-        + scaled,
+        + scaled
+        + encoder,
+        needs_layout=pixels,
     )
 
 
@@ -79,6 +89,16 @@ METHODS: dict[str, MethodSpec] = {
     "transmask-entmax15": _transmask("transmask-entmax15", "entmax15"),
     "transmask-l2": _transmask("transmask-l2", "softmax", row_scale="l2"),
     "transmask-sparsemax-l2": _transmask("transmask-sparsemax-l2", "sparsemax", row_scale="l2"),
+    "bc-pixels": MethodSpec(
+        name="bc-pixels",
+        extractor="transmask_gym.masking:PixelFlattenExtractor",
+        description="plain BC over a trainable ResNet-18 per camera (obs_mode=pixels)",
+        needs_layout=True,
+    ),
+    "transmask-pixels": _transmask("transmask-pixels", "softmax", pixels=True),
+    "transmask-sparsemax-pixels": _transmask(
+        "transmask-sparsemax-pixels", "sparsemax", pixels=True
+    ),
 }
 
 
@@ -106,6 +126,6 @@ def extractor_kwargs(
         state_layout: ``StateLayout.to_dict()``; given to masked extractors for their read-out.
     """
     kwargs = {**method.extractor_kwargs, **standardization}
-    if method.masked and state_layout is not None:
+    if (method.masked or method.needs_layout) and state_layout is not None:
         kwargs["state_layout"] = dict(state_layout)
     return kwargs

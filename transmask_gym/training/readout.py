@@ -63,6 +63,7 @@ def mask_summary(
     extractor = mask_extractor(policy)
     if extractor is None:
         return None
+    layout, demo_std = _mask_layout(extractor, layout, demo_std)
     mask = extractor.mask().detach()
     importance = column_importance(mask)
     diagnostics = collapse_diagnostics(mask)
@@ -87,6 +88,20 @@ def mask_summary(
     }
 
 
+def _mask_layout(
+    extractor: TransMask, layout: StateLayout, demo_std: np.ndarray | None
+) -> tuple[StateLayout, np.ndarray | None]:
+    """The layout the mask reads: the extractor's own where it encodes the observation first.
+
+    A pixel extractor masks the state it encodes from the images (``image_env`` as 64 features,
+    not the raw pixels); the demonstrations' per-element spread then does not apply.
+    """
+    own = extractor.layout
+    if own is not None and own.size != layout.size:
+        return own, None
+    return layout, demo_std
+
+
 def write_mask_heatmap(
     policy: BasePolicy, layout: StateLayout, path: Path | str, title: str = "TransMask"
 ) -> Path | None:
@@ -94,6 +109,7 @@ def write_mask_heatmap(
     extractor = mask_extractor(policy)
     if extractor is None:
         return None
+    layout, _ = _mask_layout(extractor, layout, None)
     from transmask_gym.masking.plotting import plot_mask
 
     return plot_mask(extractor, path, layout=layout, title=title)

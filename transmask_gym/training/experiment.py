@@ -90,6 +90,7 @@ class ExperimentConfig(SceneConfig):
         table_mix: Tables the training demos are collected on, split evenly (textures, or
             ``id`` / ``ood`` for the split's table); ``None``: the method's default (VINN and
             CLASS: ``id ood``, the others the ``id`` table only); ``none``: the ``id`` table.
+        train_device: Torch device of training (``"cuda"`` for the pixel methods on a GPU).
         store_images: Store the camera images with the training demonstrations (visual and
             boxes states; a privileged state has no cameras and ignores it, so one sweep can
             set it for its whole ``states`` axis). It does not change the result.
@@ -146,6 +147,9 @@ class ExperimentConfig(SceneConfig):
     store_images: bool = field(
         default=False,
         metadata={"help": "Store camera images with the demos (visual / boxes states)."},
+    )
+    train_device: str = field(
+        default="cpu", metadata={"help": "Torch device of training (cuda for pixel methods)."}
     )
 
     def __post_init__(self) -> None:
@@ -209,6 +213,7 @@ class ExperimentConfig(SceneConfig):
             progress=self.progress,
             head_kwargs=dict(self.head_kwargs),
             method_kwargs=dict(self.method_kwargs),
+            device=self.train_device,
         )
 
 

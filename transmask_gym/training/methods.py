@@ -5,7 +5,9 @@
 - :data:`METHODS`: ``bc``, the TransMask variants (``transmask`` (softmax),
   ``transmask-sparsemax``, ``transmask-entmax15``, ``transmask-l2``, ``transmask-sparsemax-l2``)
   and the baselines of :mod:`transmask_gym.baselines` (``oracle``, ``group-lasso``, ``stg``,
-  ``vae``, ``vinn``, ``class`` and ``class-mlp``).
+  ``vae``, ``vinn``, ``class`` and ``class-mlp``); ``bc-pixels``, ``transmask-pixels``,
+  ``transmask-sparsemax-pixels``: BC and TransMASK over a trainable ResNet-18 per camera, for
+  ``obs_mode="pixels"`` (:mod:`transmask_gym.masking.pixels`).
 - :func:`get_method`: looks a name up; an unknown name lists the known ones.
 - :func:`extractor_kwargs`: a method's extractor keywords: fixed ones, its options
   (``method_kwargs``), the demonstrations' statistics and, where it uses one, the state layout.
@@ -223,19 +225,24 @@ def _plain(value: Any) -> Any:
     return list(value) if isinstance(value, tuple) else value
 
 
-def _transmask(name: str, normalization: str, row_scale: str = "none") -> MethodSpec:
+def _transmask(
+    name: str, normalization: str, row_scale: str = "none", pixels: bool = False
+) -> MethodSpec:
     kwargs = {"normalization": normalization, "standardize": "fixed"}
     if row_scale != "none":
         kwargs["row_scale"] = row_scale
     scaled = "" if row_scale == "none" else f", rows scaled to unit {row_scale}"
+    encoder = " over a trainable ResNet-18 per camera (obs_mode=pixels)" if pixels else ""
     return MethodSpec(
         name=name,
-        extractor="transmask_gym.masking:TransMask",
+        extractor=f"transmask_gym.masking:{'PixelTransMask' if pixels else 'TransMask'}",
         extractor_kwargs=kwargs,
         masked=True,
         uses_layout=True,
+        needs_layout=pixels,
         description=f"TransMASK: a learned static {normalization} mask z = M s before the head"
-        + scaled,
+        + scaled
+        + encoder,
     )
 
 
@@ -250,6 +257,16 @@ METHODS: dict[str, MethodSpec] = {
     "transmask-entmax15": _transmask("transmask-entmax15", "entmax15"),
     "transmask-l2": _transmask("transmask-l2", "softmax", row_scale="l2"),
     "transmask-sparsemax-l2": _transmask("transmask-sparsemax-l2", "sparsemax", row_scale="l2"),
+    "bc-pixels": MethodSpec(
+        name="bc-pixels",
+        extractor="transmask_gym.masking:PixelFlattenExtractor",
+        needs_layout=True,
+        description="plain BC over a trainable ResNet-18 per camera (obs_mode=pixels)",
+    ),
+    "transmask-pixels": _transmask("transmask-pixels", "softmax", pixels=True),
+    "transmask-sparsemax-pixels": _transmask(
+        "transmask-sparsemax-pixels", "sparsemax", pixels=True
+    ),
     "oracle": MethodSpec(
         name="oracle",
         extractor="transmask_gym.baselines.oracle:OracleExtractor",

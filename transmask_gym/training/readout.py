@@ -86,6 +86,9 @@ def mask_summary(
     if found is None:
         return None
     importance, collapse = found
+    extractor = mask_extractor(policy)
+    if extractor is not None:
+        layout, demo_std = _mask_layout(extractor, layout, demo_std)
     if importance.shape != (layout.size,):
         raise ValueError(
             f"The extractor's importance has shape {importance.shape}, but the layout describes "
@@ -106,6 +109,20 @@ def mask_summary(
     }
 
 
+def _mask_layout(
+    extractor: TransMask, layout: StateLayout, demo_std: np.ndarray | None
+) -> tuple[StateLayout, np.ndarray | None]:
+    """The layout the mask reads: the extractor's own where it encodes the observation first.
+
+    A pixel extractor masks the state it encodes from the images (``image_env`` as 64 features,
+    not the raw pixels); the demonstrations' per-element spread then does not apply.
+    """
+    own = extractor.layout
+    if own is not None and own.size != layout.size:
+        return own, None
+    return layout, demo_std
+
+
 def write_mask_heatmap(
     policy: BasePolicy, layout: StateLayout, path: Path | str, title: str = "TransMask"
 ) -> Path | None:
@@ -118,6 +135,7 @@ def write_mask_heatmap(
 
     extractor = mask_extractor(policy)
     if extractor is not None:
+        layout, _ = _mask_layout(extractor, layout, None)
         return plot_mask(extractor, path, layout=layout, title=title)
     values = extractor_importance(getattr(policy, "features_extractor", None))
     if values is None:

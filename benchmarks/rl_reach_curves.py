@@ -3,13 +3,15 @@
 Usage:
     uv run python benchmarks/rl_reach_curves.py [--seeds 0 1 2] [--total-steps 20000]
         [--n-demos 20] [--bc-epochs 100] [--n-rollouts 20] [--out benchmarks/out/rl_reach]
+        [--scene TransMask/metaworld-push-v0 --max-episode-steps 150]
 
-Collects ``--n-demos`` expert demonstrations of ``TransMask/metaworld-reach-v0`` (4 distractors,
-split ``id``), trains BC with a softmax TransMask on them, then runs SAC per seed with three
-representations: ``flatten``, ``transmask`` (a fresh mask) and ``transmask`` warm-started from
-the BC mask (``--warm-mask frozen`` by default). Every run is evaluated on ID and OOD every
-``--eval-every`` steps with the same seeded spawns. Writes ``curves.json`` (every curve) and
-``curves.png`` (mean and min-max band over seeds, per variant and split) to ``--out``.
+Collects ``--n-demos`` expert demonstrations of ``--scene`` (default
+``TransMask/metaworld-reach-v0``; 4 distractors, split ``id``), trains BC with a softmax
+TransMask on them, then runs SAC per seed with three representations: ``flatten``,
+``transmask`` (a fresh mask) and ``transmask`` warm-started from the BC mask (``--warm-mask
+frozen`` by default). Every run is evaluated on ID and OOD every ``--eval-every`` steps with the
+same seeded spawns. Writes ``curves.json`` (every curve) and ``curves.png`` (mean and min-max
+band over seeds, per variant and split) to ``--out``.
 """
 
 from __future__ import annotations
@@ -39,10 +41,12 @@ def main() -> None:
     parser.add_argument("--n-rollouts", type=int, default=20)
     parser.add_argument("--warm-mask", default="frozen", choices=["frozen", "finetune"])
     parser.add_argument("--out", default="benchmarks/out/rl_reach")
+    parser.add_argument("--scene", default=SCENE, help="Scene id (default: the reach scene).")
+    parser.add_argument("--max-episode-steps", type=int, default=60)
     args = parser.parse_args()
     warnings.filterwarnings("ignore", message="Constant\\(s\\) may be too high")
     out = Path(args.out)
-    scene = SceneConfig(scene=SCENE, distractors=4)
+    scene = SceneConfig(scene=args.scene, distractors=4)
     demos, _ = load_or_collect(
         CollectConfig(**dataclasses.asdict(scene), n_demos=args.n_demos, seed=0, progress=False)
     )
@@ -51,7 +55,7 @@ def main() -> None:
     base: dict[str, Any] = {  # the reach settings of tests/test_rl.py (2-core CPU budget)
         "total_steps": args.total_steps,
         "eval_every": args.eval_every,
-        "max_episode_steps": 60,
+        "max_episode_steps": args.max_episode_steps,
         "lr": 1e-3,
         "learning_starts": 1000,
         "net_arch": (64, 64),
@@ -80,7 +84,7 @@ def main() -> None:
     plot_learning_curves(
         {name: runs for name, runs in curves.items() if runs},
         out / "curves.png",
-        title="reach-v3, 4 distractors",
+        title=f"{args.scene.split('/')[-1]}, 4 distractors",
     )
     print(f"curves -> {out / 'curves.png'}")
 

@@ -347,6 +347,10 @@ def train_rl(
         "evaluation": dataclasses.asdict(evaluation),
         "curve": context.curve,
         "final": {split: numbers["success_rate"] for split, numbers in context.results.items()},
+        "final_splits": {
+            split: {key: numbers[key] for key in ("success_rate", "successes", "episodes")}
+            for split, numbers in context.results.items()
+        },
         "mask": _mask_summary(model, layout),
         "train_time_s": round(time.perf_counter() - start, 3),
         "versions": package_versions(),

@@ -1,6 +1,9 @@
 """Cells of a sweep: the grid's expansion, their directories and their on-disk state.
 
 - :class:`Cell`: one experiment of the grid (scene, method, head, demo count, seed + settings).
+- :class:`SweepCell`: what the runner needs of any cell (a BC :class:`Cell` or an
+  :class:`~transmask_gym.sweep.rl_cells.RLCell`).
+- :func:`scene_config_fields`: scene keywords -> the scene config's own fields and the extras.
 - :func:`expand_cells`: a :class:`~transmask_gym.sweep.spec.SweepSpec` -> its cells, in a fixed
   order.
 - :class:`CellState` / :class:`CellStatus`: done, failed, corrupt or pending, and why.
@@ -29,7 +32,7 @@ import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 from transmask_gym.sweep.spec import SweepSpec
 
@@ -43,9 +46,11 @@ __all__ = [
     "Cell",
     "CellState",
     "CellStatus",
+    "SweepCell",
     "cell_status",
     "expand_cells",
     "read_json",
+    "scene_config_fields",
     "validate_result",
 ]
 
@@ -61,6 +66,48 @@ _NOT_IDENTITY = ("cache_dir", "progress", "vec_env", "expert_ceiling")
 def _plain(value: Any) -> Any:
     """JSON round trip: tuples become lists, keys strings; what a result file would hold."""
     return json.loads(json.dumps(value, sort_keys=True))
+
+
+class SweepCell(Protocol):
+    """What the runner, the status and the result checks need of a cell of any kind.
+
+    ``phase``: cells of a lower phase run first (BC cells 0, RL cells 1, which may warm-start
+    from them); ``demo_key``: the demonstration set to collect before, or ``None``.
+    """
+
+    phase: ClassVar[int]
+
+    @property
+    def cell_id(self) -> str: ...  # noqa: D102
+
+    @property
+    def splits(self) -> tuple[str, ...]: ...  # noqa: D102
+
+    @property
+    def demo_key(self) -> str | None: ...  # noqa: D102
+
+    def config_fields(self) -> dict[str, Any]: ...  # noqa: D102
+
+    def to_dict(self) -> dict[str, Any]: ...  # noqa: D102
+
+    def run(self, directory: Path) -> None: ...  # noqa: D102
+
+
+def scene_config_fields(scene_kwargs: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Splits scene keywords into the scene config's own fields and its ``scene_kwargs``.
+
+    Example:
+        >>> scene_config_fields({"distractors": 2, "table": "marble"})
+        ({'distractors': 2}, {'table': 'marble'})
+    """
+    import dataclasses
+
+    from transmask_gym.data.scene_config import SceneConfig
+
+    extras = dict(scene_kwargs)
+    scene_fields = {f.name for f in dataclasses.fields(SceneConfig)} - {"scene", "scene_kwargs"}
+    own = {name: extras.pop(name) for name in sorted(scene_fields) if name in extras}
+    return own, extras
 
 
 @dataclass(frozen=True)
@@ -90,6 +137,7 @@ class Cell:
     splits: tuple[str, ...] = ("id", "ood")
     scene_kwargs: Mapping[str, Any] = field(default_factory=dict)
     experiment: Mapping[str, Any] = field(default_factory=dict)
+    phase: ClassVar[int] = 0
 
     @property
     def cell_id(self) -> str:
@@ -109,14 +157,9 @@ class Cell:
         Raises:
             ValueError: When the settings do not make a valid config.
         """
-        import dataclasses
-
-        from transmask_gym.data.scene_config import SceneConfig
         from transmask_gym.training.experiment import ExperimentConfig
 
-        extras = dict(self.scene_kwargs)
-        scene_fields = {f.name for f in dataclasses.fields(SceneConfig)} - {"scene", "scene_kwargs"}
-        own = {name: extras.pop(name) for name in sorted(scene_fields) if name in extras}
+        own, extras = scene_config_fields(self.scene_kwargs)
         try:
             return ExperimentConfig(
                 scene=self.scene,
@@ -145,6 +188,12 @@ class Cell:
         from transmask_gym.data.cache import cache_key
 
         return cache_key(self.experiment_config().collect_config())
+
+    def run(self, directory: Path) -> None:
+        """Runs the experiment into ``directory`` (``result.json`` written atomically)."""
+        from transmask_gym.training.experiment import run_experiment
+
+        run_experiment(self.experiment_config(), directory)
 
     def config_fields(self) -> dict[str, Any]:
         """What a finished ``result.json``'s ``config`` must match: the experiment config.
@@ -241,7 +290,7 @@ class CellStatus:
         reason: A sentence for the user (empty when done).
     """
 
-    cell: Cell
+    cell: SweepCell
     state: CellState
     reason: str = ""
 
@@ -254,7 +303,7 @@ def read_json(path: Path) -> Any:
         raise ValueError(f"{path} is not valid JSON ({error}).") from error
 
 
-def validate_result(cell: Cell, result: Any) -> None:
+def validate_result(cell: SweepCell, result: Any) -> None:
     """Checks a result mapping against the result contract and the cell.
 
     Args:
@@ -290,7 +339,7 @@ def validate_result(cell: Cell, result: Any) -> None:
             )
 
 
-def cell_status(cell: Cell, cells_dir: Path) -> CellStatus:
+def cell_status(cell: SweepCell, cells_dir: Path) -> CellStatus:
     """Reads ``cells_dir/<cell_id>`` and classifies the cell.
 
     Args:

@@ -7,7 +7,10 @@ temporary directory on whichever node it lands and returns the cell's files; the
 them into the sweep directory, ``result.json`` last and each one atomically. So the nodes need no
 shared file system, and a killed driver loses only the cells still in flight. Each distinct
 demonstration set is collected by one task before the cells start (a node's cache is then warm;
-without a shared file system another node collects the set again for itself).
+without a shared file system another node collects the set again for itself). An RL cell that
+warm-starts from a BC cell of the sweep reads that cell's directory, which a task's temporary
+directory lacks: such cells fail with that message on Ray; run them on the local backend (RL
+cells without a warm start, or from a run directory every node has, run on Ray).
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from transmask_gym.atomic import atomic_path
-from transmask_gym.sweep.cells import RESULT_FILE, Cell
+from transmask_gym.sweep.cells import RESULT_FILE, SweepCell
 from transmask_gym.sweep.runner import (
     CellOutcome,
     clear_stale,
@@ -49,7 +52,7 @@ def _import_ray() -> Any:
     return ray
 
 
-def _run_cell_task(cell: Cell) -> tuple[CellOutcome, dict[str, bytes]]:
+def _run_cell_task(cell: SweepCell) -> tuple[CellOutcome, dict[str, bytes]]:
     """Runs on a Ray worker: the cell in a temporary directory, then its files as bytes."""
     with tempfile.TemporaryDirectory(prefix="transmask-sweep-") as scratch:
         outcome = execute_cell(cell, scratch)
@@ -70,7 +73,7 @@ def _store(files: Mapping[str, bytes], directory: Path) -> None:
 
 
 def run_ray(
-    cells: Sequence[Cell],
+    cells: Sequence[SweepCell],
     cells_dir: Path,
     *,
     address: str | None = None,
@@ -102,7 +105,7 @@ def run_ray(
         ray.init(address=address, **dict(init_options or {}))
     collect = ray.remote(num_cpus=num_cpus_per_cell, max_retries=0)(prepare_demos)
     task = ray.remote(num_cpus=num_cpus_per_cell, max_retries=0)(_run_cell_task)
-    in_flight: dict[Any, Cell] = {}
+    in_flight: dict[Any, SweepCell] = {}
     try:
         # Each demonstration set once first: two tasks collecting one set on one node would race
         # on its cache directory. A set that fails fails its cells.

@@ -7,7 +7,8 @@
 - :func:`anova_markdown`: repeated-measures ANOVA across methods per split (F, p).
 - :func:`write_report`: writes ``cells.csv``, ``report.md`` and the PNGs into ``DIR/report/``;
   its per-factor table (:mod:`~transmask_gym.sweep.factors`) and power table
-  (:mod:`~transmask_gym.sweep.power`) cover any list of splits.
+  (:mod:`~transmask_gym.sweep.power`) cover any list of splits; RL cells add ``rl_curves.csv``,
+  their tables and learning curves (:mod:`~transmask_gym.sweep.rl_report`).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from transmask_gym.sweep.results import (
     load_results,
     success_frame,
 )
+from transmask_gym.sweep.rl_report import rl_curve_frame, rl_report_sections
 from transmask_gym.sweep.stats import Summary, repeated_measures_anova, seed_means, summarize
 
 __all__ = [
@@ -280,7 +282,8 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
     out_dir = Path(out) if out is not None else results.directory / REPORT_DIR
     out_dir.mkdir(parents=True, exist_ok=True)
     frame = success_frame(results)
-    if frame.empty:
+    rl_sections, rl_figures = rl_report_sections(results, out_dir)
+    if frame.empty and not rl_sections:
         raise ValueError(
             f"No cell of {results.directory} has finished yet; run the sweep first.\n"
             + _status_markdown(results)
@@ -290,6 +293,14 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
     heads = list(spec.grid.heads)
     files = ReportFiles(csv=out_dir / "cells.csv", markdown=out_dir / "report.md")
     atomic_write_text(files.csv, frame.to_csv(index=False))
+    if rl_sections:
+        atomic_write_text(out_dir / "rl_curves.csv", rl_curve_frame(results).to_csv(index=False))
+    if frame.empty:  # only RL cells have finished
+        files.figures += rl_figures
+        sections = [f"# Sweep report: {spec.name}", _status_markdown(results), *rl_sections]
+        sections += ["## Figures", "\n".join(f"- ![{p.stem}]({p.name})" for p in files.figures)]
+        atomic_write_text(files.markdown, "\n\n".join(sections) + "\n")
+        return files
 
     settings = spec.settings
     rollouts = f"{settings.n_rollouts} rollouts per split"
@@ -346,6 +357,8 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
         path = out_dir / f"importance__{task}__{state_type}__{head}__n{n_demos}.png"
         title = f"{task}: mask importance per group ({head.upper()}, {n_demos} demos)"
         files.figures.append(plot_importance_heatmap(rows, path, title=title))
+    sections += rl_sections
+    files.figures += rl_figures
     sections += ["## Wall time", _wall_time_markdown(frame)]
     sections += [
         "## Figures",

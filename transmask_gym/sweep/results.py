@@ -17,6 +17,7 @@ from typing import Any
 import pandas as pd
 
 from transmask_gym.sweep.cells import CELLS_DIR, RESULT_FILE, Cell, CellState, CellStatus, read_json
+from transmask_gym.sweep.rl_cells import RLCell
 from transmask_gym.sweep.runner import SPEC_FILE, plan_sweep
 from transmask_gym.sweep.spec import SweepSpec, SweepSpecError, parse_sweep
 
@@ -44,8 +45,8 @@ class SweepResults:
     Attributes:
         directory: The sweep directory.
         spec: The sweep it ran (from ``sweep.json``).
-        statuses: Every cell of the grid and its state.
-        results: Cell id to the parsed ``result.json`` of each finished cell.
+        statuses: Every cell of the grid (BC, then RL) and its state.
+        results: Cell id to the parsed ``result.json`` of each finished cell (BC and RL).
     """
 
     directory: Path
@@ -55,8 +56,19 @@ class SweepResults:
 
     @property
     def done(self) -> list[Cell]:
-        """The finished cells, in grid order."""
-        return [s.cell for s in self.statuses if s.state is CellState.DONE]
+        """The finished BC cells, in grid order."""
+        return [
+            s.cell for s in self.statuses if s.state is CellState.DONE and isinstance(s.cell, Cell)
+        ]
+
+    @property
+    def rl_done(self) -> list[RLCell]:
+        """The finished RL cells, in grid order."""
+        return [
+            s.cell
+            for s in self.statuses
+            if s.state is CellState.DONE and isinstance(s.cell, RLCell)
+        ]
 
 
 def load_results(directory: str | Path) -> SweepResults:

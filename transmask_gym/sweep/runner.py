@@ -2,12 +2,13 @@
 
 - :class:`CellOutcome`: what running one cell gave (ok or the error, wall time).
 - :class:`SweepSummary`: counts of a sweep invocation (skipped, ran, failed, left).
-- :func:`plan_sweep`: the status of every cell of a sweep directory.
-- :func:`execute_cell`: runs one cell through ``run_experiment`` into its directory; a failure
-  writes ``error.json`` (with the traceback) instead of raising.
+- :func:`plan_sweep`: the status of every cell of a sweep directory (BC cells, then RL cells).
+- :func:`execute_cell`: runs one cell (BC through ``run_experiment``, RL through ``train_rl``)
+  into its directory; a failure writes ``error.json`` (with the traceback) instead of raising.
 - :func:`prepare_demos`: collects (or loads) a cell's demonstrations.
 - :func:`run_sweep`: the whole sweep: plan, collect shared demonstrations once, run the cells that
-  are not done on a backend (``"local"`` processes or ``"ray"``), with a progress display.
+  are not done on a backend (``"local"`` processes or ``"ray"``), with a progress display; the
+  BC cells first, then the RL cells (which may warm-start from them).
 - :data:`BACKENDS`, :data:`SPEC_FILE`.
 
 Resuming is a property of the files: ``run_experiment`` writes ``result.json`` atomically, so a
@@ -35,11 +36,13 @@ from transmask_gym.sweep.cells import (
     Cell,
     CellState,
     CellStatus,
+    SweepCell,
     cell_status,
     expand_cells,
     read_json,
     validate_result,
 )
+from transmask_gym.sweep.rl_cells import expand_rl_cells
 from transmask_gym.sweep.spec import SweepSpec
 
 __all__ = [
@@ -115,7 +118,8 @@ class SweepSummary:
 def plan_sweep(spec: SweepSpec, out_dir: Path) -> list[CellStatus]:
     """The status of every cell of ``spec`` in the sweep directory ``out_dir``."""
     cells_dir = Path(out_dir) / CELLS_DIR
-    return [cell_status(cell, cells_dir) for cell in expand_cells(spec)]
+    cells: list[SweepCell] = [*expand_cells(spec), *expand_rl_cells(spec)]
+    return [cell_status(cell, cells_dir) for cell in cells]
 
 
 def _set_aside(path: Path) -> None:
@@ -124,7 +128,7 @@ def _set_aside(path: Path) -> None:
         os.replace(path, path.with_name(path.name + _CORRUPT_SUFFIX))
 
 
-def clear_stale(cell: Cell, cells_dir: Path) -> Path:
+def clear_stale(cell: SweepCell, cells_dir: Path) -> Path:
     """Before a cell (re-)runs: sets a corrupt ``result.json`` aside and drops an old error.
 
     Returns:
@@ -139,7 +143,7 @@ def clear_stale(cell: Cell, cells_dir: Path) -> Path:
 
 
 def record_failure(
-    cell: Cell, cells_dir: Path, error: str, trace: str = "", wall_time_s: float = 0.0
+    cell: SweepCell, cells_dir: Path, error: str, trace: str = "", wall_time_s: float = 0.0
 ) -> CellOutcome:
     """Writes ``cells_dir/<cell_id>/error.json`` (atomically) and returns the failed outcome."""
     atomic_write_json(
@@ -155,11 +159,11 @@ def record_failure(
     return CellOutcome(cell.cell_id, False, wall_time_s, error)
 
 
-def execute_cell(cell: Cell, cells_dir: str | Path) -> CellOutcome:
+def execute_cell(cell: SweepCell, cells_dir: str | Path) -> CellOutcome:
     """Runs one cell into ``cells_dir/<cell_id>``; never raises for a failing experiment.
 
     A corrupt ``result.json`` is renamed to ``result.json.corrupt`` first and an old
-    ``error.json`` removed. On success ``run_experiment`` has written ``result.json``
+    ``error.json`` removed. On success ``cell.run`` has written ``result.json``
     atomically; on failure ``error.json`` holds the cell, the error and its traceback.
 
     Args:
@@ -169,13 +173,11 @@ def execute_cell(cell: Cell, cells_dir: str | Path) -> CellOutcome:
     Returns:
         The outcome.
     """
-    from transmask_gym.training.experiment import run_experiment
-
     directory = clear_stale(cell, Path(cells_dir))
     result_path = directory / RESULT_FILE
     start = time.perf_counter()
     try:
-        run_experiment(cell.experiment_config(), directory)
+        cell.run(directory)
         validate_result(cell, read_json(result_path))
     except Exception as error:
         _set_aside(result_path)
@@ -210,15 +212,16 @@ def prepare_demos(cell: Cell) -> str:
     return cell.demo_key
 
 
-def first_cell_per_demo_set(cells: Sequence[Cell]) -> dict[str, Cell]:
-    """One cell per distinct demonstration set (cache key), to collect each set once."""
+def first_cell_per_demo_set(cells: Sequence[SweepCell]) -> dict[str, Cell]:
+    """One BC cell per distinct demonstration set (cache key), to collect each set once."""
     first: dict[str, Cell] = {}
     for cell in cells:
-        first.setdefault(cell.demo_key, cell)
+        if isinstance(cell, Cell):
+            first.setdefault(cell.demo_key, cell)
     return first
 
 
-def _run_local(cells: Sequence[Cell], cells_dir: Path, workers: int) -> Iterator[CellOutcome]:
+def _run_local(cells: Sequence[SweepCell], cells_dir: Path, workers: int) -> Iterator[CellOutcome]:
     """Runs cells in this process (``workers == 1``) or in a spawn process pool.
 
     With a pool, each distinct demonstration set is first collected once (the sets in parallel):
@@ -314,12 +317,19 @@ def run_sweep(
     summary.not_run = summary.total - summary.skipped - len(todo)
     if not todo:
         return summary
-    if backend == "ray":
-        from transmask_gym.sweep.ray_backend import run_ray
 
-        outcomes = run_ray(todo, cells_dir, address=address, init_options=ray_options)
-    else:
-        outcomes = _run_local(todo, cells_dir, workers)
+    def run_phases() -> Iterator[CellOutcome]:
+        # BC cells (phase 0) before RL cells (phase 1), which may warm-start from them.
+        for phase in sorted({cell.phase for cell in todo}):
+            cells = [cell for cell in todo if cell.phase == phase]
+            if backend == "ray":
+                from transmask_gym.sweep.ray_backend import run_ray
+
+                yield from run_ray(cells, cells_dir, address=address, init_options=ray_options)
+            else:
+                yield from _run_local(cells, cells_dir, workers)
+
+    outcomes = run_phases()
     from transmask_gym.sweep.progress import cell_progress
 
     with cell_progress(len(todo), enabled=bars_enabled(progress)) as advance:

@@ -4,6 +4,8 @@
 - :class:`GridSpec`: the axes of the grid (scenes x states x methods x heads x demo counts x
   seeds; ``states`` is optional).
 - :class:`SettingsSpec`: what every cell shares (epochs, rollouts, splits, scene keywords, ...).
+- :class:`RLSpec` / :class:`WarmStartRef`: the optional ``rl`` section (RL cells: method x
+  algorithm x seed on the grid's scenes, optionally warm-started from a BC cell).
 - :class:`SweepSpec`: a whole sweep file.
 - :func:`parse_sweep`: a mapping (parsed YAML) -> :class:`SweepSpec`.
 - :func:`load_sweep`: a YAML file -> :class:`SweepSpec`, with ``--set key.path=value`` overrides.
@@ -28,6 +30,19 @@ left out)::
       scene_overrides:
         TransMask/robosuite-lift-v0: {distractors: 2}
       experiment: {}          # further ExperimentConfig fields, e.g. batch_size
+    rl:                       # optional: RL cells on the same scenes, splits and rollouts
+      algorithms: [sac]
+      seeds: [0]
+      methods:                # name -> RLConfig fields of this method
+        flatten: {extractor: flatten}
+        transmask: {extractor: transmask}
+        transmask-bc: {extractor: transmask, mask: frozen, warm_start: {method: transmask}}
+      settings: {total_steps: 8000, eval_every: 2000}   # RLConfig fields every RL cell shares
+      evaluation: {n_envs: 2}                           # EvalConfig fields (eval_seed, n_envs)
+
+A ``warm_start`` is a BC run directory (a string) or a BC cell of this sweep: ``{method: M}``
+plus, where the grid has several, ``head``, ``n_demos`` and ``seed`` (default: the RL cell's own
+seed); the cell of the same scene and state is meant.
 
 Names are checked against the real registries (scenes, methods, heads), so a typo fails before
 anything runs.
@@ -58,9 +73,11 @@ import yaml
 
 __all__ = [
     "GridSpec",
+    "RLSpec",
     "SettingsSpec",
     "SweepSpec",
     "SweepSpecError",
+    "WarmStartRef",
     "apply_overrides",
     "load_sweep",
     "parse_sweep",
@@ -125,6 +142,66 @@ class SettingsSpec:
 
 
 @dataclass(frozen=True)
+class WarmStartRef:
+    """A BC cell of the same sweep (same scene and state) whose mask an RL method starts from.
+
+    Attributes:
+        method: The BC cell's method (a masked one).
+        head: Its head.
+        n_demos: Its demo count.
+        seed: Its seed; ``None``: the RL cell's own seed.
+    """
+
+    method: str
+    head: str
+    n_demos: int
+    seed: int | None = None
+
+
+@dataclass(frozen=True)
+class RLSpec:
+    """The ``rl`` section: RL cells, one per scene x state x method x algorithm x seed.
+
+    Attributes:
+        algorithms: SB3 algorithm names (``sac``, ``td3``, ``ppo``).
+        seeds: RL seeds.
+        methods: Method name to its :class:`~transmask_gym.rl.RLConfig` fields (``extractor``,
+            ``mask``, ...; without ``warm_start``).
+        warm_starts: Method name to its warm start: a :class:`WarmStartRef` or a run directory.
+        settings: :class:`~transmask_gym.rl.RLConfig` fields every RL cell shares.
+        evaluation: :class:`~transmask_gym.training.EvalConfig` fields (``eval_seed``,
+            ``n_envs``, ``vec_env``); rollouts and splits are the sweep's.
+    """
+
+    algorithms: tuple[str, ...]
+    seeds: tuple[int, ...]
+    methods: Mapping[str, Mapping[str, Any]]
+    warm_starts: Mapping[str, WarmStartRef | str] = field(default_factory=dict)
+    settings: Mapping[str, Any] = field(default_factory=dict)
+    evaluation: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The ``rl`` section as :func:`parse_sweep` reads it."""
+        methods = {}
+        for name, fields in self.methods.items():
+            methods[name] = dict(fields)
+            warm = self.warm_starts.get(name)
+            if isinstance(warm, WarmStartRef):
+                methods[name]["warm_start"] = {
+                    k: v for k, v in asdict(warm).items() if v is not None
+                }
+            elif warm is not None:
+                methods[name]["warm_start"] = warm
+        return {
+            "algorithms": list(self.algorithms),
+            "seeds": list(self.seeds),
+            "methods": methods,
+            "settings": dict(self.settings),
+            "evaluation": dict(self.evaluation),
+        }
+
+
+@dataclass(frozen=True)
 class SweepSpec:
     """A validated sweep file.
 
@@ -132,11 +209,13 @@ class SweepSpec:
         name: A short name for the sweep (used in report titles).
         grid: The axes of the grid.
         settings: What every cell shares.
+        rl: The RL cells, if the file has an ``rl`` section.
     """
 
     name: str
     grid: GridSpec
     settings: SettingsSpec
+    rl: RLSpec | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """A YAML/JSON-ready mapping that :func:`parse_sweep` reads back into an equal spec."""
@@ -151,11 +230,14 @@ class SweepSpec:
         grid = plain(asdict(self.grid))
         if not grid["states"]:
             del grid["states"]  # an optional axis: an empty list would not parse back
-        return {
+        data = {
             "name": self.name,
             "grid": grid,
             "settings": plain(asdict(self.settings)),
         }
+        if self.rl is not None:
+            data["rl"] = plain(self.rl.to_dict())
+        return data
 
 
 # --------------------------------------------------------------------------- registries
@@ -203,6 +285,18 @@ def _known_states() -> list[str]:
     from transmask_gym.scenes.options import OBS_MODES
 
     return list(OBS_MODES)
+
+
+def _known_algorithms() -> list[str]:
+    from transmask_gym.rl.algorithms import ALGORITHMS
+
+    return sorted(ALGORITHMS)
+
+
+def _rl_fields() -> list[str]:
+    from transmask_gym.rl.config import RLConfig
+
+    return sorted(f.name for f in dataclasses.fields(RLConfig))
 
 
 def _experiment_fields() -> list[str]:
@@ -341,6 +435,105 @@ def _parse_settings(data: Any, path: str, scenes: Sequence[str]) -> SettingsSpec
     )
 
 
+# Set by the RL cell itself (grid, seeds, the warm-start reference), never by the file.
+_RL_RESERVED = ("algorithm", "rl_seed", "warm_start")
+_RL_EVAL_FIELDS = ("eval_seed", "n_envs", "vec_env")
+
+
+def _unique_rl_value(values: Sequence[Any], key: str, path: str) -> Any:
+    if len(values) > 1:
+        raise SweepSpecError(
+            f"{path}.{key}: the grid has several ({list(values)}); say which BC cell to start from."
+        )
+    return values[0]
+
+
+def _parse_warm_start(value: Any, path: str, grid: GridSpec, seeds: Sequence[int]) -> Any:
+    """A run directory (string) or a :class:`WarmStartRef` to a masked BC cell of the grid."""
+    if isinstance(value, str):
+        return _str(value, path)
+    _check_keys(value, path, ("method",), ("head", "n_demos", "seed"))
+    from transmask_gym.training.methods import get_method
+
+    method = _name_in(lambda: list(grid.methods), "BC method of grid.methods")(
+        value["method"], f"{path}.method"
+    )
+    if not get_method(method).masked:
+        raise SweepSpecError(
+            f"{path}.method: {method!r} has no mask to start from; name a TransMask method."
+        )
+    head = value.get("head", _unique_rl_value(grid.heads, "head", path))
+    _name_in(lambda: list(grid.heads), "head of grid.heads")(head, f"{path}.head")
+    n_demos = value.get("n_demos", _unique_rl_value(grid.n_demos, "n_demos", path))
+    if n_demos not in grid.n_demos:
+        raise SweepSpecError(f"{path}.n_demos: {n_demos!r} is not in grid.n_demos {grid.n_demos}.")
+    seed = value.get("seed")
+    if seed is None:
+        missing = [s for s in seeds if s not in grid.seeds]
+        if missing:
+            raise SweepSpecError(
+                f"{path}: RL seeds {missing} have no BC cell of the same seed (grid.seeds "
+                f"{list(grid.seeds)}); set {path}.seed to the BC seed to start from."
+            )
+    elif _int(seed, f"{path}.seed", 0) not in grid.seeds:
+        raise SweepSpecError(f"{path}.seed: {seed} is not in grid.seeds {list(grid.seeds)}.")
+    return WarmStartRef(method=method, head=str(head), n_demos=int(n_demos), seed=seed)
+
+
+def _rl_fields_of(value: Any, path: str) -> dict[str, Any]:
+    allowed = [name for name in _rl_fields() if name not in _RL_RESERVED]
+    for key in value if isinstance(value, Mapping) else ():
+        if key in _RL_RESERVED:
+            raise SweepSpecError(
+                f"{path}.{key}: set by the rl section (algorithms, seeds, a method's warm_start), "
+                "not here."
+            )
+    _check_keys(value, path, (), allowed)
+    return dict(value)
+
+
+def _parse_rl(data: Any, path: str, grid: GridSpec) -> RLSpec:
+    import re
+
+    _check_keys(data, path, ("algorithms", "seeds", "methods"), ("settings", "evaluation"))
+    algorithms = _list(
+        data["algorithms"], f"{path}.algorithms", _name_in(_known_algorithms, "algorithm")
+    )
+    seeds = _list(data["seeds"], f"{path}.seeds", lambda v, p: _int(v, p, 0))
+    methods_data = data["methods"]
+    if not isinstance(methods_data, Mapping) or not methods_data:
+        raise SweepSpecError(
+            f"{path}.methods: expected a non-empty mapping of method name to RLConfig fields, "
+            "e.g. {flatten: {extractor: flatten}}."
+        )
+    methods: dict[str, dict[str, Any]] = {}
+    warm_starts: dict[str, WarmStartRef | str] = {}
+    for name, fields in methods_data.items():
+        where = f"{path}.methods.{name}"
+        if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
+            raise SweepSpecError(
+                f"{where}: a method name must be letters, digits, '_', '.' or '-' (it names the "
+                "cell's directory)."
+            )
+        fields = dict(fields or {})
+        if "warm_start" in fields:
+            warm_starts[name] = _parse_warm_start(
+                fields.pop("warm_start"), f"{where}.warm_start", grid, seeds
+            )
+        methods[name] = _rl_fields_of(fields, where)
+    settings = _rl_fields_of(data.get("settings", {}), f"{path}.settings")
+    evaluation = data.get("evaluation", {})
+    _check_keys(evaluation, f"{path}.evaluation", (), _RL_EVAL_FIELDS)
+    return RLSpec(
+        algorithms=algorithms,
+        seeds=seeds,
+        methods=methods,
+        warm_starts=warm_starts,
+        settings=settings,
+        evaluation=dict(evaluation),
+    )
+
+
 def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
     """Validates a parsed sweep file.
 
@@ -355,9 +548,10 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
         SweepSpecError: With the path of the first bad key (``grid.methods[1]: unknown method
             'vae'; known: [...]``) and what is allowed there.
     """
-    _check_keys(data, source, ("grid", "settings"), ("name",))
+    _check_keys(data, source, ("grid", "settings"), ("name", "rl"))
     grid = _parse_grid(data["grid"], "grid")
     settings = _parse_settings(data["settings"], "settings", grid.scenes)
+    rl = _parse_rl(data["rl"], "rl", grid) if data.get("rl") is not None else None
     if grid.states:
         clashes = ["settings.scene_kwargs"] if "obs_mode" in settings.scene_kwargs else []
         clashes += [
@@ -371,7 +565,7 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
                 "remove obs_mode here or drop grid.states."
             )
     name = _str(data.get("name", Path(source).stem if source != "<sweep>" else "sweep"), "name")
-    spec = SweepSpec(name=name, grid=grid, settings=settings)
+    spec = SweepSpec(name=name, grid=grid, settings=settings, rl=rl)
     _check_configs(spec)
     return spec
 
@@ -389,6 +583,20 @@ def _check_configs(spec: SweepSpec) -> None:
             cell.experiment_config()
         except (TypeError, ValueError) as error:
             raise SweepSpecError(f"settings (for {cell.scene}): {error}") from error
+    if spec.rl is None:
+        return
+    from transmask_gym.sweep.rl_cells import expand_rl_cells
+
+    seen: set[str] = set()
+    for rl_cell in expand_rl_cells(spec):
+        if rl_cell.method in seen:
+            continue
+        seen.add(rl_cell.method)
+        try:
+            rl_cell.rl_config(warm_start="<checked>" if rl_cell.warm_start else None)
+            rl_cell.eval_config()
+        except (TypeError, ValueError) as error:
+            raise SweepSpecError(f"rl.methods.{rl_cell.method}: {error}") from error
 
 
 def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str]) -> dict[str, Any]:

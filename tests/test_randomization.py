@@ -120,3 +120,100 @@ def test_without_randomisation_episodes_are_unchanged() -> None:
 def test_bad_randomisation_gets_a_clear_error(kwargs: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         resolve_randomization(4, **kwargs)
+
+
+# --- robosuite ---------------------------------------------------------------------------------
+
+ROBOSUITE_KEYWORDS = {**KEYWORDS, "table": ("light-wood", "ceramic", "dark-wood")}
+
+
+def _robosuite(**overrides: object):
+    from transmask_gym.scenes.robosuite.scene import RobosuiteScene
+
+    return RobosuiteScene("Lift", **{**ROBOSUITE_KEYWORDS, **overrides})  # type: ignore[arg-type]
+
+
+def _robosuite_facts(env, seed: int) -> tuple[np.ndarray, dict, np.ndarray]:
+    obs, info = env.reset(seed=seed)
+    model = env.model
+    return obs, info, np.concatenate([model.geom_rgba.ravel(), model.light_dir.ravel()])
+
+
+def test_robosuite_randomisation_changes_per_reset_and_is_reproducible_by_seed() -> None:
+    env = _robosuite()
+    draws = [_robosuite_facts(env, seed) for seed in range(8)]
+    infos = [info for _, info, _ in draws]
+    assert len({info["table"] for info in infos}) > 1
+    assert len({info["randomization"]["distractors"] for info in infos}) > 1
+    assert len({info["randomization"]["light_scale"] for info in infos}) == len(infos)
+    assert len({str(info["randomization"]["distractor_rgba"]) for info in infos}) == len(infos)
+    assert len({tuple(info["randomization"]["light_tilt_deg"]) for info in infos}) == len(infos)
+    # The draw is in the live model: the lights scaled from the model's own (never compounded).
+    light = env.model.light_diffuse[0] / infos[-1]["randomization"]["light_scale"]
+    env.reset(seed=0)
+    np.testing.assert_allclose(
+        env.model.light_diffuse[0] / infos[0]["randomization"]["light_scale"], light
+    )
+    again = _robosuite()
+    for seed in (3, 5):
+        first_obs, first_info, first_model = draws[seed]
+        obs, info, model = _robosuite_facts(again, seed)
+        np.testing.assert_array_equal(obs, first_obs)
+        assert info == first_info
+        np.testing.assert_array_equal(model, first_model)
+    env.close()
+    again.close()
+
+
+def test_robosuite_parked_distractors_are_hidden_still_and_out_of_reach() -> None:
+    from transmask_gym.scenes.robosuite.randomize import parked_xyz
+
+    env = _robosuite(render_mode="rgb_array", width=64, height=64)
+    objects = {o.name: o for o in env.visual_objects()}  # before any slot is hidden
+    layout = env.state_layout
+    seen_parked = 0
+    for seed in range(5):
+        obs, info = env.reset(seed=seed)
+        active = info["randomization"]["active"]
+        assert obs.shape == env.observation_space.shape == (9 + 7 + 7 * 4 + 3,)
+        segmentation = env.render_segmentation()
+        start = obs.copy()
+        for _ in range(25):
+            obs, *_ = env.step(env.action_space.sample())
+        for index in range(4):
+            group = layout.group(f"distractor_{index}").slice
+            visible = np.isin(segmentation, objects[f"distractor_{index}"].geoms).any()
+            if index in active:
+                assert abs(start[group][2] - 0.82) < 0.01  # on the table
+                continue
+            seen_parked += 1
+            np.testing.assert_allclose(start[group][:3], parked_xyz(index, 0.02), atol=1e-3)
+            assert not visible
+            assert np.abs(obs[group][:3] - start[group][:3]).max() < 1e-3
+    assert seen_parked > 0
+    env.close()
+
+
+def test_robosuite_without_randomisation_episodes_are_unchanged() -> None:
+    plain = gymnasium.make("TransMask/robosuite-lift-v0", distractors=2)
+    obs, info = plain.reset(seed=4)
+    assert "randomization" not in info
+    ranged = gymnasium.make("TransMask/robosuite-lift-v0", distractors=2, distractor_range=(2, 2))
+    ranged_obs, ranged_info = ranged.reset(seed=4)
+    assert ranged_info["randomization"]["active"] == [0, 1]
+    np.testing.assert_array_equal(obs, ranged_obs)
+    plain.close()
+    ranged.close()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"distractor_range": (3, 5)}, "is empty"),
+        ({"light_intensity": (1.5, 0.5)}, "empty or negative"),
+        ({"light_direction": -1.0}, r"\[0, 90\]"),
+    ],
+)
+def test_robosuite_bad_randomisation_gets_a_clear_error(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        gymnasium.make("TransMask/robosuite-lift-v0", distractors=4, **kwargs)

@@ -9,6 +9,12 @@
 The model is built once and reset softly (``hard_reset=False``): every reset places the objects
 anew through the sampler and switches the table texture on the live model, in milliseconds.
 
+Domain randomisation takes the Meta-World scenes' keywords (``distractor_range``,
+``distractor_colors``, ``light_intensity``, ``light_direction``, plus ``table=[...]``; see
+:mod:`~transmask_gym.scenes.randomization`): drawn per reset from the env's ``np_random``,
+written into the live model (:mod:`~transmask_gym.scenes.robosuite.randomize`; inactive
+distractors parked on the floor beside the table) and recorded in ``info["randomization"]``.
+
 Privileged observation (float32, positions in robosuite's world frame, metres; quaternions scalar
 first; the objects' with a non-negative scalar part, the end effector's in the hemisphere of
 :data:`EEF_REFERENCE_QUAT`, the gripper pointing down, so that it never flips sign as the
@@ -24,6 +30,7 @@ downward gripper being near 0):
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium
@@ -40,6 +47,11 @@ from transmask_gym.observations.objects import (
 )
 from transmask_gym.scenes.common import canonical_quat, upright
 from transmask_gym.scenes.options import reject_visual_mode, resolve_scene_options
+from transmask_gym.scenes.randomization import (
+    Randomization,
+    RandomizationDraw,
+    resolve_randomization,
+)
 from transmask_gym.scenes.robosuite.catalog import ROBOSUITE_SCENES
 from transmask_gym.scenes.robosuite.presets import ROBOSUITE_PRESETS, TABLE_TEXTURES, TASKS
 
@@ -51,6 +63,7 @@ except ImportError as _error:  # pragma: no cover - robosuite is a declared depe
         "The robosuite scenes need robosuite 1.5: run `pip install robosuite==1.5.2 h5py`."
     ) from _error
 
+from transmask_gym.scenes.robosuite.randomize import RobosuiteRandomizer
 from transmask_gym.scenes.robosuite.tasks import TASK_CLASSES
 
 __all__ = ["EEF_REFERENCE_QUAT", "RobosuiteScene", "osc_pose_config"]
@@ -98,6 +111,15 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         target_radius: Spawn radius of the target and the goal alone (wins over
             ``spawn_radius``); ``None`` keeps the split's.
         distractor_radius: Spawn radius of the distractors alone; ``None`` keeps the split's.
+        distractor_range: ``(low, high)``: draw the number of active distractors per reset
+            (``distractors`` is then the maximum; unused slots are parked, see
+            :mod:`~transmask_gym.scenes.robosuite.randomize`).
+        distractor_colors: Draw the distractors' colours per reset.
+        light_intensity: ``(low, high)`` factor on every light, drawn per reset.
+        light_direction: Largest tilt (degrees) of the directional lights, drawn per reset.
+
+    With any randomisation, ``info["randomization"]`` of ``reset`` and ``step`` records the
+    episode's draw.
 
     Example:
         >>> env = RobosuiteScene("Lift", distractors=2)
@@ -133,6 +155,10 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         hard_reset: bool = False,
         target_radius: float | None = None,
         distractor_radius: float | None = None,
+        distractor_range: Sequence[int] | None = None,
+        distractor_colors: bool = False,
+        light_intensity: Sequence[float] | None = None,
+        light_direction: float | None = None,
     ) -> None:
         if task not in TASK_CLASSES:
             raise ValueError(f"Unknown robosuite task {task!r}; known tasks: {list(TASKS)}.")
@@ -156,6 +182,14 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
             obs_mode=obs_mode,
             target_radius=target_radius,
             distractor_radius=distractor_radius,
+        )
+        self.randomization: Randomization = resolve_randomization(
+            self.options.distractors,
+            distractor_range=distractor_range,
+            distractor_colors=distractor_colors,
+            light_intensity=light_intensity,
+            light_direction=light_direction,
+            lookalike=self.options.lookalike,
         )
         self.task = task
         self.render_mode = render_mode
@@ -197,6 +231,7 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         )
         self._steps = 0
         self._needs_reset = True
+        self._draw: RandomizationDraw | None = None
         self._bind_ids()
 
     # --- layout and observation -----------------------------------------------------------------
@@ -221,6 +256,11 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         self._eef_site = int(robot.eef_site_id["right"])
         self._finger_qpos = np.asarray(robot._ref_gripper_joint_pos_indexes["right"])
         self._object_bodies = [env.target_body_id(), *env.distractor_body_ids]
+        self._randomizer = RobosuiteRandomizer(
+            env.sim.model._model,
+            env.distractor_body_ids,
+            [float(obj.size[2]) for obj in env.distractor_objects],
+        )
 
     def _observation(self) -> np.ndarray:
         data = self._env.sim.data._data
@@ -244,19 +284,32 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         return np.concatenate(parts).astype(np.float32)
 
     def _info(self) -> dict[str, Any]:
-        return {"success": bool(self._env._check_success()), "table": self._env.table}
+        info = {"success": bool(self._env._check_success()), "table": self._env.table}
+        if self._draw is not None:
+            info["randomization"] = self._draw.to_info()
+        return info
 
     # --- gymnasium API --------------------------------------------------------------------------
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Starts an episode: new object placement, robot noise and table texture from the seed."""
+        """Starts an episode: new object placement, robot noise and table texture from the seed.
+
+        With randomisation, the episode's draw (from the same seeded generator) is applied to
+        the live model and the inactive distractors are parked.
+        """
         super().reset(seed=seed)
         self._env.rng = np.random.default_rng(int(self.np_random.integers(2**63)))
         self._env.table = self.options.choose_table(self.np_random)
+        if self.randomization.enabled:
+            self._draw = self.randomization.draw(self.np_random, self._randomizer.n_lights)
         self._env.reset()
         if self._env.hard_reset:
             self._bind_ids()
+        if self._draw is not None:
+            self._randomizer.apply(self._draw)
+            self._randomizer.park(self.data, self._draw)
+            self._env.sim.forward()
         self._steps = 0
         self._needs_reset = False
         return self._observation(), self._info()

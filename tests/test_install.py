@@ -50,3 +50,22 @@ def test_importing_the_package_imports_no_simulator():
     ids = set(transmask_gym.scene_specs())
     assert {"TransMask/metaworld-pick-place-v0", "TransMask/robosuite-lift-v0"} <= ids
     assert ids <= set(gymnasium.registry)
+
+
+def test_tensorboard_comes_only_with_its_extra():
+    """imitation's tensorboard requirement is overridden away; only ``[tensorboard]`` brings it."""
+    from pathlib import Path
+
+    import pytest
+
+    tomllib = pytest.importorskip("tomllib")
+    lock = tomllib.loads((Path(__file__).resolve().parents[1] / "uv.lock").read_text())
+    packages = {package["name"]: package for package in lock["package"]}
+    needs = [
+        name
+        for name, package in packages.items()
+        if "tensorboard" in {d["name"] for d in package.get("dependencies", [])}
+    ]
+    assert needs == [], f"{needs} pull tensorboard into the default install"
+    extra = packages["transmask-gym"]["optional-dependencies"]["tensorboard"]
+    assert [d["name"] for d in extra] == ["tensorboard"]

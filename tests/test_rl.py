@@ -224,6 +224,21 @@ def test_mask_observation_from_a_bc_run_gives_its_features(bc_run: Path) -> None
     env.close()
 
 
+def test_tensorboard_logs_success_rates_when_installed(tmp_path: Path) -> None:
+    pytest.importorskip("tensorboard", reason="the [tensorboard] extra is not installed")
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    config = tiny(tensorboard=True, eval_every=100, standardize_steps=50)
+    train_rl(SCENE, config, TINY_EVAL, tmp_path / "run", progress=False)
+    events = sorted((tmp_path / "run" / "tensorboard").rglob("events.out.tfevents.*"))
+    assert events, "no TensorBoard event file"
+    accumulator = EventAccumulator(str(events[0].parent))
+    accumulator.Reload()
+    tags = set(accumulator.Tags()["scalars"])
+    assert {"eval/success_id", "eval/success_ood"} <= tags, tags
+    assert any(tag.startswith("train/") for tag in tags), tags
+
+
 def test_tensorboard_without_the_package_is_a_clear_error() -> None:
     try:
         import tensorboard  # noqa: F401

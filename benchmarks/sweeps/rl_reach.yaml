@@ -3,7 +3,7 @@
 # Success vs environment steps on ID and OOD, 3 seeds (the settings of
 # benchmarks/rl_reach_curves.py, sized for a 2-core CPU). Run:
 #   transmask-gym sweep benchmarks/sweeps/rl_reach.yaml --out results/rl_reach --report
-# Smaller: --set rl.settings.total_steps=2000 --set rl.seeds=[0] --set grid.seeds=[0]
+# Smaller: --set rl.settings.total_steps=2000 'rl.seeds=[0]' 'grid.seeds=[0]'
 name: rl_reach
 grid:
   scenes: [TransMask/metaworld-reach-v0]

@@ -186,6 +186,8 @@ class _RunContext:
             )
             if logger is not None:
                 logger.record(f"eval/success_{split}", numbers["success_rate"])
+        if logger is not None:  # written now, at this step (SB3 dumps only every few episodes)
+            logger.dump(int(steps))
         rates = ", ".join(f"{split} {n['success_rate']:.2f}" for split, n in results.items())
         phase_done(self.progress, f"rl eval at {steps} steps: success {rates}")
         if self.out_dir is not None:
@@ -225,7 +227,8 @@ def _tensorboard_dir(config: RLConfig, out_dir: Path | None) -> str | None:
         import tensorboard  # noqa: F401
     except ImportError as error:
         raise ValueError(
-            "tensorboard=True needs the tensorboard package: `uv pip install tensorboard`."
+            "tensorboard=True needs the tensorboard package, an optional extra: "
+            '`pip install "transmask-gym[tensorboard]"` (or `uv sync --extra tensorboard`).'
         ) from error
     return str((out_dir or Path(".")) / "tensorboard")
 
@@ -336,7 +339,7 @@ def train_rl(
             tb_log_name="rl",
         )
         if not context.curve or context.curve[-1]["steps"] != model.num_timesteps:
-            context.evaluate(model.num_timesteps)
+            context.evaluate(model.num_timesteps, model.logger)
     finally:
         if venv is not None:
             venv.close()

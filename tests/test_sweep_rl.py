@@ -137,6 +137,23 @@ def test_report_has_the_rl_curves(rl_sweep, tmp_path: Path) -> None:
     assert "## Table 1" in text and (tmp_path / "cells.csv").is_file()
 
 
+@pytest.mark.slow
+def test_ray_backend_ships_the_warm_start_bc_cell(tmp_path: Path) -> None:
+    import importlib.util
+
+    if importlib.util.find_spec("ray") is None:
+        pytest.skip('Ray is not installed (an optional extra: pip install "transmask-gym[ray]")')
+    spec = tiny_rl_spec(
+        tmp_path / "cache", "rl.methods={bc: {mask: frozen, warm_start: {method: transmask}}}"
+    )
+    out = tmp_path / "sweep"
+    ray_options = {"num_cpus": 1, "include_dashboard": False}
+    summary = run_sweep(spec, out, backend="ray", ray_options=ray_options, progress=False)
+    assert (summary.succeeded, summary.failed) == (2, 0), [o.error for o in summary.outcomes]
+    assert (out / "cells" / "metaworld-reach-v0__rl-bc__sac__seed0" / "model.zip").is_file()
+    assert run_sweep(spec, out, progress=False).skipped == 2
+
+
 def test_rl_cell_without_its_bc_cell_says_so(tmp_path: Path) -> None:
     spec = tiny_rl_spec(tmp_path / "cache")
     warm = next(cell for cell in expand_rl_cells(spec) if cell.warm_cell)

@@ -72,10 +72,14 @@ class SweepCell(Protocol):
     """What the runner, the status and the result checks need of a cell of any kind.
 
     ``phase``: cells of a lower phase run first (BC cells 0, RL cells 1, which may warm-start
-    from them); ``demo_key``: the demonstration set to collect before, or ``None``.
+    from them); ``demo_key``: the demonstration set to collect before, or ``None``; ``inputs``:
+    ids of the cells whose directories this one reads (they must be done first).
     """
 
     phase: ClassVar[int]
+
+    @property
+    def inputs(self) -> tuple[str, ...]: ...  # noqa: D102
 
     @property
     def cell_id(self) -> str: ...  # noqa: D102
@@ -188,6 +192,11 @@ class Cell:
         from transmask_gym.data.cache import cache_key
 
         return cache_key(self.experiment_config().collect_config())
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """A BC cell reads no other cell."""
+        return ()
 
     def run(self, directory: Path) -> None:
         """Runs the experiment into ``directory`` (``result.json`` written atomically)."""

@@ -7,10 +7,9 @@ temporary directory on whichever node it lands and returns the cell's files; the
 them into the sweep directory, ``result.json`` last and each one atomically. So the nodes need no
 shared file system, and a killed driver loses only the cells still in flight. Each distinct
 demonstration set is collected by one task before the cells start (a node's cache is then warm;
-without a shared file system another node collects the set again for itself). An RL cell that
-warm-starts from a BC cell of the sweep reads that cell's directory, which a task's temporary
-directory lacks: such cells fail with that message on Ray; run them on the local backend (RL
-cells without a warm start, or from a run directory every node has, run on Ray).
+without a shared file system another node collects the set again for itself). A cell that reads
+other cells' directories (``cell.inputs``: an RL cell's warm-start BC cell) gets their files
+shipped with it, written into its temporary sweep directory before it runs.
 """
 
 from __future__ import annotations
@@ -52,16 +51,29 @@ def _import_ray() -> Any:
     return ray
 
 
-def _run_cell_task(cell: SweepCell) -> tuple[CellOutcome, dict[str, bytes]]:
-    """Runs on a Ray worker: the cell in a temporary directory, then its files as bytes."""
+def _cell_files(directory: Path) -> dict[str, bytes]:
+    return {
+        str(path.relative_to(directory)): path.read_bytes()
+        for path in sorted(directory.rglob("*"))
+        if path.is_file()
+    }
+
+
+def _run_cell_task(
+    cell: SweepCell, inputs: Mapping[str, Mapping[str, bytes]] | None = None
+) -> tuple[CellOutcome, dict[str, bytes]]:
+    """Runs on a Ray worker: the cell in a temporary directory, then its files as bytes.
+
+    ``inputs``: cell id to the files of a cell this one reads, written next to it first.
+    """
     with tempfile.TemporaryDirectory(prefix="transmask-sweep-") as scratch:
+        for cell_id, files in (inputs or {}).items():
+            for name, data in files.items():
+                target = Path(scratch) / cell_id / name
+                target.parent.mkdir(parents=True, exist_ok=True)
+                target.write_bytes(data)
         outcome = execute_cell(cell, scratch)
-        directory = Path(scratch) / cell.cell_id
-        files = {
-            str(path.relative_to(directory)): path.read_bytes()
-            for path in sorted(directory.rglob("*"))
-            if path.is_file()
-        }
+        files = _cell_files(Path(scratch) / cell.cell_id)
     return outcome, files
 
 
@@ -121,7 +133,8 @@ def run_ray(
             if cell.demo_key in broken:
                 yield record_failure(cell, cells_dir, broken[cell.demo_key])
             else:
-                in_flight[task.remote(cell)] = cell
+                inputs = {i: _cell_files(cells_dir / i) for i in cell.inputs}
+                in_flight[task.remote(cell, inputs)] = cell
         while in_flight:
             ready, _ = ray.wait(list(in_flight), num_returns=1)
             cell = in_flight.pop(ready[0])

@@ -111,6 +111,11 @@ class RLCell:
         return None
 
     @property
+    def inputs(self) -> tuple[str, ...]:
+        """The warm-start BC cell, if any (its directory is read)."""
+        return () if self.warm_cell is None else (self.warm_cell,)
+
+    @property
     def warm_start(self) -> str | None:
         """Where the warm start comes from: ``cell:<BC cell id>``, a run directory, or ``None``."""
         if self.warm_cell is not None:
@@ -189,7 +194,7 @@ class RLCell:
             raise FileNotFoundError(
                 f"The RL cell warm-starts from the BC cell {self.warm_cell}, which has not "
                 f"finished ({bc_cell / RESULT_FILE} is missing; see its error.json). BC cells run "
-                "before RL cells in the same sweep, on the local backend; run the sweep again."
+                "before RL cells in the same sweep; run the sweep again."
             )
         return str(bc_cell / "policy")
 

@@ -120,6 +120,17 @@ def test_changed_rl_settings_rerun_only_the_rl_cells(rl_sweep) -> None:
     assert all("total_steps" in s.reason for s in states.values())
 
 
+def test_a_changed_bc_cell_reruns_the_rl_cells_warm_started_from_it(rl_sweep) -> None:
+    spec = tiny_rl_spec(rl_sweep["cache"], "settings.epochs=2")
+    states = {s.cell.cell_id: s.state for s in plan_sweep(spec, rl_sweep["out"])}
+    assert states == {
+        "metaworld-reach-v0__transmask__mlp__n2__seed0": CellState.CORRUPT,
+        "metaworld-reach-v0__rl-flatten__sac__seed0": CellState.DONE,
+        "metaworld-reach-v0__rl-transmask__sac__seed0": CellState.DONE,
+        "metaworld-reach-v0__rl-transmask-bc-frozen__sac__seed0": CellState.CORRUPT,
+    }
+
+
 def test_report_has_the_rl_curves(rl_sweep, tmp_path: Path) -> None:
     files = write_report(rl_sweep["out"], tmp_path)
     text = files.markdown.read_text()

@@ -43,7 +43,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from transmask_gym.atomic import atomic_write_json
-from transmask_gym.sweep.cells import RESULT_FILE, _with_state, expand_cells, scene_config_fields
+from transmask_gym.sweep.cells import (
+    RESULT_FILE,
+    Cell,
+    _with_state,
+    expand_cells,
+    scene_config_fields,
+)
 from transmask_gym.sweep.spec import SweepSpec, WarmStartRef
 
 if TYPE_CHECKING:
@@ -82,6 +88,8 @@ class RLCell:
         evaluation: Further :class:`~transmask_gym.training.EvalConfig` fields.
         warm_cell: Id of the BC cell of this sweep to warm-start from, or ``None``.
         warm_dir: A BC run directory to warm-start from, or ``None``.
+        warm_config: The warm-start BC cell's ``config_fields()`` (part of this cell's identity:
+            a BC cell run again with other settings makes its RL cells run again).
     """
 
     scene: str
@@ -95,6 +103,7 @@ class RLCell:
     evaluation: Mapping[str, Any] = field(default_factory=dict)
     warm_cell: str | None = None
     warm_dir: str | None = None
+    warm_config: Mapping[str, Any] = field(default_factory=dict)
     phase: ClassVar[int] = 1
 
     @property
@@ -179,6 +188,7 @@ class RLCell:
                 "rl": {k: v for k, v in rl.items() if k not in _NOT_IDENTITY_RL},
                 "evaluation": {k: v for k, v in evaluation.items() if k not in _NOT_IDENTITY_EVAL},
                 "warm_start": self.warm_start,
+                "warm_start_config": dict(self.warm_config),
             }
         )
 
@@ -229,8 +239,8 @@ class RLCell:
 
 def _warm_cell(
     spec: SweepSpec, warm: WarmStartRef, scene: str, scene_kwargs: Mapping[str, Any], seed: int
-) -> str:
-    """The id of the BC cell ``warm`` names, for an RL cell of ``scene`` and ``seed``."""
+) -> Cell:
+    """The BC cell ``warm`` names, for an RL cell of ``scene`` and ``seed``."""
     bc_seed = seed if warm.seed is None else warm.seed
     for cell in expand_cells(spec):
         if (cell.scene, cell.method, cell.head, cell.n_demos, cell.seed) == (
@@ -240,7 +250,7 @@ def _warm_cell(
             warm.n_demos,
             bc_seed,
         ) and _plain(dict(cell.scene_kwargs)) == _plain(dict(scene_kwargs)):
-            return cell.cell_id
+            return cell
     raise ValueError(f"no BC cell of the sweep matches the warm start {warm} (seed {bc_seed})")
 
 
@@ -265,6 +275,11 @@ def expand_rl_cells(spec: SweepSpec) -> list[RLCell]:
             rl.methods.items(), rl.algorithms, rl.seeds
         ):
             warm = rl.warm_starts.get(method)
+            bc = (
+                _warm_cell(spec, warm, scene, scene_kwargs, seed)
+                if isinstance(warm, WarmStartRef)
+                else None
+            )
             cells.append(
                 RLCell(
                     scene=scene,
@@ -276,12 +291,9 @@ def expand_rl_cells(spec: SweepSpec) -> list[RLCell]:
                     scene_kwargs=scene_kwargs,
                     rl={**dict(rl.settings), **dict(fields)},
                     evaluation=dict(rl.evaluation),
-                    warm_cell=(
-                        _warm_cell(spec, warm, scene, scene_kwargs, seed)
-                        if isinstance(warm, WarmStartRef)
-                        else None
-                    ),
+                    warm_cell=None if bc is None else bc.cell_id,
                     warm_dir=warm if isinstance(warm, str) else None,
+                    warm_config={} if bc is None else bc.config_fields(),
                 )
             )
     return cells

@@ -226,6 +226,19 @@ def test_bad_rl_sections_say_what_is_wrong(rl: dict[str, object], message: str) 
         parse_sweep(_with_rl(**rl))
 
 
+def test_warm_start_names_its_bc_cell_where_the_grid_has_several() -> None:
+    data = _with_rl(
+        methods={"x": {"mask": "frozen", "warm_start": {"method": "transmask", "seed": 0}}}
+    )
+    data["grid"]["n_demos"] = [2, 4]  # type: ignore[index]
+    with pytest.raises(SweepSpecError, match=r"warm_start\.n_demos: the grid has several"):
+        parse_sweep(data)
+    data["rl"]["methods"]["x"]["warm_start"]["n_demos"] = 4  # type: ignore[index]
+    data["rl"]["seeds"] = [0, 1]  # type: ignore[index]
+    (first, second) = expand_rl_cells(parse_sweep(data))
+    assert first.warm_cell == second.warm_cell == "metaworld-reach-v0__transmask__mlp__n4__seed0"
+
+
 def test_rl_section_round_trips_and_names_warm_cells() -> None:
     spec = load_sweep(RL_REACH)
     assert parse_sweep(spec.to_dict()) == spec

@@ -462,9 +462,11 @@ def _parse_warm_start(value: Any, path: str, grid: GridSpec, seeds: Sequence[int
         raise SweepSpecError(
             f"{path}.method: {method!r} has no mask to start from; name a TransMask method."
         )
-    head = value.get("head", _unique_rl_value(grid.heads, "head", path))
+    head = value["head"] if "head" in value else _unique_rl_value(grid.heads, "head", path)
     _name_in(lambda: list(grid.heads), "head of grid.heads")(head, f"{path}.head")
-    n_demos = value.get("n_demos", _unique_rl_value(grid.n_demos, "n_demos", path))
+    n_demos = (
+        value["n_demos"] if "n_demos" in value else _unique_rl_value(grid.n_demos, "n_demos", path)
+    )
     if n_demos not in grid.n_demos:
         raise SweepSpecError(f"{path}.n_demos: {n_demos!r} is not in grid.n_demos {grid.n_demos}.")
     seed = value.get("seed")

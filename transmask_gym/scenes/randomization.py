@@ -13,10 +13,13 @@ randomisation draws nothing (its episodes stay as they were).
 Distractor count. The scene is built with ``distractors`` bodies (the maximum) and the state keeps
 all of them, so the observation size never changes. Per reset ``k`` of them, drawn uniformly from
 ``distractor_range = (low, high)`` (inclusive), are *active*: a random subset of the slots,
-placed in the spawn disc. The others are *parked*: moved to a fixed slot off the workspace,
-made invisible (alpha 0: no pixels, no segmentation), without collisions and with gravity
-compensated so they float still. Their state group then reads that fixed parking pose;
-``info["randomization"]["active"]`` names the active slots.
+placed in the spawn disc. The others are *parked*: moved to a fixed slot out of the robot's
+reach, where they rest still (Meta-World: on the table's far edge,
+:mod:`~transmask_gym.scenes.metaworld.randomize`; robosuite: on the floor beside the table,
+:mod:`~transmask_gym.scenes.robosuite.randomize`), made invisible (alpha 0: no pixels, no
+segmentation). Their state group then reads that fixed parking pose;
+``info["randomization"]["active"]`` names the active slots. The writes into the MuJoCo model
+(colours, visibility, lights) are shared: :mod:`~transmask_gym.scenes.model_randomizer`.
 
 Light. ``light_intensity = (low, high)`` scales the diffuse and specular colour of every light
 of the model by one factor per reset; ``light_direction = degrees`` tilts every directional

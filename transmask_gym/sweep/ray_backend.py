@@ -7,7 +7,9 @@ temporary directory on whichever node it lands and returns the cell's files; the
 them into the sweep directory, ``result.json`` last and each one atomically. So the nodes need no
 shared file system, and a killed driver loses only the cells still in flight. Each distinct
 demonstration set is collected by one task before the cells start (a node's cache is then warm;
-without a shared file system another node collects the set again for itself).
+without a shared file system another node collects the set again for itself). A cell that reads
+other cells' directories (``cell.inputs``: an RL cell's warm-start BC cell) gets their files
+shipped with it, written into its temporary sweep directory before it runs.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from transmask_gym.atomic import atomic_path
-from transmask_gym.sweep.cells import RESULT_FILE, Cell
+from transmask_gym.sweep.cells import RESULT_FILE, SweepCell
 from transmask_gym.sweep.runner import (
     CellOutcome,
     clear_stale,
@@ -49,16 +51,29 @@ def _import_ray() -> Any:
     return ray
 
 
-def _run_cell_task(cell: Cell) -> tuple[CellOutcome, dict[str, bytes]]:
-    """Runs on a Ray worker: the cell in a temporary directory, then its files as bytes."""
+def _cell_files(directory: Path) -> dict[str, bytes]:
+    return {
+        str(path.relative_to(directory)): path.read_bytes()
+        for path in sorted(directory.rglob("*"))
+        if path.is_file()
+    }
+
+
+def _run_cell_task(
+    cell: SweepCell, inputs: Mapping[str, Mapping[str, bytes]] | None = None
+) -> tuple[CellOutcome, dict[str, bytes]]:
+    """Runs on a Ray worker: the cell in a temporary directory, then its files as bytes.
+
+    ``inputs``: cell id to the files of a cell this one reads, written next to it first.
+    """
     with tempfile.TemporaryDirectory(prefix="transmask-sweep-") as scratch:
+        for cell_id, files in (inputs or {}).items():
+            for name, data in files.items():
+                target = Path(scratch) / cell_id / name
+                target.parent.mkdir(parents=True, exist_ok=True)
+                target.write_bytes(data)
         outcome = execute_cell(cell, scratch)
-        directory = Path(scratch) / cell.cell_id
-        files = {
-            str(path.relative_to(directory)): path.read_bytes()
-            for path in sorted(directory.rglob("*"))
-            if path.is_file()
-        }
+        files = _cell_files(Path(scratch) / cell.cell_id)
     return outcome, files
 
 
@@ -70,7 +85,7 @@ def _store(files: Mapping[str, bytes], directory: Path) -> None:
 
 
 def run_ray(
-    cells: Sequence[Cell],
+    cells: Sequence[SweepCell],
     cells_dir: Path,
     *,
     address: str | None = None,
@@ -102,7 +117,7 @@ def run_ray(
         ray.init(address=address, **dict(init_options or {}))
     collect = ray.remote(num_cpus=num_cpus_per_cell, max_retries=0)(prepare_demos)
     task = ray.remote(num_cpus=num_cpus_per_cell, max_retries=0)(_run_cell_task)
-    in_flight: dict[Any, Cell] = {}
+    in_flight: dict[Any, SweepCell] = {}
     try:
         # Each demonstration set once first: two tasks collecting one set on one node would race
         # on its cache directory. A set that fails fails its cells.
@@ -118,7 +133,8 @@ def run_ray(
             if cell.demo_key in broken:
                 yield record_failure(cell, cells_dir, broken[cell.demo_key])
             else:
-                in_flight[task.remote(cell)] = cell
+                inputs = {i: _cell_files(cells_dir / i) for i in cell.inputs}
+                in_flight[task.remote(cell, inputs)] = cell
         while in_flight:
             ready, _ = ray.wait(list(in_flight), num_returns=1)
             cell = in_flight.pop(ready[0])

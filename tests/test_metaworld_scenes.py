@@ -211,7 +211,7 @@ def test_time_limit_truncates_and_metaworld_never_raises() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"task": "window-open-v3"}, "known tasks"),
+        ({"task": "window-open-v2"}, "known tasks"),
         ({"table": "oak"}, "known textures"),
         ({"distractors": 9}, "0 to 8"),
         ({"spawn_radius": 0.05}, "too small"),

@@ -5,10 +5,11 @@
 - :func:`native_from_privileged`: rebuilds Meta-World's 39-d observation from the privileged one.
 
 For the privileged observation the expert rebuilds Meta-World's layout from the ``robot``,
-``target_pose`` and ``goal`` groups (the other 21 elements: zero padding and the previous frame,
-which the scripted policies parse but never use) and calls the scripted policy; it never reads a
-distractor. It is a pure function of the observation, so it works inside vectorised
-environments. For the native observation the policy is called directly.
+``target_pose`` (and, where the task has one, ``object2_pose``) and ``goal`` groups (the other
+elements: zero padding and the previous frame, which the scripted policies parse but never use)
+and calls the scripted policy; it never reads a distractor. It is a pure function of the
+observation, so it works inside vectorised environments. For the native observation the policy is
+called directly.
 
 Example:
     >>> import gymnasium, transmask_gym
@@ -33,6 +34,7 @@ from transmask_gym.scenes.metaworld.state import (
     NATIVE_GOAL,
     NATIVE_GRIPPER,
     NATIVE_HAND,
+    NATIVE_SECOND_POSE,
     NATIVE_SIZE,
     NATIVE_TARGET_POS,
     NATIVE_TARGET_QUAT,
@@ -50,7 +52,8 @@ def native_from_privileged(observation: np.ndarray, layout: StateLayout) -> np.n
 
     Returns:
         The native observation; the target quaternion keeps the scene's (w, x, y, z) order
-        (Meta-World's policies ignore it) and the unused elements are zero.
+        (Meta-World's policies ignore it), a second object's pose (range tasks with two objects)
+        fills its slots, and the unused elements are zero.
     """
     state = np.asarray(observation, dtype=np.float64)
     robot = state[layout.group("robot").slice]
@@ -60,6 +63,8 @@ def native_from_privileged(observation: np.ndarray, layout: StateLayout) -> np.n
     native[NATIVE_GRIPPER] = robot[3:4]
     native[NATIVE_TARGET_POS] = target[:3]
     native[NATIVE_TARGET_QUAT] = target[3:7]
+    if "object2_pose" in layout.names:
+        native[NATIVE_SECOND_POSE] = state[layout.group("object2_pose").slice]
     native[NATIVE_GOAL] = state[layout.group("goal").slice]
     return native
 
@@ -116,7 +121,12 @@ def make_metaworld_expert(env: gymnasium.Env) -> MetaWorldExpert:
         ) from error
     import metaworld.policies
 
-    policy = getattr(metaworld.policies, task.policy)()
+    policy_class: Any = (
+        metaworld.policies.ENV_POLICY_MAP[task.name]
+        if task.policy is None
+        else getattr(metaworld.policies, task.policy)
+    )
+    policy = policy_class()
     action_space = env.action_space
     if not isinstance(action_space, gymnasium.spaces.Box):
         raise TypeError(f"Expected a Box action space, actual type: {type(action_space).__name__}.")

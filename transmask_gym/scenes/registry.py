@@ -42,10 +42,12 @@ class SceneSpec:
 
 def scene_specs() -> dict[str, SceneSpec]:
     """Every known scene, by gymnasium id."""
-    from transmask_gym.scenes.metaworld.catalog import METAWORLD_SCENES
+    from transmask_gym.scenes.metaworld.catalog import METAWORLD_SCENES, METAWORLD_TASK_SCENES
     from transmask_gym.scenes.robosuite.catalog import ROBOSUITE_SCENES
 
-    return {spec.id: spec for spec in (*METAWORLD_SCENES, *ROBOSUITE_SCENES)}
+    return {
+        spec.id: spec for spec in (*METAWORLD_SCENES, *METAWORLD_TASK_SCENES, *ROBOSUITE_SCENES)
+    }
 
 
 def register_scenes() -> None:
@@ -71,9 +73,18 @@ def make_scene(scene_id: str, **kwargs: Any) -> gymnasium.Env:
 
     Returns:
         The environment, wrapped by gymnasium's time limit.
+
+    Raises:
+        ValueError: For an unknown id; the message lists the known ones (and, for a Meta-World
+            id, says why its task is not covered).
     """
     specs = scene_specs()
     if scene_id not in specs:
-        raise ValueError(f"Unknown scene {scene_id!r}; known scenes: {sorted(specs)}.")
+        from transmask_gym.scenes.metaworld.catalog import unknown_scene_hint
+
+        raise ValueError(
+            f"Unknown scene {scene_id!r}; known scenes: {sorted(specs)}."
+            f"{unknown_scene_hint(scene_id)}"
+        )
     register_scenes()
     return gymnasium.make(scene_id, **kwargs)

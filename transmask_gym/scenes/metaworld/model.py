@@ -84,7 +84,8 @@ class SceneEdit:
     Attributes:
         distractors: Number of distractor bodies.
         lookalike: Copy the target's geoms instead of using coloured cubes.
-        target_joint: The target's joint (its body's geoms are copied for look-alikes).
+        target_joint: The target's joint (its body's geoms are copied for look-alikes); ``None``
+            where the task names none (look-alikes are then refused by the scene).
         rest_z: Height of a distractor body's origin when it rests on the table.
         width: Offscreen framebuffer width in pixels.
         height: Offscreen framebuffer height in pixels.
@@ -92,7 +93,7 @@ class SceneEdit:
 
     distractors: int
     lookalike: bool
-    target_joint: str
+    target_joint: str | None
     rest_z: float
     width: int
     height: int
@@ -120,7 +121,9 @@ def edit_spec(spec: mujoco.MjSpec, edit: SceneEdit, textures_dir: Path) -> None:
     _fix_corner_camera(spec)
     _add_front_camera(spec)
     _add_wrist_camera(spec)
-    footprint = _target_geoms(spec, edit.target_joint) if edit.lookalike else None
+    footprint = None
+    if edit.lookalike and edit.target_joint is not None:
+        footprint = _target_geoms(spec, edit.target_joint)
     for index in range(edit.distractors):
         _add_distractor(spec, index, footprint, edit.rest_z)
     spec.visual.global_.offwidth = max(spec.visual.global_.offwidth, edit.width)

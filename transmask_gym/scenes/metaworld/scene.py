@@ -1,6 +1,8 @@
 """The Meta-World TransMask scene: a gymnasium environment around Meta-World's own task env.
 
-- :class:`MetaWorldScene`: distractors, table textures, ID/OOD spawn discs, privileged state.
+- :class:`MetaWorldScene`: distractors, table textures, ID/OOD spawn regions, privileged state,
+  for the four hand-wired tasks (spawn discs) and every other MT50 task (Meta-World's own spawn
+  range, distractors outside a per-task keep-out).
 
 Example:
     >>> env = MetaWorldScene("push-v3", split="ood", distractors=2)
@@ -30,6 +32,13 @@ from transmask_gym.observations.objects import (
     robot_and_gripper,
     visual_object,
 )
+from transmask_gym.scenes.metaworld.keepout import (
+    KeepOut,
+    distractor_region,
+    place_outside,
+    task_bodies,
+    task_keepout,
+)
 from transmask_gym.scenes.metaworld.model import (
     BLOCK_HALF_SIZE,
     FRONT_CAMERA,
@@ -40,16 +49,19 @@ from transmask_gym.scenes.metaworld.model import (
     table_texture_name,
 )
 from transmask_gym.scenes.metaworld.randomize import MetaWorldRandomizer, parked_xy
+from transmask_gym.scenes.metaworld.ranges import scaled_range
 from transmask_gym.scenes.metaworld.rendering import SceneRenderer
 from transmask_gym.scenes.metaworld.sim import make_metaworld_env
 from transmask_gym.scenes.metaworld.spawn import Placement, SpawnPlan
 from transmask_gym.scenes.metaworld.state import (
+    NATIVE_SECOND_POSE,
     PrivilegedState,
     native_space,
 )
 from transmask_gym.scenes.metaworld.tasks import (
     METAWORLD_PRESETS,
     METAWORLD_TABLES,
+    METAWORLD_TASKS,
     get_task,
 )
 from transmask_gym.scenes.options import SceneOptions, reject_visual_mode, resolve_scene_options
@@ -65,12 +77,21 @@ _RGB_ROLE = 1  # mjtTextureRole.mjTEXROLE_RGB
 
 
 class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
-    """A Meta-World task with distractors, a chosen table texture and a spawn disc.
+    """A Meta-World task with distractors, a chosen table texture and a spawn region.
 
-    The target and the goal (where the task samples one) spawn uniformly in a disc of
-    ``target_radius``, the distractors in one of ``distractor_radius`` around the workspace
-    centre (both ``spawn_radius`` unless set apart), without overlap
-    (:mod:`~transmask_gym.scenes.metaworld.spawn`). Meta-World's reset, reward and success code run
+    Hand-wired tasks (pick-place, push, dial-turn, reach): the target and the goal (where the
+    task samples one) spawn uniformly in a disc of ``target_radius``, the distractors in one of
+    ``distractor_radius`` around the workspace centre (both ``spawn_radius`` unless set apart),
+    without overlap (:mod:`~transmask_gym.scenes.metaworld.spawn`).
+
+    Every other MT50 task (a range task, :func:`~transmask_gym.scenes.metaworld.tasks.range_task`):
+    Meta-World draws the objects and the goal from the task's own range, widened about its centre
+    by ``range_scale`` (default ``target_radius / 0.1``: 1 for ID, 2 for OOD;
+    :mod:`~transmask_gym.scenes.metaworld.ranges`); the distractors are drawn in a rectangle
+    (:func:`~transmask_gym.scenes.metaworld.keepout.distractor_region`, widened by
+    ``distractor_radius / 0.1``) outside the episode's keep-out (:attr:`keepout`): the task's
+    geometry, its objects, goal and the hand's path. Look-alike distractors are for the
+    hand-wired tasks only. Meta-World's reset, reward and success code run
     unchanged; ``info["success"]`` is Meta-World's success flag, ``info["table"]`` the texture.
 
     Observations: ``obs_mode="privileged"`` gives the flat float32 state described by
@@ -85,8 +106,9 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     :meth:`visual_objects` and :attr:`visual_cameras` (the front camera and a wrist camera).
 
     Args:
-        task: Meta-World task, one of ``pick-place-v3``, ``push-v3``, ``dial-turn-v3``,
-            ``reach-v3``.
+        task: Meta-World task of MT50 (``pick-place-v3``, ``push-v3``, ``dial-turn-v3`` and
+            ``reach-v3`` are hand-wired; the registry registers the covered ones,
+            :mod:`~transmask_gym.scenes.metaworld.coverage`).
         split: ``"id"`` (wood, 0.1 m), ``"ood"`` (marble, 0.2 m) or a one-factor split
             (``"ood-texture"``, ``"ood-distractors"``, ``"ood-target"``, ``"ood-lookalike"``, see
             :func:`~transmask_gym.scenes.options.factor_presets`): the preset the other options
@@ -110,6 +132,8 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         distractor_colors: Draw the distractors' colours per reset.
         light_intensity: ``(low, high)`` factor on every light, drawn per reset.
         light_direction: Largest tilt (degrees) of the directional lights, drawn per reset.
+        range_scale: Range tasks: the factor on the half-widths of the task's own spawn range
+            (``None``: ``target_radius / 0.1``, so 1 in ID and 2 in the OOD target splits).
 
     With any randomisation, ``info["randomization"]`` of ``reset`` and ``step`` records the
     episode's draw.
@@ -117,7 +141,8 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     Raises:
         ValueError: For an unknown task, split, table, observation or render mode, a distractor
             count out of range, or a spawn radius beyond the robot's reach.
-        SpawnError: If the spawn radius is too small to fit the objects.
+        SpawnError: If the spawn radius is too small to fit the objects, or (range tasks) the
+            distractors cannot be placed outside the keep-out.
     """
 
     simulator: ClassVar[str] = "metaworld"
@@ -146,6 +171,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         light_direction: float | None = None,
         target_radius: float | None = None,
         distractor_radius: float | None = None,
+        range_scale: float | None = None,
     ) -> None:
         self.task = get_task(task)
         reject_visual_mode(obs_mode)
@@ -175,13 +201,28 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
                 f"{self.metadata['render_modes']}."
             )
         self.render_mode = render_mode
-        self._plan = SpawnPlan.for_task(
-            self.task,
-            radius=self.options.target_radius,
-            distractors=self.options.distractors,
-            lookalike=self.options.lookalike,
-            distractor_spawn_radius=self.options.distractor_radius,
-        )
+        self._ranged = self.task.spawn == "range"
+        self._plan: SpawnPlan | None = None
+        if self._ranged:
+            if self.options.lookalike:
+                raise ValueError(
+                    "Look-alike distractors (split 'ood-lookalike' or lookalike=True) are made "
+                    f"for the hand-wired tasks {list(METAWORLD_TASKS)}; {self.task.name} has no "
+                    "single target body to copy. Use another split."
+                )
+        else:
+            if range_scale is not None:
+                raise ValueError(
+                    f"range_scale applies to range tasks; {self.task.name} spawns in a disc: "
+                    "set spawn_radius or target_radius instead."
+                )
+            self._plan = SpawnPlan.for_task(
+                self.task,
+                radius=self.options.target_radius,
+                distractors=self.options.distractors,
+                lookalike=self.options.lookalike,
+                distractor_spawn_radius=self.options.distractor_radius,
+            )
         rest_z = self.task.object_z if self.options.lookalike else BLOCK_HALF_SIZE
         self._rest_z = rest_z
         self._mw = make_metaworld_env(
@@ -203,9 +244,36 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         self._distractor_bodies = [
             model.body(distractor_name(i)).id for i in range(self.options.distractors)
         ]
-        self._target_body = int(model.jnt_bodyid[model.joint(self.task.target_joint).id])
+        self._placement: Placement | None = None
+        self._randomizer = MetaWorldRandomizer(model, self._distractor_bodies)
+        self._draw: RandomizationDraw | None = None
+        self._keepout: KeepOut | None = None
+        self._rng: np.random.Generator = np.random.default_rng(0)
+        self.range_scale: float | None = None
+        second_object = False
+        target_body: int | None = None
+        if self._ranged:
+            id_radius = METAWORLD_PRESETS["id"].spawn_radius
+            scale = self.options.target_radius / id_radius if range_scale is None else range_scale
+            low, high = scaled_range(
+                self._mw._random_reset_space.low, self._mw._random_reset_space.high, scale
+            )
+            self.range_scale = float(scale)
+            self._mw._random_reset_space = spaces.Box(low, high, dtype=np.float64)
+            self._mw._freeze_rand_vec = False
+            self._mw.seeded_rand_vec = True
+            self._region = distractor_region(self.options.distractor_radius / id_radius)
+            self._target_bodies = task_bodies(model, set(self._distractor_bodies))
+            self._mw.scene_distractor_placer = self._place_distractors
+            self._mw.np_random, _ = seeding.np_random(0)
+            probe, _ = self._mw.reset()  # checks that the distractors fit; finds a 2nd object
+            second_object = bool(np.any(probe[NATIVE_SECOND_POSE] != 0.0))
+        else:
+            target_body = int(model.jnt_bodyid[model.joint(self.task.target_joint).id])
+            self._target_bodies = [target_body]
+        self._target_body = target_body
         self._state = PrivilegedState(
-            self._target_body, self._distractor_bodies, self.task.target_relevant
+            target_body, self._distractor_bodies, self.task.target_relevant, second_object
         )
         self.state_layout: StateLayout = self._state.layout
         self.action_space = spaces.Box(-1.0, 1.0, shape=(4,), dtype=np.float32)
@@ -217,9 +285,6 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         self._renderer = SceneRenderer(model, camera=camera, width=int(width), height=int(height))
         self.table = self.options.tables[0]
         self.set_table(self.table)
-        self._placement: Placement | None = None
-        self._randomizer = MetaWorldRandomizer(model, self._distractor_bodies)
-        self._draw: RandomizationDraw | None = None
 
     # -- simulator access ---------------------------------------------------------------------
 
@@ -247,13 +312,19 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     def object_geoms(self) -> dict[str, np.ndarray]:
         """Geom ids per object (``"target"``, ``"distractor_i"``, ``"table"``), for segmentation."""
         bodies = {
-            "target": self._target_body,
-            **{distractor_name(i): body for i, body in enumerate(self._distractor_bodies)},
-            "table": self.model.body("tablelink").id,
+            "target": self._target_bodies,
+            **{distractor_name(i): [body] for i, body in enumerate(self._distractor_bodies)},
+            "table": [self.model.body("tablelink").id],
         }
         return {
-            name: np.flatnonzero(self.model.geom_bodyid == body) for name, body in bodies.items()
+            name: np.flatnonzero(np.isin(self.model.geom_bodyid, ids))
+            for name, ids in bodies.items()
         }
+
+    @property
+    def keepout(self) -> KeepOut | None:
+        """Range tasks: the last reset's distractor keep-out (``None`` for hand-wired tasks)."""
+        return self._keepout
 
     def visual_objects(self) -> tuple[VisualObject, ...]:
         """The objects the visual state boxes: robot, gripper, target, distractors, goal, table.
@@ -263,13 +334,17 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         """
         model = self.model
         robot, gripper = robot_and_gripper(model, model.body("hand").id)
-        objects = [robot, gripper, visual_object(model, "target", [self._target_body], True)]
+        objects = [robot, gripper, visual_object(model, "target", self._target_bodies, True)]
         objects += [
             visual_object(model, distractor_name(i), [body], False)
             for i, body in enumerate(self._distractor_bodies)
         ]
-        goal = model.site("goal").id
-        if model.site_rgba[goal, 3] > 0 and model.site_group[goal] in self.site_groups:
+        goal = _site_id(model, "goal")
+        if (
+            goal is not None
+            and model.site_rgba[goal, 3] > 0
+            and model.site_group[goal] in self.site_groups
+        ):
             objects.append(
                 VisualObject("goal", np.zeros(0, np.int64), True, sites=np.array([goal]))
             )
@@ -310,6 +385,13 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             self._mw.np_random, _ = seeding.np_random(seed)
         drawn = self.options.choose_table(self.np_random)  # drawn even when forced: same stream
         self.set_table(str((options or {}).get("table") or drawn))
+        if self._plan is None:  # a range task: Meta-World draws, the hook places distractors
+            if self.randomization.enabled:
+                self._draw = self.randomization.draw(self.np_random, self._randomizer.n_lights)
+                self._randomizer.apply(self._draw)
+            self._rng = self.np_random
+            native, _ = self._mw.reset()
+            return self._observe(native), self._info({"success": False})
         placement = self._plan.sample(self.np_random)
         self._placement = placement
         target = np.array([*placement.target_xy, self.task.object_z])
@@ -370,8 +452,47 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             info["randomization"] = self._draw.to_info()
         return info
 
+    def _place_distractors(self, native: np.ndarray) -> np.ndarray:
+        """Range tasks: distractor positions (xyz) clear of this reset's keep-out."""
+        second = native[NATIVE_SECOND_POSE][:3]
+        objects = [native[4:6]] + ([second[:2]] if np.any(second != 0.0) else [])
+        keepout = task_keepout(
+            self.model,
+            self.data,
+            spec=self.task.keepout,
+            bodies=self._target_bodies,
+            hand_xy=np.asarray(self._mw.hand_init_pos)[:2],
+            objects_xy=np.asarray(objects),
+            goal_xy=native[36:38],
+        )
+        xy = place_outside(
+            self._rng,
+            self._region,
+            keepout,
+            count=self.options.distractors,
+            footprint=BLOCK_HALF_SIZE * np.sqrt(2.0),
+            task=self.task.name,
+        )
+        self._keepout = keepout
+        self._placement = Placement(
+            target_xy=native[4:6].copy(), goal_xyz=native[36:39].copy(), distractors_xy=xy
+        )
+        xy = xy.copy()
+        if self._draw is not None:
+            for index in set(range(len(xy))) - set(self._draw.active):
+                xy[index] = parked_xy(index)
+        return np.column_stack((xy, np.full(len(xy), self._rest_z)))
+
     def _observe(self, native: np.ndarray) -> np.ndarray:
         if self.options.obs_mode == "native":
             space = self.observation_space
             return np.clip(np.asarray(native, dtype=np.float32), space.low, space.high)
         return self._state.build(native, self.data)
+
+
+def _site_id(model: Any, name: str) -> int | None:
+    """The id of site ``name``, ``None`` where the model has none."""
+    try:
+        return int(model.site(name).id)
+    except KeyError:
+        return None

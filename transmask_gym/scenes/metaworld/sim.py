@@ -10,7 +10,10 @@ The subclass changes three things and keeps Meta-World's reset, reward and succe
   :func:`~transmask_gym.scenes.metaworld.model.edit_spec` (distractors, textures, cameras) and
   :func:`~transmask_gym.scenes.metaworld.model.calibrate_wrist_camera`;
 - ``reset_model`` runs Meta-World's reset (hand, target, goal from the frozen reset vector set by
-  the scene), then moves the distractors to the positions the scene sampled;
+  the scene, or, for range tasks, from Meta-World's own draw), then moves the distractors to the
+  positions the scene sampled (or, where the scene set ``scene_distractor_placer``, to the
+  positions that callback returns for the reset's observation: range tasks place distractors
+  around the objects where Meta-World just put them);
 - ``max_path_length`` is unbounded, so that gymnasium's ``TimeLimit`` truncates the episode and
   Meta-World never raises its "You must reset the env" error first.
 """
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import functools
 import pickle
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +63,7 @@ class _SceneHooks:
 
     _scene_edit: SceneEdit
     scene_distractor_xyz: np.ndarray
+    scene_distractor_placer: Callable[[np.ndarray], np.ndarray] | None
     model: Any
     data: Any
     fullpath: str
@@ -66,6 +71,7 @@ class _SceneHooks:
     def __init__(self, *, scene_edit: SceneEdit, **kwargs: Any) -> None:
         self._scene_edit = scene_edit
         self.scene_distractor_xyz = np.zeros((scene_edit.distractors, 3))
+        self.scene_distractor_placer = None
         super().__init__(**kwargs)
         self.max_path_length = _UNBOUNDED_PATH_LENGTH
         model = self.model
@@ -97,6 +103,9 @@ class _SceneHooks:
         import mujoco
 
         obs: np.ndarray = super().reset_model()  # type: ignore[misc]
+        placer = getattr(self, "scene_distractor_placer", None)
+        if placer is not None and len(self.scene_distractor_qpos):
+            self.scene_distractor_xyz = placer(obs)
         for index, qpos_start in enumerate(getattr(self, "scene_distractor_qpos", ())):
             self.data.qpos[qpos_start : qpos_start + 3] = self.scene_distractor_xyz[index]
             self.data.qpos[qpos_start + 3 : qpos_start + 7] = (1.0, 0.0, 0.0, 0.0)

@@ -1,12 +1,14 @@
 """Meta-World task facts, table textures and split presets (data only; imports no simulator).
 
 - :class:`MetaWorldTask`: what the scene needs to know about one Meta-World task.
-- :data:`METAWORLD_TASKS`: the supported tasks, by Meta-World name.
+- :data:`METAWORLD_TASKS`: the four hand-wired tasks (spawn discs around the workspace centre).
+- :func:`range_task`: the task of any other MT50 task (Meta-World's own spawn ranges).
 - :data:`METAWORLD_TABLES`: table texture name -> file under ``metaworld/assets/textures/``.
 - :data:`METAWORLD_PRESETS`: the split presets: ``"id"``, the combined ``"ood"`` and one split
   per OOD factor (:func:`~transmask_gym.scenes.options.factor_presets`).
 - :data:`WORKSPACE_CENTER`: xy centre of every spawn disc.
-- :func:`get_task`: a task by name; an unknown name lists the known ones.
+- :func:`get_task`: a task by name (hand-wired or any MT50 task); an unknown name lists the
+  covered ones.
 
 Spawn region. Every object (target, goal, distractors) spawns uniformly in a disc of
 ``spawn_radius`` around :data:`WORKSPACE_CENTER` ``(0, 0.7)``, the middle of Meta-World's own
@@ -15,6 +17,13 @@ y in [0.5, 0.9]: inside the table (x in [-0.7, 0.7], y in [0.2, 1.0]) and inside
 mocap range of all three tasks (x in [-0.5, 0.5], y in [0.4, 1.0]), so no clipping is needed at
 0.2 m; the scene clips the disc to :data:`REACH_RADIUS` (0.25 m) around the centre so that larger
 user radii stay within the robot's reach and the table's retaining walls.
+
+Every other MT50 task (``spawn="range"``) keeps Meta-World's own spawn: in the ID split its
+objects and goal are drawn from the task's own initial-position range
+(``_random_reset_space``); a split that widens the target's region widens that range about its
+centre by ``target_radius / ID radius`` (2 for ``ood``; see
+:mod:`~transmask_gym.scenes.metaworld.ranges`). Its distractors avoid a per-task keep-out
+(:mod:`~transmask_gym.scenes.metaworld.keepout`).
 
 Example:
     >>> get_task("pick-place-v3").policy
@@ -27,6 +36,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from transmask_gym.scenes.metaworld.mt50 import (
+    DEFAULT_KEEPOUT,
+    IRRELEVANT_TARGET,
+    MT50_TASKS,
+    KeepOutSpec,
+    keepout_spec,
+)
 from transmask_gym.scenes.options import SplitPreset, factor_presets
 
 __all__ = [
@@ -37,6 +53,7 @@ __all__ = [
     "WORKSPACE_CENTER",
     "MetaWorldTask",
     "get_task",
+    "range_task",
 ]
 
 WORKSPACE_CENTER: tuple[float, float] = (0.0, 0.7)
@@ -52,8 +69,10 @@ class MetaWorldTask:
 
     Attributes:
         name: Meta-World's name, e.g. ``"pick-place-v3"``.
-        policy: Class name of Meta-World's scripted policy in ``metaworld.policies``.
+        policy: Class name of Meta-World's scripted policy in ``metaworld.policies``; ``None``:
+            the one ``metaworld.policies.ENV_POLICY_MAP`` names for the task.
         target_joint: The joint that moves the target; its body gives the target's quaternion.
+            ``None`` (range tasks): the quaternion is Meta-World's own observation.
         target_radius: Footprint radius of the target on the table, in metres.
         goal_sampled: Whether the goal is sampled (pick-place, push) or follows the target (dial).
         goal_z: ``(low, high)`` goal height range (Meta-World's own); ``None`` keeps the object's z.
@@ -63,11 +82,15 @@ class MetaWorldTask:
         goal_beyond_target: The goal lies farther from the robot (larger y) than the target, as
             in Meta-World's own ranges; its scripted policies push and carry away from the robot
             and fail more often the other way.
+        target_relevant: Whether the target's pose is relevant to the task.
+        spawn: ``"disc"`` (the hand-wired spawn discs of the module docstring) or ``"range"``
+            (Meta-World's own spawn range, widened for OOD; distractors avoid ``keepout``).
+        keepout: Distractor keep-out settings (``"range"`` tasks).
     """
 
     name: str
-    policy: str
-    target_joint: str
+    policy: str | None
+    target_joint: str | None
     target_radius: float
     goal_sampled: bool
     goal_z: tuple[float, float] | None
@@ -75,6 +98,8 @@ class MetaWorldTask:
     min_goal_distance: float
     goal_beyond_target: bool
     target_relevant: bool = True
+    spawn: str = "disc"
+    keepout: KeepOutSpec = DEFAULT_KEEPOUT
 
 
 METAWORLD_TASKS: dict[str, MetaWorldTask] = {
@@ -140,14 +165,44 @@ METAWORLD_PRESETS: dict[str, SplitPreset] = factor_presets(
 )
 
 
+def range_task(name: str) -> MetaWorldTask:
+    """The task ``name`` of MT50 with Meta-World's own spawn range (``spawn="range"``).
+
+    Example:
+        >>> task = range_task("drawer-open-v3")
+        >>> task.spawn, task.policy, task.keepout.path_width
+        ('range', None, 0.05)
+    """
+    return MetaWorldTask(
+        name=name,
+        policy=None,
+        target_joint=None,
+        target_radius=0.0,
+        goal_sampled=False,
+        goal_z=None,
+        object_z=0.0,
+        min_goal_distance=0.0,
+        goal_beyond_target=False,
+        target_relevant=name not in IRRELEVANT_TARGET,
+        spawn="range",
+        keepout=keepout_spec(name),
+    )
+
+
 def get_task(name: str) -> MetaWorldTask:
-    """The task called ``name``.
+    """The task called ``name``: a hand-wired one, or any other MT50 task as a range task.
 
     Raises:
-        ValueError: For an unknown task; the message lists the known ones.
+        ValueError: For a name outside MT50; the message lists the covered tasks (those whose
+            expert passed :mod:`benchmarks/metaworld_coverage.py`) and why the others are not.
     """
-    if name not in METAWORLD_TASKS:
-        raise ValueError(
-            f"Unknown Meta-World task {name!r}; known tasks: {sorted(METAWORLD_TASKS)}."
-        )
-    return METAWORLD_TASKS[name]
+    if name in METAWORLD_TASKS:
+        return METAWORLD_TASKS[name]
+    if name in MT50_TASKS:
+        return range_task(name)
+    from transmask_gym.scenes.metaworld.coverage import coverage_message
+
+    raise ValueError(
+        f"Unknown Meta-World task {name!r}; known tasks: the MT50 tasks {list(MT50_TASKS)}. "
+        f"{coverage_message()}"
+    )

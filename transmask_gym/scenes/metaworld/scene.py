@@ -32,13 +32,8 @@ from transmask_gym.observations.objects import (
     robot_and_gripper,
     visual_object,
 )
-from transmask_gym.scenes.metaworld.keepout import (
-    KeepOut,
-    distractor_region,
-    place_outside,
-    task_bodies,
-    task_keepout,
-)
+from transmask_gym.scenes.keepout import KeepOut, place_outside
+from transmask_gym.scenes.metaworld.keepout import distractor_region, task_bodies, task_keepout
 from transmask_gym.scenes.metaworld.model import (
     BLOCK_HALF_SIZE,
     FRONT_CAMERA,

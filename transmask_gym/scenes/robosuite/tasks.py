@@ -6,6 +6,9 @@
 - :class:`TransMaskPush`: push the cube onto a goal marker on the table (robosuite's table arena,
   ``BoxObject`` cube and a visual ``CylinderObject`` marker, placed by the same sampler).
 - :data:`TASK_CLASSES`: task name to class.
+- :func:`make_distractor_boxes`, :func:`declare_table_textures`: the distractor boxes and the
+  table textures added to a robosuite model (shared with
+  :mod:`~transmask_gym.scenes.robosuite.injection`, which adds them to any robosuite env).
 
 Each task names its relevant objects through :meth:`SceneTaskMixin.target_body_id` and
 :meth:`SceneTaskMixin.goal_position`. The table textures are declared in the model once; the
@@ -40,6 +43,8 @@ __all__ = [
     "TransMaskLift",
     "TransMaskPush",
     "TransMaskStack",
+    "declare_table_textures",
+    "make_distractor_boxes",
     "table_texture_name",
 ]
 
@@ -62,6 +67,46 @@ def _redwood(name: str) -> Any:
         tex_attrib={"type": "cube"},
         mat_attrib={"texrepeat": "1 1", "specular": "0.4", "shininess": "0.1"},
     )
+
+
+def make_distractor_boxes(
+    count: int, *, lookalike: bool = False, size: Sequence[float] | None = None
+) -> list[Any]:
+    """``count`` free distractor boxes named ``distractor<i>``.
+
+    Args:
+        count: Number of boxes.
+        lookalike: Red-wood boxes of ``size`` (the target's look) instead of 2 cm cubes in the
+            distractor palette's colours.
+        size: Half sizes of a look-alike box (``None``: the 2 cm cube's).
+    """
+    cube = [CUBE_HALF_SIZE] * 3
+    return [
+        BoxObject(
+            name=f"distractor{i}",
+            size=list(size or cube) if lookalike else cube,
+            rgba=[1, 0, 0, 1] if lookalike else list(distractor_rgba(i)),
+            material=_redwood(f"distractor{i}") if lookalike else None,
+        )
+        for i in range(count)
+    ]
+
+
+def declare_table_textures(model: Any, tables: Sequence[str]) -> None:
+    """Adds one cube texture per table texture (robosuite's own texture files) to ``model``."""
+    import xml.etree.ElementTree as ET
+
+    for table in tables:
+        model.asset.append(
+            ET.Element(
+                "texture",
+                attrib={
+                    "name": table_texture_name(table),
+                    "file": os.path.join(_TEXTURE_DIR, f"{table}.png"),
+                    "type": "cube",
+                },
+            )
+        )
 
 
 class SceneTaskMixin:
@@ -129,15 +174,9 @@ class SceneTaskMixin:
     # --- model ----------------------------------------------------------------------------------
     def _load_model(self) -> None:
         super()._load_model()  # type: ignore[misc]
-        self.distractor_objects = [
-            BoxObject(
-                name=f"distractor{i}",
-                size=self._target_size() if self.lookalike else [CUBE_HALF_SIZE] * 3,
-                rgba=[1, 0, 0, 1] if self.lookalike else list(distractor_rgba(i)),
-                material=_redwood(f"distractor{i}") if self.lookalike else None,
-            )
-            for i in range(self.num_distractors)
-        ]
+        self.distractor_objects = make_distractor_boxes(
+            self.num_distractors, lookalike=self.lookalike, size=self._target_size()
+        )
         self.goal_marker = self._make_goal_marker()
         markers = [] if self.goal_marker is None else [self.goal_marker]
         extras = [*markers, *self.distractor_objects]
@@ -157,20 +196,8 @@ class SceneTaskMixin:
         )
 
     def _declare_table_textures(self) -> None:
-        """Adds one cube texture per table texture to the model's assets."""
-        import xml.etree.ElementTree as ET
-
-        for table in self.tables:
-            self.model.asset.append(
-                ET.Element(
-                    "texture",
-                    attrib={
-                        "name": table_texture_name(table),
-                        "file": os.path.join(_TEXTURE_DIR, f"{table}.png"),
-                        "type": "cube",
-                    },
-                )
-            )
+        """Adds one cube texture per table texture to the model's assets; shows the first."""
+        declare_table_textures(self.model, self.tables)
         for material in self.model.asset.iter("material"):
             if material.get("name") == TABLE_MATERIAL:
                 material.set("texture", table_texture_name(self.table))

@@ -411,9 +411,9 @@ class InjectedRobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
             -np.inf, np.inf, shape=(self.state_layout.size,), dtype=np.float32
         )
         low, high = self._env.action_spec
-        self.action_space = spaces.Box(
-            np.asarray(low, np.float32), np.asarray(high, np.float32), dtype=np.float32
-        )
+        self._action_low = np.asarray(low, np.float32)
+        self._action_high = np.asarray(high, np.float32)
+        self.action_space = spaces.Box(self._action_low, self._action_high, dtype=np.float32)
 
     @property
     def robosuite_env(self) -> Any:
@@ -451,9 +451,7 @@ class InjectedRobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """One control step; never terminates (gymnasium's time limit truncates)."""
-        array = np.clip(
-            np.asarray(action, dtype=np.float64), self.action_space.low, self.action_space.high
-        )
+        array = np.clip(np.asarray(action, dtype=np.float64), self._action_low, self._action_high)
         observations, reward, _, _ = self._env.step(array)
         return self._observation(observations), float(reward), False, False, self._info()
 

@@ -61,12 +61,15 @@ METAWORLD_TASK_SCENES: tuple[SceneSpec, ...] = tuple(
 def unknown_scene_hint(scene_id: str) -> str:
     """Why ``scene_id`` is no Meta-World scene: the covered tasks, and the reason for the rest.
 
-    Returns an empty string for an id that does not name a Meta-World scene.
+    Returns an empty string for an id that does not start like a Meta-World scene's.
     """
-    prefix, suffix = "TransMask/metaworld-", "-v0"
-    if not (scene_id.startswith(prefix) and scene_id.endswith(suffix)):
+    prefix = "TransMask/metaworld-"
+    if not scene_id.startswith(prefix):
         return ""
-    task = scene_id[len(prefix) : -len(suffix)] + "-v3"
+    name, _, version = scene_id[len(prefix) :].rpartition("-")
+    task = f"{name}-v3"
+    if task in MT50_TASKS and task in covered_tasks() and version != "v0":
+        return f" Did you mean {metaworld_scene_id(task)!r}?"
     head = (
         f"{task} is an MT50 task that is not covered."
         if task in MT50_TASKS

@@ -122,6 +122,10 @@ KEEPOUT_OVERRIDES: dict[str, dict[str, float]] = {
     "sweep-into-v3": {"path_width": 0.08},
     # The hammer's head swings beside the hand: widen the corridor to the nail.
     "hammer-v3": {"path_width": 0.08},
+    # The handle swings shut along an arc that bulges up to ~0.11 m off the straight corridor.
+    "door-close-v3": {"path_width": 0.15},
+    # The kicked ball rolls on along the line to the goal and beyond it into the net.
+    "soccer-v3": {"path_width": 0.1, "goal_radius": 0.15},
     # Long sticks are carried sideways to a thermos.
     "stick-push-v3": {"path_width": 0.08, "object_radius": 0.12},
     "stick-pull-v3": {"path_width": 0.08, "object_radius": 0.12},

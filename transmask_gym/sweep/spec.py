@@ -460,6 +460,8 @@ def _method_kwargs(data: Any, path: str, methods: Sequence[str]) -> dict[str, di
             )
         out[str(method)] = dict(options)
     return out
+
+
 # Set by the RL cell itself (grid, seeds, the warm-start reference), never by the file.
 _RL_RESERVED = ("algorithm", "rl_seed", "warm_start")
 _RL_EVAL_FIELDS = ("eval_seed", "n_envs", "vec_env")

@@ -328,7 +328,7 @@ def test_cells_expand_deterministically_with_cleanrl_names() -> None:
         ([("epochs: 1", "epochs: ten")], "settings.epochs: expected an int, actual type: str"),
         ([("  epochs: 1\n", "")], "settings: missing key 'epochs'"),
         ([("distractors: 2", "distractor: 2")], "settings.scene_kwargs: unknown key 'distractor'"),
-        ([("obs_mode: privileged", "obs_mode: pixels")], "unknown observation mode 'pixels'"),
+        ([("obs_mode: privileged", "obs_mode: rgbd")], "unknown observation mode 'rgbd'"),
         ([("n_envs: 1", "n_envs: 1\n    epochs: 3")], "settings.experiment.epochs: set by"),
         ([("n_envs: 1", "n_envs: 0")], "n_envs must be >= 1, got 0"),
     ],

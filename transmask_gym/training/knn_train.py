@@ -11,8 +11,8 @@ returns a :class:`~transmask_gym.training.TrainedPolicy` whose policy is a
 :meth:`TrainedPolicy.load` through the method's ``policy`` class). The method's options come
 from ``config.method_kwargs``; ``config.head``, ``epochs``, ``lr`` and ``batch_size`` (the
 head's training) do not apply. The training curve holds the pre-training loss, one row per
-BYOL epoch or per block of contrastive steps (``batches`` steps each), ``seconds`` being the
-mean time of a row.
+BYOL epoch (``batches`` 1) or per block of contrastive steps (``batches``: the steps in it),
+``seconds`` being the run's mean time per row.
 
 VINN's image mode acts on image features of its own BYOL-trained trunk (saved in the run
 directory, or in a temporary directory without one): ``training.json`` records it as the

@@ -42,8 +42,8 @@ def test_without_states_the_cells_keep_their_ids() -> None:
 
 
 def test_states_axis_errors_name_the_key() -> None:
-    with pytest.raises(SweepSpecError, match=r"grid.states\[0\]: unknown state 'pixels'"):
-        parse_sweep(spec(["pixels"]))
+    with pytest.raises(SweepSpecError, match=r"grid.states\[0\]: unknown state 'rgbd'"):
+        parse_sweep(spec(["rgbd"]))
     with pytest.raises(SweepSpecError, match=r"grid\.states sets the observation mode"):
         parse_sweep(spec(["boxes"], obs_mode="visual"))
 

@@ -50,7 +50,7 @@ def trained(demos, tmp_path_factory: pytest.TempPathFactory) -> tuple[TrainedPol
 
 
 def test_unknown_method_and_head_list_the_known_ones() -> None:
-    with pytest.raises(ValueError, match=r"known methods: \['bc', 'group-lasso'"):
+    with pytest.raises(ValueError, match=r"known methods: \['bc', 'class', 'class-mlp'"):
         get_method("nope")
     with pytest.raises(ValueError, match=r"known heads: \['dp', 'mlp'\]"):
         TrainConfig(head="diffusion")

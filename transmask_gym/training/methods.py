@@ -78,7 +78,7 @@ Example:
     >>> get_method("transmask-sparsemax").extractor_kwargs["normalization"]
     'sparsemax'
     >>> sorted(METHODS)[:4]
-    ['bc', 'group-lasso', 'oracle', 'stg']
+    ['bc', 'bc-pixels', 'class', 'class-mlp']
     >>> get_method("stg").parse_options({"sigma": 0.25}).sigma
     0.25
 """

@@ -235,8 +235,12 @@ def test_sweep_files_set_options_per_method(scaled) -> None:
     configs = {cell.method: cell.experiment_config() for cell in expand_cells(spec)}
     assert configs["scaled"].method_kwargs == {"strength": 0.5}
     assert configs["bc"].method_kwargs == {}
-    with pytest.raises(SweepSpecError, match=r"settings.method_kwargs: unknown key 'stg'"):
-        parse_sweep(_sweep({"stg": {"strength": 0.5}}))
+    # A method the grid does not run may keep its options (a narrowed grid stays valid) ...
+    narrowed = parse_sweep(_sweep({"stg": {"strength": 0.5}}))
+    assert {cell.method for cell in expand_cells(narrowed)} == {"bc", "scaled"}
+    # ... but a name that is no method is a typo.
+    with pytest.raises(SweepSpecError, match=r"settings.method_kwargs: unknown key 'stgg'"):
+        parse_sweep(_sweep({"stgg": {"strength": 0.5}}))
     with pytest.raises(SweepSpecError, match=r"method scaled.*Unknown method_kwargs"):
         parse_sweep(_sweep({"scaled": {"sigma": 0.5}}))
 

@@ -449,8 +449,15 @@ def _parse_settings(
 
 
 def _method_kwargs(data: Any, path: str, methods: Sequence[str]) -> dict[str, dict[str, Any]]:
-    """``settings.method_kwargs``: per method of the grid, a mapping of its options."""
-    _check_keys(data, path, (), methods)
+    """``settings.method_kwargs``: per method, a mapping of its options.
+
+    Keys must be methods of the registry (a typo fails); options of a method that the grid does
+    not run are kept but unused, so narrowing ``grid.methods`` (e.g. with ``--set``) keeps the
+    file valid.
+    """
+    from transmask_gym.training.methods import METHODS
+
+    _check_keys(data, path, (), sorted(set(METHODS) | set(methods)))
     out = {}
     for method, options in data.items():
         if not isinstance(options, Mapping):

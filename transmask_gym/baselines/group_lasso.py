@@ -23,7 +23,7 @@ Example:
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -76,11 +76,8 @@ class GroupLassoExtractor(StandardizedStateExtractor):
         groups: See :class:`GroupLassoOptions`; ``"layout"`` needs ``state_layout``.
         width: See :class:`GroupLassoOptions`.
         state_layout: ``StateLayout.to_dict()`` of the scene.
-        standardize: As :class:`~transmask_gym.masking.NormalizedFlattenExtractor`.
-        input_mean: Per-element means.
-        input_std: Per-element standard deviations.
-        clip: Optional clip of the standardised values.
-        nonfinite: ``"raise"`` or ``"zero"``.
+        **standardization: ``standardize``, ``input_mean``, ``input_std``, ``clip`` and
+            ``nonfinite``, as for :class:`~transmask_gym.masking.StandardizedStateExtractor`.
 
     Raises:
         ValueError: For bad options, or ``groups="layout"`` without a layout.
@@ -93,11 +90,7 @@ class GroupLassoExtractor(StandardizedStateExtractor):
         groups: str = "element",
         width: int | None = None,
         state_layout: Mapping[str, Any] | None = None,
-        standardize: str | None = None,
-        input_mean: Sequence[float] | None = None,
-        input_std: Sequence[float] | None = None,
-        clip: float | None = None,
-        nonfinite: str = "raise",
+        **standardization: Any,
     ) -> None:
         self.options = GroupLassoOptions(strength=strength, groups=groups, width=width)
         n, _ = flat_layout_of_space(observation_space)
@@ -110,11 +103,7 @@ class GroupLassoExtractor(StandardizedStateExtractor):
         super().__init__(
             observation_space,
             features_dim=width or n,
-            standardize=standardize,
-            input_mean=input_mean,
-            input_std=input_std,
-            clip=clip,
-            nonfinite=nonfinite,
+            **standardization,
         )
         self.layout = layout
         self.first_layer = nn.Linear(n, width or n)

@@ -20,7 +20,7 @@ Example:
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -40,11 +40,8 @@ class OracleExtractor(StandardizedStateExtractor):
     Args:
         observation_space: A flat ``Box`` of floats (or a ``Dict`` of such ``Box`` es).
         state_layout: ``StateLayout.to_dict()`` of the scene: its ``relevant`` flags choose.
-        standardize: As :class:`~transmask_gym.masking.NormalizedFlattenExtractor`.
-        input_mean: Per-element means.
-        input_std: Per-element standard deviations.
-        clip: Optional clip of the standardised values.
-        nonfinite: ``"raise"`` or ``"zero"``.
+        **standardization: ``standardize``, ``input_mean``, ``input_std``, ``clip`` and
+            ``nonfinite``, as for :class:`~transmask_gym.masking.StandardizedStateExtractor`.
 
     Raises:
         ValueError: Without a layout, for one of another size, or one with no relevant element.
@@ -54,11 +51,7 @@ class OracleExtractor(StandardizedStateExtractor):
         self,
         observation_space: spaces.Space,
         state_layout: Mapping[str, Any] | None = None,
-        standardize: str | None = None,
-        input_mean: Sequence[float] | None = None,
-        input_std: Sequence[float] | None = None,
-        clip: float | None = None,
-        nonfinite: str = "raise",
+        **standardization: Any,
     ) -> None:
         n, _ = flat_layout_of_space(observation_space)
         layout = layout_of(state_layout, n, "oracle")
@@ -73,11 +66,7 @@ class OracleExtractor(StandardizedStateExtractor):
         super().__init__(
             observation_space,
             features_dim=int(relevant.size),
-            standardize=standardize,
-            input_mean=input_mean,
-            input_std=input_std,
-            clip=clip,
-            nonfinite=nonfinite,
+            **standardization,
         )
         self.layout = layout
         self.register_buffer("relevant_index", torch.as_tensor(relevant, dtype=torch.long))

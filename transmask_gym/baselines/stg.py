@@ -23,8 +23,9 @@ Example:
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import torch
@@ -67,11 +68,8 @@ class StgExtractor(StandardizedStateExtractor):
         strength: See :class:`StgOptions`.
         sigma: See :class:`StgOptions`.
         init_mean: See :class:`StgOptions`.
-        standardize: As :class:`~transmask_gym.masking.NormalizedFlattenExtractor`.
-        input_mean: Per-element means.
-        input_std: Per-element standard deviations.
-        clip: Optional clip of the standardised values.
-        nonfinite: ``"raise"`` or ``"zero"``.
+        **standardization: ``standardize``, ``input_mean``, ``input_std``, ``clip`` and
+            ``nonfinite``, as for :class:`~transmask_gym.masking.StandardizedStateExtractor`.
 
     Raises:
         ValueError: For bad options.
@@ -83,22 +81,14 @@ class StgExtractor(StandardizedStateExtractor):
         strength: float = 0.01,
         sigma: float = 0.5,
         init_mean: float = 0.5,
-        standardize: str | None = None,
-        input_mean: Sequence[float] | None = None,
-        input_std: Sequence[float] | None = None,
-        clip: float | None = None,
-        nonfinite: str = "raise",
+        **standardization: Any,
     ) -> None:
         self.options = StgOptions(strength=strength, sigma=sigma, init_mean=init_mean)
         n, _ = flat_layout_of_space(observation_space)
         super().__init__(
             observation_space,
             features_dim=n,
-            standardize=standardize,
-            input_mean=input_mean,
-            input_std=input_std,
-            clip=clip,
-            nonfinite=nonfinite,
+            **standardization,
         )
         self.mu = nn.Parameter(torch.full((n,), float(init_mean)))
 

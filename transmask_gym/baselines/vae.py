@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import torch
 from gymnasium import spaces
@@ -70,11 +71,8 @@ class VaeExtractor(StandardizedStateExtractor):
         latent_dim: See :class:`VaeOptions`.
         beta: See :class:`VaeOptions`.
         hidden: See :class:`VaeOptions`.
-        standardize: As :class:`~transmask_gym.masking.NormalizedFlattenExtractor`.
-        input_mean: Per-element means.
-        input_std: Per-element standard deviations.
-        clip: Optional clip of the standardised values.
-        nonfinite: ``"raise"`` or ``"zero"``.
+        **standardization: ``standardize``, ``input_mean``, ``input_std``, ``clip`` and
+            ``nonfinite``, as for :class:`~transmask_gym.masking.StandardizedStateExtractor`.
 
     Raises:
         ValueError: For bad options.
@@ -86,22 +84,14 @@ class VaeExtractor(StandardizedStateExtractor):
         latent_dim: int = 16,
         beta: float = 1e-3,
         hidden: Sequence[int] = (256,),
-        standardize: str | None = None,
-        input_mean: Sequence[float] | None = None,
-        input_std: Sequence[float] | None = None,
-        clip: float | None = None,
-        nonfinite: str = "raise",
+        **standardization: Any,
     ) -> None:
         self.options = VaeOptions(latent_dim=latent_dim, beta=beta, hidden=tuple(hidden))
         n, _ = flat_layout_of_space(observation_space)
         super().__init__(
             observation_space,
             features_dim=latent_dim,
-            standardize=standardize,
-            input_mean=input_mean,
-            input_std=input_std,
-            clip=clip,
-            nonfinite=nonfinite,
+            **standardization,
         )
         layers: list[nn.Module] = []
         width = n

@@ -47,6 +47,7 @@ __all__ = [
     "CellState",
     "CellStatus",
     "SweepCell",
+    "cell_name",
     "cell_status",
     "expand_cells",
     "read_json",
@@ -129,6 +130,19 @@ def scene_config_fields(scene_kwargs: Mapping[str, Any]) -> tuple[dict[str, Any]
     return own, extras
 
 
+def cell_name(scene: str, body: str, scene_kwargs: Mapping[str, Any]) -> str:
+    """``<scene>__<body>``, plus ``__<state>`` off the privileged state: a cell's directory name.
+
+    Example:
+        >>> cell_name("TransMask/metaworld-push-v0", "bc__mlp", {"obs_mode": "boxes"})
+        'metaworld-push-v0__bc__mlp__boxes'
+    """
+    slug = scene.removeprefix(_SCENE_PREFIX).replace("/", "-")
+    name = f"{slug}__{body}"
+    state = str(scene_kwargs.get("obs_mode", "privileged"))
+    return name if state == "privileged" else f"{name}__{state}"
+
+
 @dataclass(frozen=True)
 class Cell:
     """One experiment of a sweep.
@@ -163,10 +177,11 @@ class Cell:
     @property
     def cell_id(self) -> str:
         """``scene__method__head__n{N}__seed{S}``, safe as a directory name."""
-        scene = self.scene.removeprefix(_SCENE_PREFIX).replace("/", "-")
-        base = f"{scene}__{self.method}__{self.head}__n{self.n_demos}__seed{self.seed}"
-        state = str(self.scene_kwargs.get("obs_mode", "privileged"))
-        return base if state == "privileged" else f"{base}__{state}"
+        return cell_name(
+            self.scene,
+            f"{self.method}__{self.head}__n{self.n_demos}__seed{self.seed}",
+            self.scene_kwargs,
+        )
 
     def experiment_config(self) -> ExperimentConfig:
         """The :class:`~transmask_gym.training.experiment.ExperimentConfig` this cell runs.

@@ -47,6 +47,7 @@ from transmask_gym.sweep.cells import (
     RESULT_FILE,
     Cell,
     _with_state,
+    cell_name,
     expand_cells,
     scene_config_fields,
 )
@@ -60,7 +61,6 @@ if TYPE_CHECKING:
 __all__ = ["RL_KIND", "RLCell", "expand_rl_cells"]
 
 RL_KIND = "rl"
-_SCENE_PREFIX = "TransMask/"
 # RLConfig / EvalConfig fields that do not change the result (not part of the cell's identity).
 _NOT_IDENTITY_RL = ("tensorboard", "torch_threads", "checkpoint_every", "warm_start")
 _NOT_IDENTITY_EVAL = ("progress", "vec_env")
@@ -109,10 +109,9 @@ class RLCell:
     @property
     def cell_id(self) -> str:
         """``scene__rl-<method>__<algorithm>__seed{S}``, safe as a directory name."""
-        scene = self.scene.removeprefix(_SCENE_PREFIX).replace("/", "-")
-        base = f"{scene}__rl-{self.method}__{self.algorithm}__seed{self.seed}"
-        state = str(self.scene_kwargs.get("obs_mode", "privileged"))
-        return base if state == "privileged" else f"{base}__{state}"
+        return cell_name(
+            self.scene, f"rl-{self.method}__{self.algorithm}__seed{self.seed}", self.scene_kwargs
+        )
 
     @property
     def demo_key(self) -> None:

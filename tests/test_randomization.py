@@ -92,11 +92,12 @@ def test_a_hidden_distractor_draws_no_pixels_where_a_visible_one_does() -> None:
     env.close()
 
 
-def test_without_randomisation_episodes_are_unchanged() -> None:
-    plain = gymnasium.make("TransMask/metaworld-reach-v0", distractors=2)
+@pytest.mark.parametrize("scene", ["TransMask/metaworld-reach-v0", "TransMask/robosuite-lift-v0"])
+def test_without_randomisation_episodes_are_unchanged(scene: str) -> None:
+    plain = gymnasium.make(scene, distractors=2)
     obs, info = plain.reset(seed=4)
     assert "randomization" not in info
-    ranged = gymnasium.make("TransMask/metaworld-reach-v0", distractors=2, distractor_range=(2, 2))
+    ranged = gymnasium.make(scene, distractors=2, distractor_range=(2, 2))
     ranged_obs, ranged_info = ranged.reset(seed=4)
     assert ranged_info["randomization"]["active"] == [0, 1]
     np.testing.assert_array_equal(obs, ranged_obs)
@@ -192,18 +193,6 @@ def test_robosuite_parked_distractors_are_hidden_still_and_out_of_reach() -> Non
             assert np.abs(obs[group][:3] - start[group][:3]).max() < 1e-3
     assert seen_parked > 0
     env.close()
-
-
-def test_robosuite_without_randomisation_episodes_are_unchanged() -> None:
-    plain = gymnasium.make("TransMask/robosuite-lift-v0", distractors=2)
-    obs, info = plain.reset(seed=4)
-    assert "randomization" not in info
-    ranged = gymnasium.make("TransMask/robosuite-lift-v0", distractors=2, distractor_range=(2, 2))
-    ranged_obs, ranged_info = ranged.reset(seed=4)
-    assert ranged_info["randomization"]["active"] == [0, 1]
-    np.testing.assert_array_equal(obs, ranged_obs)
-    plain.close()
-    ranged.close()
 
 
 @pytest.mark.parametrize(

@@ -32,9 +32,13 @@ class MSELossCalculator:
 
     Attributes:
         l2_weight: Weight of an L2 penalty on all policy parameters (the paper uses none).
+        diagnostics: Also compute the metrics imitation logs (``neglogp``, ``prob_true_act``,
+            ``l2_norm``); when off they are NaN, which saves a log-density and a parameter norm
+            per batch where nothing reads them (``train_bc``'s logger writes nowhere).
     """
 
     l2_weight: float = 0.0
+    diagnostics: bool = True
 
     def __post_init__(self) -> None:
         if self.l2_weight < 0:
@@ -58,15 +62,20 @@ class MSELossCalculator:
         if self.l2_weight > 0:
             squares = torch.stack([torch.sum(torch.square(w)) for w in policy.parameters()])
             l2_loss = self.l2_weight * squares.sum() / 2
-        with torch.no_grad():
-            l2_norm = sum(torch.sum(torch.square(w)) for w in policy.parameters()) / 2
-            log_prob = distribution.log_prob(actions.reshape(predicted.shape))
+        nan = torch.full((), float("nan"), device=mse.device)
+        neglogp, prob_true_act, l2_norm = nan, nan, nan
+        if self.diagnostics:
+            with torch.no_grad():
+                # One fused norm over every parameter (logged only; training never reads it).
+                l2_norm = torch.nn.utils.get_total_norm(list(policy.parameters())) ** 2 / 2
+                log_prob = distribution.log_prob(actions.reshape(predicted.shape))
+                neglogp, prob_true_act = -log_prob.mean(), torch.exp(log_prob).mean()
         return bc.BCTrainingMetrics(
-            neglogp=-log_prob.mean(),
+            neglogp=neglogp,
             entropy=None,
             ent_loss=zero,
-            prob_true_act=torch.exp(log_prob).mean(),
-            l2_norm=torch.as_tensor(l2_norm),
+            prob_true_act=prob_true_act,
+            l2_norm=l2_norm,
             l2_loss=torch.as_tensor(l2_loss),
             loss=mse + l2_loss,
         )
@@ -82,8 +91,16 @@ def nll_loss_calculator(
 LOSSES: dict[str, Callable[[], Any]] = {"mse": MSELossCalculator, "nll": nll_loss_calculator}
 
 
-def make_loss_calculator(name: str) -> Any:
-    """The loss calculator called ``name`` (``"mse"`` or ``"nll"``)."""
+def make_loss_calculator(name: str, diagnostics: bool = True) -> Any:
+    """The loss calculator called ``name`` (``"mse"`` or ``"nll"``).
+
+    Args:
+        name: ``"mse"`` or ``"nll"``.
+        diagnostics: ``mse`` only: whether to compute imitation's logged metrics too (see
+            :class:`MSELossCalculator`); ``nll``'s metrics are its loss terms, always computed.
+    """
     if name not in LOSSES:
         raise ValueError(f"Unknown loss {name!r}; choose one of {sorted(LOSSES)}.")
+    if name == "mse":
+        return MSELossCalculator(diagnostics=diagnostics)
     return LOSSES[name]()

@@ -42,6 +42,7 @@ from transmask_gym.layout import StateLayout
 from transmask_gym.masking import fit_standardization, make_loss_calculator
 from transmask_gym.policies import get_head
 from transmask_gym.progress import bars_enabled, phase_done
+from transmask_gym.training.batches import TensorBatches
 from transmask_gym.training.methods import METHODS, get_method
 from transmask_gym.training.policy import (
     DEFAULT_NET_ARCH,
@@ -332,22 +333,29 @@ def train_bc(
     prepare_representation(method, policy, demos, config)
     policy.set_training_mode(True)
     transitions = rollout.flatten_trajectories(demos.trajectories)
-    transitions = dataclasses.replace(
-        transitions, acts=policy.scale_action(transitions.acts).astype(np.float32)
+    batches = TensorBatches(
+        transitions.obs,
+        policy.scale_action(transitions.acts).astype(np.float32),
+        config.batch_size,
+        device=config.device,
     )
     with tempfile.TemporaryDirectory() as log_dir:
-        trainer = bc.BC(
-            observation_space=observation_space,
-            action_space=action_space,
-            rng=np.random.default_rng(config.train_seed),
-            policy=policy,
-            demonstrations=transitions,
-            batch_size=config.batch_size,
-            optimizer_kwargs={"lr": config.lr},
-            device=config.device,
-            custom_logger=imitation_logger.configure(log_dir, format_strs=[]),
-        )
-        recorder = _LossRecorder(make_loss_calculator(config.loss))
+        # bc.BC peeks at the first batch of an iterable: fork_rng keeps that peek out of the
+        # shuffle stream, so the batches are those imitation's own loader would draw.
+        with torch.random.fork_rng(devices=[]):
+            trainer = bc.BC(
+                observation_space=observation_space,
+                action_space=action_space,
+                rng=np.random.default_rng(config.train_seed),
+                policy=policy,
+                demonstrations=batches,
+                batch_size=config.batch_size,
+                optimizer_kwargs={"lr": config.lr},
+                device=config.device,
+                custom_logger=imitation_logger.configure(log_dir, format_strs=[]),
+            )
+        # The logger above writes nowhere, so imitation's per-batch metrics are not computed.
+        recorder = _LossRecorder(make_loss_calculator(config.loss, diagnostics=False))
         trainer.loss_calculator = recorder  # type: ignore[assignment]
         run_dir = Path(out_dir) if out_dir is not None else None
         writer = _tensorboard_writer(run_dir) if config.tensorboard else None

@@ -126,18 +126,38 @@ class EvalConfig:
 
 
 class _SeedQueue(gymnasium.Wrapper):
-    """Resets with the next seed of a fixed list; after the list, repeats the last one."""
+    """Resets with the next seed of a fixed list; after the list, parks the environment.
+
+    A vectorised env resets an environment the moment its episode ends, so one that has run
+    every episode of its queue would go on simulating episodes nobody counts while the others
+    finish theirs. Once parked it no longer simulates: ``reset`` and ``step`` return its last
+    observation, never end, and the evaluator, which has all of its outcomes, ignores it.
+    """
 
     def __init__(self, env: gymnasium.Env, seeds: list[int]) -> None:
         super().__init__(env)
         self._seeds = list(seeds)
         self._next = 0
+        self._last_observation: Any = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
         """Resets with the queue's next seed (an explicit ``seed`` is ignored)."""
+        if self._next >= len(self._seeds) and self._last_observation is not None:
+            self._next = len(self._seeds) + 1
+            return self._last_observation, {}
         index = min(self._next, len(self._seeds) - 1)
         self._next += 1
-        return self.env.reset(seed=self._seeds[index], options=options)
+        observation, info = self.env.reset(seed=self._seeds[index], options=options)
+        self._last_observation = observation
+        return observation, info
+
+    def step(self, action: Any) -> Any:
+        """Steps the scene, or, once parked, returns the last observation without simulating."""
+        if self._next > len(self._seeds):
+            return self._last_observation, 0.0, False, False, {}
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        self._last_observation = observation
+        return observation, reward, terminated, truncated, info
 
 
 def _env_factory(scene: SceneConfig, split: str, seeds: list[int]) -> Callable[[], gymnasium.Env]:

@@ -9,15 +9,22 @@ three phases of :func:`~transmask_gym.training.experiment.run_experiment` as the
 in the same run, each phase's floor:
 
 - collect: the scripted expert's episodes (:func:`collect_demonstrations`, no cache) against the
-  raw simulator stepping the same episodes: each kept demonstration's actions replayed into the
-  simulator's own env (Meta-World's env, robosuite's env) after a reset with its seed;
+  raw simulator time of those same episodes: the seconds spent inside the simulator's own
+  ``step`` and ``reset`` (Meta-World's env, robosuite's env) while collecting, discarded
+  attempts included;
 - train: :func:`train_bc` (imitation's BC loop) against the optimiser steps alone: the same
   number of batches of the same size, forward, MSE loss, backward and Adam step, on tensors;
-- evaluate: :func:`evaluate_policy_success` on ``id`` against the raw simulator time of the same
-  number of steps plus the batched policy forward passes alone.
+- evaluate: :func:`evaluate_policy_success` on ``id`` against the simulator's own ``step`` and
+  ``reset`` time of the evaluated episodes plus the batched policy forward passes alone.
 
-The first optimiser of a process imports ``torch._dynamo`` (seconds); it is timed apart and
-reported as ``first_optimizer_s``, a cost per worker process, not per cell. Ratios are measured
+The raw simulator time is measured in the phase itself (the simulator's ``step`` and ``reset``
+are wrapped by a timer while the phase runs), so the floor covers exactly the phase's states and
+actions: a policy's contacts cost more physics than random actions do.
+
+What a worker pays once (imports, compiling each scene's model, the first optimiser, which
+imports ``torch._dynamo``) is timed apart as ``warmup_s``: a sweep worker pays it per process,
+not per cell.
+Ratios are measured
 in the same run (the machine is shared: absolute times move with the load of
 other processes; phase and floor are timed back to back, so their ratio moves less). It also
 estimates the full ``benchmarks/sweeps/paper_privileged.yaml`` from the measured per-unit costs
@@ -31,6 +38,8 @@ import argparse
 import platform
 import time
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -63,44 +72,49 @@ def _raw_env(scene_env: Any) -> tuple[Any, Any]:
     return scene, raw
 
 
-def raw_replay_seconds(scene_id: str, demos: Any) -> float:
-    """Seconds the simulator's own env takes to step every demonstration's actions."""
-    env = make_scene_env(CollectConfig(scene=scene_id, distractors=4), "id")
-    scene, raw = _raw_env(env)
-    total = 0.0
-    try:
-        for seed, trajectory in zip(demos.seeds, demos.trajectories, strict=True):
-            scene.reset(seed=seed)
-            start = time.perf_counter()
-            for action in trajectory.acts:
-                raw.step(np.asarray(action, dtype=np.float64))
-            total += time.perf_counter() - start
-    finally:
-        env.close()
-    return total
+RAW_METHODS = ("step", "reset")
 
 
-def raw_step_seconds(scene_id: str, steps: int, seed: int = 0) -> float:
-    """Mean seconds of one raw simulator step (random actions from a seeded reset).
+@contextmanager
+def raw_simulator_timer(scene_id: str) -> Iterator[dict[str, float]]:
+    """While open, accumulates the seconds spent in the simulator's own ``step`` and ``reset``.
 
-    The mean, not the median: the phase it is compared with is a wall time that includes every
-    pause another process causes, and so must its floor.
+    The simulator env class of ``scene_id`` (the one inside the scene: Meta-World's task env,
+    robosuite's env) gets a timing wrapper on both methods; they are removed on exit. Yields
+    ``{"step_s", "steps", "reset_s", "resets"}``, filled as the phase runs. Meta-World's own
+    ``reset`` runs its ``reset_model`` twice (hand settling included): that is simulator time.
     """
     env = make_scene_env(CollectConfig(scene=scene_id, distractors=4), "id")
-    scene, raw = _raw_env(env)
-    rng = np.random.default_rng(seed)
-    low, high = env.action_space.low, env.action_space.high  # type: ignore[attr-defined]
-    times = []
     try:
-        scene.reset(seed=seed)
-        for _ in range(steps):
-            action = rng.uniform(low, high).astype(np.float64)
-            start = time.perf_counter()
-            raw.step(action)
-            times.append(time.perf_counter() - start)
+        raw_class = type(_raw_env(env)[1])
     finally:
         env.close()
-    return float(np.mean(times))
+    spent = {"step_s": 0.0, "steps": 0.0, "reset_s": 0.0, "resets": 0.0}
+    originals = {
+        name: (getattr(raw_class, name), name in raw_class.__dict__) for name in RAW_METHODS
+    }
+
+    def timed(name: str, inner: Any) -> Any:
+        def wrapper(self: Any, *args: Any, **kwargs: Any) -> Any:
+            start = time.perf_counter()
+            try:
+                return inner(self, *args, **kwargs)
+            finally:
+                spent[f"{name}_s"] += time.perf_counter() - start
+                spent[f"{name}s"] += 1
+
+        return wrapper
+
+    for name, (inner, _) in originals.items():
+        setattr(raw_class, name, timed(name, inner))
+    try:
+        yield spent
+    finally:
+        for name, (inner, had_own) in originals.items():
+            if had_own:
+                setattr(raw_class, name, inner)
+            else:
+                delattr(raw_class, name)
 
 
 def optimiser_floor_seconds(config: TrainConfig, demos: Any, batches: int) -> float:
@@ -134,7 +148,11 @@ def optimiser_floor_seconds(config: TrainConfig, demos: Any, batches: int) -> fl
 
 
 def policy_forward_seconds(policy: Any, observation: np.ndarray, calls: int) -> float:
-    """Mean seconds of one batched deterministic forward pass (see :func:`raw_step_seconds`)."""
+    """Mean seconds of one batched deterministic forward pass.
+
+    The mean, not the median: the phase it is compared with is a wall time that includes every
+    pause another process causes, and so must its floor.
+    """
     batch = torch.as_tensor(observation)
     times = []
     with torch.no_grad():
@@ -150,10 +168,11 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     collect_config = CollectConfig(
         scene=scene_id, distractors=4, n_demos=args.demos, seed=0, progress=False
     )
-    start = time.perf_counter()
-    demos = collect_demonstrations(collect_config)
-    collect_s = time.perf_counter() - start
-    collect_floor = raw_replay_seconds(scene_id, demos)
+    with raw_simulator_timer(scene_id) as collect_raw:
+        start = time.perf_counter()
+        demos = collect_demonstrations(collect_config)
+        collect_s = time.perf_counter() - start
+    collect_floor = collect_raw["step_s"] + collect_raw["reset_s"]
 
     batch_size = min(64, demos.n_transitions)
     config = TrainConfig(
@@ -168,17 +187,19 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     train_floor = optimiser_floor_seconds(config, demos, batches)
 
     n_envs = 4
-    start = time.perf_counter()
-    scores = evaluate_policy_success(
-        trained.policy, collect_config, "id", args.rollouts, n_envs=n_envs, progress=False
-    )
-    evaluate_s = time.perf_counter() - start
+    with raw_simulator_timer(scene_id) as evaluate_raw:
+        start = time.perf_counter()
+        scores = evaluate_policy_success(
+            trained.policy, collect_config, "id", args.rollouts, n_envs=n_envs, progress=False
+        )
+        evaluate_s = time.perf_counter() - start
     steps = int(sum(outcome["steps"] for outcome in scores["outcomes"]))
     vec_steps = int(np.ceil(steps / n_envs))
-    step_s = raw_step_seconds(scene_id, min(steps, 480))
+    step_s = evaluate_raw["step_s"] / max(evaluate_raw["steps"], 1)
+    reset_s = evaluate_raw["reset_s"] / max(evaluate_raw["resets"], 1)
     observation = np.repeat(demos.trajectories[0].obs[:1], n_envs, axis=0)
     forward_s = policy_forward_seconds(trained.policy, observation, 300)
-    evaluate_floor = steps * step_s + vec_steps * forward_s
+    evaluate_floor = steps * step_s + args.rollouts * reset_s + vec_steps * forward_s
 
     phases = {
         "collect": {"seconds": collect_s, "floor_s": collect_floor},
@@ -197,6 +218,8 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
         "rollouts": args.rollouts,
         "eval_steps": steps,
         "raw_step_ms": step_s * 1e3,
+        "raw_reset_ms": reset_s * 1e3,
+        "collect_raw": collect_raw,
         "policy_forward_ms": forward_s * 1e3,
         "success_rate": scores["success_rate"],
         "per_unit": {
@@ -222,6 +245,25 @@ def estimate_paper_sweep(per_scene: dict[str, dict[str, Any]], batch_size: int =
     return {"one_worker_s": total, "two_workers_s": total / 2, "goal_s": 3600}
 
 
+def warm_up(scenes: list[str]) -> dict[str, float]:
+    """Pays what a sweep worker pays once per process; returns the seconds of each part.
+
+    The first optimiser imports ``torch._dynamo``; each scene's first build imports its
+    simulator and compiles the model (then cached per process); one expert episode warms the
+    rest. A sweep worker pays this once, so it is kept out of the per-cell phases.
+    """
+    seconds = {}
+    start = time.perf_counter()
+    torch.optim.Adam([torch.zeros(1, requires_grad=True)])
+    seconds["first_optimizer"] = time.perf_counter() - start
+    for scene_id in scenes:
+        start = time.perf_counter()
+        config = CollectConfig(scene=scene_id, distractors=4, n_demos=1, seed=10**6, progress=False)
+        collect_demonstrations(config)
+        seconds[scene_id] = time.perf_counter() - start
+    return seconds
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--scenes", nargs="+", default=list(SCENES))
@@ -231,12 +273,11 @@ def main() -> None:
     parser.add_argument("--method", default="transmask")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    # Once per process: torch's optimisers import torch._dynamo on their first construction.
-    # Timed apart, so that the train phase is what every further cell of a worker pays.
-    start = time.perf_counter()
-    torch.optim.Adam([torch.zeros(1, requires_grad=True)])
-    first_optimizer_s = time.perf_counter() - start
-    print(f"first optimiser in this process (torch._dynamo import): {first_optimizer_s:.1f} s")
+    warmup_s = warm_up(args.scenes)
+    print(
+        "paid once per worker process (timed apart): "
+        + ", ".join(f"{name} {seconds:.1f} s" for name, seconds in warmup_s.items())
+    )
     per_scene = {}
     for scene_id in args.scenes:
         result = bench_scene(scene_id, args)
@@ -260,7 +301,7 @@ def main() -> None:
         {
             "scenes": per_scene,
             "paper_sweep_estimate": estimate,
-            "first_optimizer_s": first_optimizer_s,
+            "warmup_s": warmup_s,
             "args": vars(args),
             "machine": platform.platform(),
             "note": "shared machine: compare ratios measured in the same run, not absolute times",

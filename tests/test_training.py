@@ -129,6 +129,39 @@ def test_evaluation_is_seeded_and_independent_of_the_number_of_envs(trained) -> 
     assert [o["seed"] for o in other["outcomes"]] != [o["seed"] for o in one["outcomes"]]
 
 
+def test_an_environment_that_ran_its_queue_stops_simulating() -> None:
+    import gymnasium
+
+    from transmask_gym.data.scene_config import make_scene_env
+    from transmask_gym.training.evaluate import _SeedQueue
+
+    class CountSteps(gymnasium.Wrapper):
+        steps = 0
+
+        def step(self, action):  # type: ignore[no-untyped-def]
+            CountSteps.steps += 1
+            return self.env.step(action)
+
+    scene = SceneConfig(scene=SCENE, scene_kwargs={"max_episode_steps": 5})
+    env = _SeedQueue(CountSteps(make_scene_env(scene, "id")), [3, 4])
+    action = np.zeros(env.action_space.shape, dtype=np.float32)
+    first, _ = env.reset()
+    for _episode in range(2):
+        done = False
+        while not done:
+            observation, _, terminated, truncated, _ = env.step(action)
+            done = terminated or truncated
+        parked, _ = env.reset()
+    assert CountSteps.steps == 10
+    assert not np.array_equal(first, observation)
+    assert np.array_equal(parked, observation)  # parked: the last observation, no new episode
+    for _ in range(3):
+        again, _, terminated, truncated, _ = env.step(action)
+        assert np.array_equal(again, observation) and not (terminated or truncated)
+    assert CountSteps.steps == 10
+    env.close()
+
+
 def test_policy_whose_n_does_not_match_the_scene_is_rejected(trained) -> None:
     result, _ = trained
     scene = SceneConfig(scene=SCENE, distractors=2)

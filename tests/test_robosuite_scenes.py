@@ -202,6 +202,40 @@ def test_objects_do_not_overlap():
     env.close()
 
 
+def _yaw_degrees(quat_wxyz: np.ndarray) -> float:
+    w, x, y, z = (float(v) for v in quat_wxyz)
+    return float(np.degrees(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))))
+
+
+def test_task_cubes_spawn_within_a_quarter_turn_distractors_anywhere():
+    env = make("Stack", distractors=4)
+    layout = env.unwrapped.state_layout
+    cube_yaws, distractor_yaws = [], []
+    for seed in range(20):
+        obs, _ = env.reset(seed=seed)
+        cube_yaws.append(_yaw_degrees(obs[layout.group("target_pose").slice][3:7]))
+        for group in layout.groups:
+            if group.name.startswith("distractor_"):
+                distractor_yaws.append(_yaw_degrees(obs[group.slice][3:7]))
+    env.close()
+    assert max(abs(yaw) for yaw in cube_yaws) <= 45.0 + 1.0  # settling may turn it a little
+    assert max(abs(yaw) for yaw in distractor_yaws) > 90.0  # the full circle (80 draws)
+
+
+def test_a_small_gripper_command_holds_the_fingers():
+    fingers = {}
+    for command in (0.0, 0.3, -0.3, 0.6):
+        env = make("Lift", distractors=0)
+        obs, _ = env.reset(seed=3)
+        for _ in range(4):
+            obs, *_ = env.step(np.array([0, 0, 0, 0, 0, 0, command], dtype=np.float32))
+        fingers[command] = obs[env.unwrapped.state_layout.group("robot").slice][7:9]
+        env.close()
+    np.testing.assert_array_equal(fingers[0.3], fingers[0.0])
+    np.testing.assert_array_equal(fingers[-0.3], fingers[0.0])
+    assert np.abs(fingers[0.6] - fingers[0.0]).max() > 1e-3  # above the band it moves them
+
+
 # --- episode end ------------------------------------------------------------------------------
 def test_horizon_truncates_not_terminates():
     env = make("Lift", distractors=0, max_episode_steps=6)
@@ -404,7 +438,10 @@ def test_expert_succeeds(task):
 @pytest.mark.parametrize("split", ["id", "ood"])
 def test_expert_success_rate(task, split):
     successes = expert_successes(task, split, range(200, 210))
-    assert np.mean(successes) >= (0.9 if split == "id" else 0.7)
+    # The Push expert's own ID rate is ~0.85 (seeds 200-239: 33/40 with the cubes' yaw on the
+    # full circle, 35/40 within a quarter turn), so 0.9 on 10 seeds would be luck.
+    floor = {"id": 0.8 if task == "Push" else 0.9, "ood": 0.7}[split]
+    assert np.mean(successes) >= floor
 
 
 def test_expert_ignores_distractors():

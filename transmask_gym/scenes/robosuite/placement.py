@@ -2,7 +2,9 @@
 
 - :class:`DiscSampler`: a robosuite ``ObjectPositionSampler`` that draws object centres uniformly
   in a disc, keeps every pair of objects apart by the sum of their horizontal radii plus a
-  clearance (room for the open fingers between neighbours) and draws a random yaw per object;
+  clearance (room for the open fingers between neighbours) and draws a random yaw per object
+  (an object named in ``yaw_symmetry`` within its fundamental domain: a cube, symmetric under
+  quarter turns, in [-45°, 45°), which reaches every pose it can physically have);
   a pass that jams is restarted. Objects named in ``region_radii`` spawn in a disc of their
   own radius about the same centre (the factor-wise splits widen the distractors' or the task
   objects' region alone).
@@ -45,6 +47,13 @@ class DiscSampler(ObjectPositionSampler):
         max_tries: Draws per object before a placement pass gives up.
         restarts: Placement passes before raising (sequential placement can jam).
         region_radii: Object name to the radius of its own spawn disc (others use ``radius``).
+        yaw_symmetry: Object name to the order ``k`` of its rotational symmetry about the
+            vertical (4 for a cube): its yaw is drawn in ``[-pi/k, pi/k)``, so each physical
+            pose appears with one quaternion (others: the full circle). Why: a cube turned by a
+            quarter turn is the same cube, but its quaternion is not, and the scripted experts'
+            alignment command (the yaw error modulo a quarter turn) would be a sawtooth of the
+            observed quaternion with four jumps, which a regressor from ~100 demonstrations
+            cannot fit (seen on Lift: BC 2/30 with the full circle, 27/30 within a quarter turn).
     """
 
     def __init__(
@@ -61,6 +70,7 @@ class DiscSampler(ObjectPositionSampler):
         max_tries: int = 256,
         restarts: int = 50,
         region_radii: Mapping[str, float] | None = None,
+        yaw_symmetry: Mapping[str, int] | None = None,
     ) -> None:
         super().__init__(
             name=name,
@@ -76,6 +86,9 @@ class DiscSampler(ObjectPositionSampler):
         self.max_tries = int(max_tries)
         self.restarts = int(restarts)
         self.region_radii = {str(k): float(v) for k, v in (region_radii or {}).items()}
+        self.yaw_symmetry = {str(k): int(v) for k, v in (yaw_symmetry or {}).items()}
+        if any(order < 1 for order in self.yaw_symmetry.values()):
+            raise ValueError(f"yaw_symmetry orders must be >= 1, got {self.yaw_symmetry}.")
         self.markers: dict[str, Placement] = {}
 
     def _draw_xy(self, count: int, radius: float) -> np.ndarray:
@@ -118,7 +131,12 @@ class DiscSampler(ObjectPositionSampler):
             if xy is None:
                 return None
             z = self.reference_pos[2] + self.z_offset - obj.bottom_offset[-1]
-            yaw = self.rng.uniform(0.0, 2.0 * np.pi)
+            order = self.yaw_symmetry.get(obj.name)  # one draw either way
+            yaw = (
+                self.rng.uniform(0.0, 2.0 * np.pi)
+                if order is None
+                else self.rng.uniform(-np.pi / order, np.pi / order)
+            )
             quat = np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
             placed[obj.name] = ((float(xy[0]), float(xy[1]), float(z)), quat, obj)
             centres.append(xy)

@@ -6,6 +6,12 @@
 - :func:`osc_pose_config`: robosuite's BASIC composite controller config for the Panda's arm.
 - :data:`EEF_REFERENCE_QUAT`: the hemisphere the end effector's quaternion is kept in.
 
+Actions are robosuite's OSC_POSE deltas and one gripper command; a gripper command below
+:data:`GRIPPER_HOLD_BAND` in magnitude holds the fingers (:func:`hold_gripper_band`: robosuite's
+gripper moves by the command's sign, which would turn a learned policy's small errors around
+"hold" into full-speed closing). The task's cubes spawn with a yaw within a quarter turn (every
+pose a cube can have; see :class:`~transmask_gym.scenes.robosuite.placement.DiscSampler`).
+
 The model is built once and reset softly (``hard_reset=False``): every reset places the objects
 anew through the sampler and switches the table texture on the live model, in milliseconds.
 
@@ -67,13 +73,41 @@ except ImportError as _error:  # pragma: no cover - robosuite is a declared depe
 from transmask_gym.scenes.robosuite.randomize import RobosuiteRandomizer
 from transmask_gym.scenes.robosuite.tasks import TASK_CLASSES
 
-__all__ = ["EEF_REFERENCE_QUAT", "RobosuiteScene", "osc_pose_config"]
+__all__ = [
+    "EEF_REFERENCE_QUAT",
+    "GRIPPER_HOLD_BAND",
+    "RobosuiteScene",
+    "hold_gripper_band",
+    "osc_pose_config",
+]
 
 RENDER_MODES = ("rgb_array",)
 # The Panda's end effector pointing down, fingers along y (w, x, y, z): its home orientation.
 EEF_REFERENCE_QUAT = (0.0, 0.7071068, 0.7071068, 0.0)
 _MJOBJ_GEOM = 5  # mujoco.mjtObj.mjOBJ_GEOM
 _HORIZONS = {spec.task: spec.max_episode_steps for spec in ROBOSUITE_SCENES}
+GRIPPER_HOLD_BAND = 0.5
+
+
+def hold_gripper_band(action: np.ndarray, band: float = GRIPPER_HOLD_BAND) -> np.ndarray:
+    """``action`` with its gripper command (the last element) set to 0 when ``|g| < band``.
+
+    robosuite's Panda gripper integrates the *sign* of its command (a fifth of its travel per
+    step; exactly 0 holds the fingers), so a learned policy, which never outputs exactly 0,
+    would turn every small error around a "hold" into a full-speed open or close. The scripted
+    experts command exactly -1 (open), 0 (hold) or +1 (close), which the band leaves as they
+    are; a policy's command then means the same: below ``band`` in magnitude it holds.
+
+    Example:
+        >>> hold_gripper_band(np.array([0.3, -0.2, 0.09])).tolist()
+        [0.3, -0.2, 0.0]
+        >>> hold_gripper_band(np.array([0.0, -0.7])).tolist()
+        [0.0, -0.7]
+    """
+    held = np.array(action, dtype=np.float64)
+    if abs(held[-1]) < band:
+        held[-1] = 0.0
+    return held
 
 
 def osc_pose_config() -> dict[str, Any]:
@@ -319,6 +353,9 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """One control step (20 Hz), the action clipped to the action space.
 
+        A gripper command below :data:`GRIPPER_HOLD_BAND` in magnitude holds the fingers
+        (:func:`hold_gripper_band`); robosuite moves them by the command's sign otherwise.
+
         ``terminated`` is always ``False`` (the tasks have no terminal state); ``truncated`` is
         ``True`` at ``max_episode_steps`` (gymnasium's time limit, or the scene's own limit when
         one was given); ``info["success"]`` is the task's success flag.
@@ -331,7 +368,7 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
                 f"Expected an action of shape {self.action_space.shape} (OSC_POSE deltas and "
                 f"gripper), actual shape: {array.shape}."
             )
-        array = np.clip(array, self._action_low, self._action_high)
+        array = hold_gripper_band(np.clip(array, self._action_low, self._action_high))
         _, reward, _, _ = self._env.step(array)
         self._steps += 1
         truncated = self.max_episode_steps is not None and self._steps >= self.max_episode_steps

@@ -37,6 +37,7 @@ from transmask_gym.scenes.robosuite.placement import DiscSampler
 from transmask_gym.scenes.robosuite.presets import CUBE_HALF_SIZE, LIFT_HEIGHT, SPAWN_CENTER
 
 __all__ = [
+    "CUBE_YAW_SYMMETRY",
     "TABLE_MATERIAL",
     "TASK_CLASSES",
     "SceneTaskMixin",
@@ -50,6 +51,7 @@ __all__ = [
 
 TABLE_MATERIAL = "table_ceramic"  # the table top's material in robosuite's TableArena
 PUSH_GOAL_RADIUS = 0.03  # radius of the push goal marker; success within this xy distance
+CUBE_YAW_SYMMETRY = 4  # a cube is the same cube after a quarter turn about the vertical
 _TEXTURE_DIR = os.path.join(os.path.dirname(robosuite.__file__), "models", "assets", "textures")
 
 
@@ -193,6 +195,8 @@ class SceneTaskMixin:
             region_radii={
                 obj.name: self.distractor_spawn_radius for obj in self.distractor_objects
             },
+            # The task's cubes spawn in their fundamental yaw domain (see DiscSampler).
+            yaw_symmetry={obj.name: CUBE_YAW_SYMMETRY for obj in self.task_objects()},
         )
 
     def _declare_table_textures(self) -> None:

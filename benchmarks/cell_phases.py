@@ -232,17 +232,33 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
 
 
 def estimate_paper_sweep(per_scene: dict[str, dict[str, Any]], batch_size: int = 64) -> dict:
-    """Seconds of the paper sweep on one worker, each simulator's tasks costed like its bench."""
-    total = 0.0
+    """Seconds of the paper sweep on one worker, each simulator's tasks costed like its bench.
+
+    Two estimates from the same per-unit costs: the phases as measured, and their floors (the
+    same sweep if nothing but physics and optimiser steps took time).
+    """
+    totals = {"measured": 0.0, "floor": 0.0}
     for result in per_scene.values():
-        unit = result["per_unit"]
+        unit, phases = result["per_unit"], result["phases"]
         batches = np.ceil(PAPER["demos"] * unit["transitions_per_demo"] / batch_size)
-        cell_train = PAPER["epochs"] * batches * unit["train_s_per_batch"]
-        cell_eval = PAPER_SPLITS * PAPER_ROLLOUTS * unit["evaluate_s_per_rollout"]
-        collect = PAPER["demos"] * unit["collect_s_per_demo"]  # once per scene and seed
         scenes, seeds, methods = PAPER["scenes_per_simulator"], PAPER["seeds"], PAPER["methods"]
-        total += scenes * seeds * (collect + methods * (cell_train + cell_eval))
-    return {"one_worker_s": total, "two_workers_s": total / 2, "goal_s": 3600}
+        for kind in totals:
+            share = {
+                name: 1.0 if kind == "measured" else 1.0 / phases[name]["ratio"] for name in phases
+            }
+            cell_train = PAPER["epochs"] * batches * unit["train_s_per_batch"] * share["train"]
+            cell_eval = (
+                PAPER_SPLITS * PAPER_ROLLOUTS * unit["evaluate_s_per_rollout"] * share["evaluate"]
+            )
+            collect = PAPER["demos"] * unit["collect_s_per_demo"] * share["collect"]  # per seed
+            totals[kind] += scenes * seeds * (collect + methods * (cell_train + cell_eval))
+    return {
+        "one_worker_s": totals["measured"],
+        "two_workers_s": totals["measured"] / 2,
+        "floor_one_worker_s": totals["floor"],
+        "floor_two_workers_s": totals["floor"] / 2,
+        "goal_s": 3600,
+    }
 
 
 def warm_up(scenes: list[str]) -> dict[str, float]:
@@ -293,7 +309,8 @@ def main() -> None:
     print(
         "paper_privileged.yaml estimate: "
         f"{estimate['one_worker_s'] / 60:.0f} min on one worker, "
-        f"{estimate['two_workers_s'] / 60:.0f} min on two (goal 60 min)"
+        f"{estimate['two_workers_s'] / 60:.0f} min on two (goal 60 min); its floor "
+        f"{estimate['floor_two_workers_s'] / 60:.0f} min on two"
     )
     write_results(
         OUT,

@@ -199,3 +199,22 @@ def test_run_experiment_writes_the_result_contract(cache: Path, tmp_path: Path) 
 
 def result_layout(run_dir: Path) -> dict:
     return json.loads((run_dir / "policy" / "training.json").read_text())["state_layout"]
+
+
+@pytest.mark.slow
+def test_bc_learns_robosuite_lift_without_distractors(tmp_path: Path) -> None:
+    """Plain BC on Lift (issue 11): it failed in distribution until the gripper hold band and
+    the quarter-turn cube yaw (measured at this size: 27/30 ID)."""
+    lift = SceneConfig(scene="TransMask/robosuite-lift-v0", distractors=0)
+    config = CollectConfig(
+        scene=lift.scene,
+        distractors=0,
+        n_demos=100,
+        seed=0,
+        cache_dir=str(tmp_path),
+        progress=False,
+    )
+    demos = load_or_collect(config)[0]
+    trained = train_bc(TrainConfig(method="bc", epochs=300, progress=False), demos)
+    result = evaluate_policy_success(trained.policy, lift, "id", 20, progress=False)
+    assert result["successes"] >= 12, result["successes"]

@@ -69,10 +69,12 @@ def confusion() -> dict[str, tuple[float, float]]:
     return errors
 
 
-def test_oracle_beats_transmask_beats_bc_under_the_shift(confusion) -> None:
+def test_oracle_and_transmask_beat_bc_under_the_shift(confusion) -> None:
+    # Both reach the task's noise floor (~1e-4; the default sparsemax mask drops the confounders
+    # exactly, so it can land below the oracle there); BC, which reads the confounders, does not.
     shifted = {method: numbers[1] for method, numbers in confusion.items()}
-    assert shifted["oracle"] <= shifted["transmask"] <= shifted["bc"], shifted
-    assert shifted["transmask"] * 3 <= shifted["bc"], shifted
+    assert shifted["oracle"] * 10 <= shifted["bc"], shifted
+    assert shifted["transmask"] * 10 <= shifted["bc"], shifted
 
 
 @pytest.mark.parametrize("method", NEW_METHODS)

@@ -59,12 +59,12 @@ def test_mask_cache_without_autograd_follows_optimizer_steps():
     torch.testing.assert_close(second, extractor.mask().detach())
 
 
-def test_forward_is_mask_times_standardized_state():
+def test_forward_is_the_mask_weights_times_the_standardized_state():
     extractor = TransMask(
         box(3), standardize="fixed", input_mean=(1.0, 2.0, 3.0), input_std=(2.0, 2.0, 2.0)
     )
     obs = torch.tensor([[3.0, 2.0, 1.0]])
-    expected = torch.tensor([[1.0, 0.0, -1.0]]) @ extractor.mask().T
+    expected = torch.tensor([[1.0, 0.0, -1.0]]) @ extractor.weights().T
     torch.testing.assert_close(extractor(obs), expected)
 
 
@@ -87,7 +87,7 @@ def test_dict_space_is_flattened_in_key_order_with_names():
         "robot[0]",
     ]
     obs = {"robot": torch.tensor([[10.0, 20.0]]), "cube_pos": torch.tensor([[1.0, 2.0, 3.0]])}
-    expected = torch.tensor([[1.0, 2.0, 3.0, 10.0, 20.0]]) @ extractor.mask().T
+    expected = torch.tensor([[1.0, 2.0, 3.0, 10.0, 20.0]]) @ extractor.weights().T
     torch.testing.assert_close(extractor(obs), expected)
     groups = extractor.importance_by_group()
     assert list(groups) == ["cube_pos", "robot"]
@@ -294,11 +294,15 @@ def flatten_shifted_mse(confusion_task):
     return mse
 
 
-@pytest.mark.parametrize("normalization", ["softmax", "sparsemax"])
+@pytest.mark.parametrize(
+    ("normalization", "row_scale"),
+    [("sparsemax", "l2"), ("sparsemax", "none"), ("softmax", "none")],  # default, -, the paper's
+)
 def test_bc_with_transmask_ignores_confounders_and_survives_the_shift(
-    normalization, confusion_task, flatten_shifted_mse
+    normalization, row_scale, confusion_task, flatten_shifted_mse
 ):
-    mse, extractor = _bc_shifted_mse(TransMask, {"normalization": normalization}, confusion_task)
+    kwargs = {"normalization": normalization, "row_scale": row_scale}
+    mse, extractor = _bc_shifted_mse(TransMask, kwargs, confusion_task)
     importance = extractor.importance()
     relevant = confusion_task.layout.relevant_mask()
     assert importance_auroc(importance, relevant) >= 0.95

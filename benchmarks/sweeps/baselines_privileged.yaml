@@ -1,7 +1,7 @@
 # The privileged-state rows of the paper's Table 1 with the reference selectors beside them:
 # BC, VAE, the oracle (the head sees only the relevant elements: the upper bound of a perfect
-# mask), group lasso and stochastic gates (sparse feature selection), TransMASK (softmax), on
-# the three Meta-World tasks and robosuite Lift, MLP head, ID / OOD and the factor splits that
+# mask), group lasso and stochastic gates (sparse feature selection), TransMASK (the default
+# mask), on the three Meta-World tasks and robosuite Lift, MLP head, ID / OOD and the factor splits that
 # move the distractors (ood-distractors) and the target (ood-target) alone. VINN, CLASS (kNN)
 # and CLASS-MLP collect their demos half on the ID and half on the OOD table (their default
 # table_mix, as in the paper; the report marks them "trained on both tables").

@@ -10,7 +10,7 @@
 name: lift_fair
 grid:
   scenes: [TransMask/robosuite-lift-v0]
-  methods: [bc, transmask, transmask-sparsemax]
+  methods: [bc, transmask-softmax, transmask]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]

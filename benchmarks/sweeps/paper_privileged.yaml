@@ -1,7 +1,8 @@
 # The privileged-state MLP columns of the paper's Table 1, on this project's MuJoCo scenes:
-# three Meta-World tasks and three robosuite tasks, BC against TransMASK (softmax and sparsemax
-# rows), three seeds, 100 demonstrations, 100 evaluation rollouts per split (ID: wooden table,
-# 0.1 m spawn disc; OOD: marble table, 0.2 m disc), 4 distractors.
+# three Meta-World tasks and three robosuite tasks, BC against TransMASK (the paper's softmax mask
+# `transmask-softmax`, and this library's default `transmask`: sparsemax rows at unit L2 norm),
+# three seeds, 100 demonstrations, 100 evaluation rollouts per split (ID: wooden table, 0.1 m
+# spawn disc; OOD: marble table, 0.2 m disc), 4 distractors.
 #
 # Epochs: the paper's code trains 500; 200 keeps the full grid (54 cells) within a day on CPU.
 # Later methods (VAE, ...) and heads (diffusion) are new entries of `methods` / `heads`.
@@ -19,7 +20,7 @@ grid:
     - TransMask/robosuite-lift-v0
     - TransMask/robosuite-push-v0
     - TransMask/robosuite-stack-v0
-  methods: [bc, transmask, transmask-sparsemax]
+  methods: [bc, transmask-softmax, transmask]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]

@@ -28,7 +28,7 @@ grid:
     - TransMask/robosuite-lift-v0
     - TransMask/robosuite-push-v0
     - TransMask/robosuite-stack-v0
-  methods: [bc, transmask, transmask-sparsemax]
+  methods: [bc, transmask-softmax, transmask]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2, 3]

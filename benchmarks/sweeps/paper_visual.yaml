@@ -29,7 +29,7 @@ grid:
     - TransMask/robosuite-push-v0
     - TransMask/robosuite-stack-v0
   states: [privileged, boxes, visual]
-  methods: [bc, transmask, transmask-sparsemax]
+  methods: [bc, transmask-softmax, transmask]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]

@@ -61,7 +61,12 @@ class TransMask(BaseFeaturesExtractor):
 
     Args:
         observation_space: A flat ``Box`` of floats, or a ``Dict`` of such ``Box`` es.
-        normalization: Row normaliser: ``"softmax"``, ``"sparsemax"`` or ``"entmax15"``.
+        normalization: Row normaliser: ``"sparsemax"`` (default), ``"softmax"`` (the paper's)
+            or ``"entmax15"``. The defaults (sparsemax, ``row_scale="l2"``) were chosen from
+            factor-wise splits over seeds: the paper's softmax mask cost success when the
+            target's region widens (dense rows shrink the head's input), sparsemax with unit-L2
+            rows matched plain BC there and kept the gain when distractors move (README,
+            "Choosing the default mask").
         parameterization: ``"direct"`` (an ``n x n`` parameter, the default: cheap at any ``n``)
             or ``"mlp"`` (the paper's MLP from a ones-vector of size ``k``).
         temperature: Divides the logits before normalisation.
@@ -81,8 +86,9 @@ class TransMask(BaseFeaturesExtractor):
         max_mask_parameters: Configurations with more mask parameters are refused.
         state_layout: Optional ``StateLayout.to_dict()`` naming groups of the flattened state;
             used by :meth:`element_names` and :meth:`importance_by_group`.
-        row_scale: ``"none"`` (``z = M s``) or ``"l2"``: each row of ``M`` is divided by its
-            L2 norm before it multiplies ``s``, ``z_i = M_i s / ||M_i||``. A dense softmax row
+        row_scale: ``"l2"`` (default) or ``"none"`` (``z = M s``): with ``"l2"`` each row of
+            ``M`` is divided by its L2 norm before it multiplies ``s``,
+            ``z_i = M_i s / ||M_i||``. A dense softmax row
             averages many unit-variance elements into one of variance ``||M_i||^2`` (about
             ``1/n`` at the uniform start), so the head must read tiny input variations with
             large weights, which then blow up under extrapolation; ``"l2"`` keeps ``z`` at the
@@ -92,7 +98,7 @@ class TransMask(BaseFeaturesExtractor):
     def __init__(
         self,
         observation_space: spaces.Space,
-        normalization: str = "softmax",
+        normalization: str = "sparsemax",
         parameterization: str = "direct",
         temperature: float = 1.0,
         standardize: str = "running",
@@ -106,7 +112,7 @@ class TransMask(BaseFeaturesExtractor):
         logit_scale: float = 30.0,
         max_mask_parameters: int = MAX_MASK_PARAMETERS,
         state_layout: Mapping[str, Any] | None = None,
-        row_scale: str = "none",
+        row_scale: str = "l2",
     ) -> None:
         n, default_names = flat_layout_of_space(observation_space)
         if row_scale not in ROW_SCALES:
@@ -173,7 +179,16 @@ class TransMask(BaseFeaturesExtractor):
         if self._can_fuse() and self.standardizer.check_finite(state) is None:
             weight, bias = self._fused_affine()
             return torch.nn.functional.linear(state, weight, bias)
-        return torch.nn.functional.linear(self.standardizer(state), self._scaled(self.mask()))
+        return torch.nn.functional.linear(self.standardizer(state), self.weights())
+
+    def weights(self) -> torch.Tensor:
+        """The ``(n, n)`` matrix that multiplies the standardised state (differentiable).
+
+        ``M`` itself under ``row_scale="none"``; ``M`` with its rows at unit L2 norm under
+        ``"l2"``. The read-out (:meth:`importance`) uses :meth:`mask`; applying the mask outside
+        this class (:class:`~transmask_gym.rl.MaskObservation`) uses this.
+        """
+        return self._scaled(self.mask())
 
     def _scaled(self, mask: torch.Tensor) -> torch.Tensor:
         """The matrix that multiplies ``s``: ``M``, or ``M`` with unit-L2 rows (``row_scale``)."""
@@ -272,11 +287,13 @@ class TransMask(BaseFeaturesExtractor):
 
         The file also holds what a reader without this class needs to apply the mask
         (:class:`~transmask_gym.rl.MaskObservation`): the row-normalised ``mask`` itself, the
-        standardisation as ``scale`` and ``shift`` (standardised ``= s * scale + shift``, then
-        clipped to ``clip`` if set) and the ``state_layout``.
+        ``weights`` that multiply the standardised state (:meth:`weights`: ``M`` with the
+        ``row_scale`` applied), the standardisation as ``scale`` and ``shift`` (standardised
+        ``= s * scale + shift``, then clipped to ``clip`` if set) and the ``state_layout``.
         """
         with torch.no_grad():
             mask = self.mask().detach().clone()
+            weights = self._scaled(mask).clone()
             scale, shift = (t.detach().clone() for t in self.standardizer.scale_and_shift())
         standardizer = self.standardizer
         with atomic_path(path) as temporary:
@@ -286,6 +303,8 @@ class TransMask(BaseFeaturesExtractor):
                     "parameterization": self.parameterization,
                     "state_dict": self.mask_logits.state_dict(),
                     "mask": mask,
+                    "weights": weights,
+                    "row_scale": self.row_scale,
                     "scale": scale,
                     "shift": shift,
                     "standardize": standardizer.mode,

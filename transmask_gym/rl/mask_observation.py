@@ -3,7 +3,8 @@
 - :class:`MaskSource`: a mask as plain arrays: ``M``, the standardisation, the layout.
 - :func:`load_mask_source`: a :class:`MaskSource` from an extractor, a mask file, a BC or an RL
   run directory.
-- :class:`MaskObservation`: ``z = M s`` (``"soft"``) or only the important elements (``"select"``).
+- :class:`MaskObservation`: ``z = M s`` (``"soft"``, with the extractor's row scale) or only
+  the important elements (``"select"``).
 - :func:`select_layout`: the layout of the kept elements.
 
 Why here, in ``rl/``: the wrapper reads run directories (BC's ``training/`` and RL's), which the
@@ -12,7 +13,8 @@ the room of the visual state builders; RL is its first user (domain-randomised t
 mask that ignores the clutter).
 
 Soft mode returns exactly the extractor's features: the standardisation of the extractor
-(``s * scale + shift``, clipped if the extractor clips) followed by ``M``. Select mode returns
+(``s * scale + shift``, clipped if the extractor clips) followed by ``M`` (its rows at unit
+L2 norm when the extractor has ``row_scale="l2"``, as it does by default). Select mode returns
 the raw state elements whose column importance (the paper's read-out, in ``[0, 1]``) is at
 least ``threshold``, with the reduced ``Box`` and the reduced :class:`~transmask_gym.StateLayout`
 (:attr:`MaskObservation.state_layout`; the scene's ``get_wrapper_attr("state_layout")`` then
@@ -27,7 +29,7 @@ Example:
     >>> extractor = TransMask(env.observation_space, standardize="none")
     >>> wrapped = MaskObservation(env, extractor, mode="soft")
     >>> z, _ = wrapped.reset(seed=0)
-    >>> bool(np.allclose(z, extractor.mask().detach().numpy() @ wrapped.last_state, atol=1e-6))
+    >>> bool(np.allclose(z, extractor.weights().detach().numpy() @ wrapped.last_state, atol=1e-6))
     True
 """
 
@@ -62,7 +64,9 @@ class MaskSource:
     """A mask as plain arrays.
 
     Attributes:
-        mask: Row-normalised ``(n, n)`` float32 ``M``.
+        mask: Row-normalised ``(n, n)`` float32 ``M`` (the read-out's matrix).
+        weights: The ``(n, n)`` float32 matrix that multiplies the standardised state: ``M``,
+            or ``M`` with unit-L2 rows for an extractor with ``row_scale="l2"``.
         scale: ``(n,)`` standardisation scale (``1 / std``).
         shift: ``(n,)`` standardisation shift (``-mean / std``).
         clip: Clip of the standardised state, or ``None``.
@@ -70,6 +74,7 @@ class MaskSource:
     """
 
     mask: np.ndarray
+    weights: np.ndarray
     scale: np.ndarray
     shift: np.ndarray
     clip: float | None
@@ -93,9 +98,11 @@ class MaskSource:
 def _from_extractor(extractor: TransMask) -> MaskSource:
     with torch.no_grad():
         mask = extractor.mask().detach().cpu().numpy().astype(np.float32)
+        weights = extractor.weights().detach().cpu().numpy().astype(np.float32)
         scale, shift = (t.detach().cpu().numpy() for t in extractor.standardizer.scale_and_shift())
     return MaskSource(
         mask=mask,
+        weights=weights,
         scale=scale.astype(np.float32),
         shift=shift.astype(np.float32),
         clip=extractor.standardizer.clip,
@@ -113,6 +120,8 @@ def _from_file(path: Path) -> MaskSource:
     layout = saved.get("state_layout")
     return MaskSource(
         mask=saved["mask"].numpy().astype(np.float32),
+        # Files from before row_scale held only M, which is what multiplied the state then.
+        weights=saved.get("weights", saved["mask"]).numpy().astype(np.float32),
         scale=saved["scale"].numpy().astype(np.float32),
         shift=saved["shift"].numpy().astype(np.float32),
         clip=saved.get("clip"),
@@ -259,7 +268,7 @@ class MaskObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstr
         self.last_state = state
         if self.mode == "select":
             return state[self.keep].astype(np.float32, copy=True)
-        return (self.source.mask @ self.source.standardize(state)).astype(np.float32)
+        return (self.source.weights @ self.source.standardize(state)).astype(np.float32)
 
     def features_of_selected(self, selected: np.ndarray) -> np.ndarray:
         """``z`` from select-mode observations ``(..., k)``, ignoring the dropped columns.
@@ -272,4 +281,4 @@ class MaskObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstr
         full[..., self.keep] = batch * self.source.scale[self.keep] + self.source.shift[self.keep]
         if self.source.clip is not None:
             full = np.clip(full, -self.source.clip, self.source.clip)
-        return (full @ self.source.mask.T).astype(np.float32)
+        return (full @ self.source.weights.T).astype(np.float32)

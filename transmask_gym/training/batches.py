@@ -28,6 +28,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import torch
+from imitation.data.types import TransitionMapping
 
 __all__ = ["TensorBatches"]
 
@@ -66,7 +67,7 @@ class TensorBatches:
         """Batches per epoch."""
         return len(self.obs) // self.batch_size
 
-    def __iter__(self) -> Iterator[dict[str, torch.Tensor]]:
+    def __iter__(self) -> Iterator[TransitionMapping]:
         # DataLoader's iterator draws its workers' base seed, then RandomSampler its own seed.
         torch.empty((), dtype=torch.int64).random_()
         seed = int(torch.empty((), dtype=torch.int64).random_().item())
@@ -75,4 +76,4 @@ class TensorBatches:
         order = torch.randperm(len(self.obs), generator=generator).to(self.obs.device)
         for start in range(0, len(self) * self.batch_size, self.batch_size):
             rows = order[start : start + self.batch_size]
-            yield {"obs": self.obs[rows], "acts": self.acts[rows]}
+            yield TransitionMapping(obs=self.obs[rows], acts=self.acts[rows])

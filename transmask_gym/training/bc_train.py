@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import torch
 from imitation.algorithms import bc
-from imitation.data import rollout
+from imitation.data import rollout, types
 from imitation.util import logger as imitation_logger
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
@@ -334,7 +334,7 @@ def train_bc(
     policy.set_training_mode(True)
     transitions = rollout.flatten_trajectories(demos.trajectories)
     batches = TensorBatches(
-        transitions.obs,
+        types.assert_not_dictobs(transitions.obs),
         policy.scale_action(transitions.acts).astype(np.float32),
         config.batch_size,
         device=config.device,

@@ -2,8 +2,9 @@
 
 - :class:`MethodSpec`: one method (plain data: ``"module:attribute"`` paths, imported lazily,
   fixed keywords, an options dataclass and capability flags).
-- :data:`METHODS`: ``bc``, the TransMask variants (``transmask`` (softmax),
-  ``transmask-sparsemax``, ``transmask-entmax15``, ``transmask-l2``, ``transmask-sparsemax-l2``)
+- :data:`METHODS`: ``bc``, the TransMask variants (``transmask``: the default, sparsemax rows
+  at unit L2 norm, the same as ``transmask-sparsemax-l2``; ``transmask-softmax``: the paper's
+  softmax mask; ``transmask-sparsemax``, ``transmask-entmax15``, ``transmask-l2``)
   and the baselines of :mod:`transmask_gym.baselines` (``oracle``, ``group-lasso``, ``stg``,
   ``vae``, ``vinn``, ``class`` and ``class-mlp``); ``bc-pixels``, ``transmask-pixels``,
   ``transmask-sparsemax-pixels``: BC and TransMASK over a trainable ResNet-18 per camera, for
@@ -228,9 +229,8 @@ def _plain(value: Any) -> Any:
 def _transmask(
     name: str, normalization: str, row_scale: str = "none", pixels: bool = False
 ) -> MethodSpec:
-    kwargs = {"normalization": normalization, "standardize": "fixed"}
-    if row_scale != "none":
-        kwargs["row_scale"] = row_scale
+    # Both written out, so a saved policy keeps its mask whatever TransMask's defaults become.
+    kwargs = {"normalization": normalization, "standardize": "fixed", "row_scale": row_scale}
     scaled = "" if row_scale == "none" else f", rows scaled to unit {row_scale}"
     encoder = " over a trainable ResNet-18 per camera (obs_mode=pixels)" if pixels else ""
     return MethodSpec(
@@ -252,7 +252,10 @@ METHODS: dict[str, MethodSpec] = {
         extractor="transmask_gym.masking:NormalizedFlattenExtractor",
         description="plain BC: the standardised state goes straight to the head",
     ),
-    "transmask": _transmask("transmask", "softmax"),
+    # The default: sparsemax rows at unit L2 norm (issue 11: over seeds and factor splits it
+    # matched BC under extrapolation, where softmax lost to it, and kept the distractor gain).
+    "transmask": _transmask("transmask", "sparsemax", row_scale="l2"),
+    "transmask-softmax": _transmask("transmask-softmax", "softmax"),  # the paper's mask
     "transmask-sparsemax": _transmask("transmask-sparsemax", "sparsemax"),
     "transmask-entmax15": _transmask("transmask-entmax15", "entmax15"),
     "transmask-l2": _transmask("transmask-l2", "softmax", row_scale="l2"),
@@ -263,7 +266,7 @@ METHODS: dict[str, MethodSpec] = {
         needs_layout=True,
         description="plain BC over a trainable ResNet-18 per camera (obs_mode=pixels)",
     ),
-    "transmask-pixels": _transmask("transmask-pixels", "softmax", pixels=True),
+    "transmask-pixels": _transmask("transmask-pixels", "sparsemax", row_scale="l2", pixels=True),
     "transmask-sparsemax-pixels": _transmask(
         "transmask-sparsemax-pixels", "sparsemax", pixels=True
     ),

@@ -363,7 +363,7 @@ def test_mask_observation_bad_input() -> None:
 
 LEARN_CONFIG = {
     "algorithm": "sac",
-    "extractor": "transmask",
+    "extractor": "transmask-softmax",
     "total_steps": 8000,
     "max_episode_steps": 60,
     "lr": 1e-3,

@@ -22,7 +22,7 @@ rl:
   seeds: [0, 1, 2]
   methods:
     flatten: {extractor: flatten}
-    transmask: {extractor: transmask}
+    transmask: {extractor: transmask-softmax}   # a fresh mask for RL: the dense softmax start
     transmask-bc-frozen:
       extractor: transmask
       mask: frozen

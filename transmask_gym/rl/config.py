@@ -7,7 +7,7 @@
 
 Example:
     >>> RLConfig(algorithm="ppo", total_steps=1000).extractor
-    'transmask'
+    'transmask-softmax'
     >>> RLConfig(mask="frozen")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
@@ -62,8 +62,13 @@ class RLConfig:
     algorithm: str = field(
         default="sac", metadata={"help": f"SB3 algorithm: one of {', '.join(sorted(ALGORITHMS))}."}
     )
+    # A fresh mask for RL starts as the paper's softmax (dense: every element reaches the head).
+    # BC's default (sparsemax, unit-L2 rows) starts on a random sparse support, which SAC on
+    # reach with distractors did not learn from (8000 steps, seed 0: sparsemax-l2 0.20,
+    # sparsemax 0.07 ID success, softmax above the test's 0.3). A warm start keeps BC's mask.
     extractor: str = field(
-        default="transmask", metadata={"help": f"Representation: one of {', '.join(EXTRACTORS)}."}
+        default="transmask-softmax",
+        metadata={"help": f"Representation: one of {', '.join(EXTRACTORS)}."},
     )
     total_steps: int = field(default=20_000, metadata={"help": "Environment steps in total."})
     train_envs: int = field(default=1, metadata={"help": "Training environments (DummyVecEnv)."})

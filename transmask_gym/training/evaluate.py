@@ -138,22 +138,22 @@ class _SeedQueue(gymnasium.Wrapper):
         super().__init__(env)
         self._seeds = list(seeds)
         self._next = 0
+        self._parked = False
         self._last_observation: Any = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
         """Resets with the queue's next seed (an explicit ``seed`` is ignored)."""
-        if self._next >= len(self._seeds) and self._last_observation is not None:
-            self._next = len(self._seeds) + 1
+        if self._next == len(self._seeds):
+            self._parked = True
             return self._last_observation, {}
-        index = min(self._next, len(self._seeds) - 1)
+        observation, info = self.env.reset(seed=self._seeds[self._next], options=options)
         self._next += 1
-        observation, info = self.env.reset(seed=self._seeds[index], options=options)
         self._last_observation = observation
         return observation, info
 
     def step(self, action: Any) -> Any:
         """Steps the scene, or, once parked, returns the last observation without simulating."""
-        if self._next > len(self._seeds):
+        if self._parked:
             return self._last_observation, 0.0, False, False, {}
         observation, reward, terminated, truncated, info = self.env.step(action)
         self._last_observation = observation

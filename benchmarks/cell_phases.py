@@ -75,20 +75,24 @@ def _raw_env(scene_env: Any) -> tuple[Any, Any]:
 RAW_METHODS = ("step", "reset")
 
 
+def raw_simulator_class(scene_id: str) -> type:
+    """The simulator's own env class inside ``scene_id`` (Meta-World's task env, robosuite's)."""
+    env = make_scene_env(CollectConfig(scene=scene_id, distractors=4), "id")
+    try:
+        return type(_raw_env(env)[1])
+    finally:
+        env.close()
+
+
 @contextmanager
-def raw_simulator_timer(scene_id: str) -> Iterator[dict[str, float]]:
+def raw_simulator_timer(raw_class: type) -> Iterator[dict[str, float]]:
     """While open, accumulates the seconds spent in the simulator's own ``step`` and ``reset``.
 
-    The simulator env class of ``scene_id`` (the one inside the scene: Meta-World's task env,
-    robosuite's env) gets a timing wrapper on both methods; they are removed on exit. Yields
+    ``raw_class`` (see :func:`raw_simulator_class`) gets a timing wrapper on both methods; they
+    are removed on exit. Yields
     ``{"step_s", "steps", "reset_s", "resets"}``, filled as the phase runs. Meta-World's own
     ``reset`` runs its ``reset_model`` twice (hand settling included): that is simulator time.
     """
-    env = make_scene_env(CollectConfig(scene=scene_id, distractors=4), "id")
-    try:
-        raw_class = type(_raw_env(env)[1])
-    finally:
-        env.close()
     spent = {"step_s": 0.0, "steps": 0.0, "reset_s": 0.0, "resets": 0.0}
     originals = {
         name: (getattr(raw_class, name), name in raw_class.__dict__) for name in RAW_METHODS
@@ -168,7 +172,8 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     collect_config = CollectConfig(
         scene=scene_id, distractors=4, n_demos=args.demos, seed=0, progress=False
     )
-    with raw_simulator_timer(scene_id) as collect_raw:
+    raw_class = raw_simulator_class(scene_id)
+    with raw_simulator_timer(raw_class) as collect_raw:
         start = time.perf_counter()
         demos = collect_demonstrations(collect_config)
         collect_s = time.perf_counter() - start
@@ -187,7 +192,7 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     train_floor = optimiser_floor_seconds(config, demos, batches)
 
     n_envs = 4
-    with raw_simulator_timer(scene_id) as evaluate_raw:
+    with raw_simulator_timer(raw_class) as evaluate_raw:
         start = time.perf_counter()
         scores = evaluate_policy_success(
             trained.policy, collect_config, "id", args.rollouts, n_envs=n_envs, progress=False

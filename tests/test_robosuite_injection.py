@@ -60,3 +60,17 @@ def test_texture_swap_leaves_the_state_and_bad_input_is_refused() -> None:
         InjectedRobosuiteScene("NoSuchEnv")
     with pytest.raises(ValueError, match="Look-alike"):
         InjectedRobosuiteScene("NutAssembly", split="ood-lookalike")
+
+
+def test_injected_panda_holds_its_fingers_below_the_gripper_band() -> None:
+    fingers = {}
+    for command in (0.0, 0.3, 0.6):
+        env = InjectedRobosuiteScene("Lift", distractors=0)
+        assert env.holds_gripper
+        obs, _ = env.reset(seed=3)
+        for _ in range(4):
+            obs, *_ = env.step(np.array([0, 0, 0, 0, 0, 0, command], dtype=np.float32))
+        fingers[command] = obs[env.state_layout.group("robot").slice][7:9]
+        env.close()
+    np.testing.assert_array_equal(fingers[0.3], fingers[0.0])
+    assert np.abs(fingers[0.6] - fingers[0.0]).max() > 1e-3  # above the band it moves them

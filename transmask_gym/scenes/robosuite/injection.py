@@ -24,6 +24,11 @@ How the injection works, for any env (no per-env code):
   bin walls), discs around the task's free objects, and the corridors from the gripper to each
   of them (:mod:`transmask_gym.scenes.keepout`).
 
+Actions: the env's own (OSC_POSE deltas and the gripper for the default Panda). When the action
+ends in one gripper command, a command below
+:data:`~transmask_gym.scenes.robosuite.scene.GRIPPER_HOLD_BAND` in magnitude holds the fingers,
+as in the hand-wired scenes (robosuite's grippers move by the command's sign).
+
 Privileged state (float32): ``robot`` (the env's ``robot0_eef_pos``, ``robot0_eef_quat`` and
 ``robot0_gripper_qpos`` observables, relevant), one relevant group per enabled observable of
 the ``object`` modality, named as robosuite names it (``cube_pos``, ``SquareNut_quat``,
@@ -65,7 +70,7 @@ from transmask_gym.scenes.robosuite.presets import (
     ROBOSUITE_PRESETS,
     TABLE_TEXTURES,
 )
-from transmask_gym.scenes.robosuite.scene import osc_pose_config
+from transmask_gym.scenes.robosuite.scene import hold_gripper_band, osc_pose_config
 from transmask_gym.scenes.robosuite.tasks import (
     declare_table_textures,
     make_distractor_boxes,
@@ -307,6 +312,19 @@ def injected_class(env_name: str) -> type:
     return type(f"TransMaskInjected{base.__name__}", (InjectionMixin, base), {})
 
 
+def _ends_in_one_gripper_command(robot: Any, action_size: int) -> bool:
+    """Whether ``robot``'s action ends in the command of its one 1-DoF gripper."""
+    grippers = getattr(robot, "gripper", {})
+    splits = getattr(robot, "_action_split_indexes", {})
+    if len(grippers) != 1:
+        return False
+    ((arm, gripper),) = grippers.items()
+    return bool(
+        gripper.dof == 1
+        and tuple(splits.get(f"{arm}_gripper", ())) == (action_size - 1, action_size)
+    )
+
+
 class InjectedRobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
     """Any single-arm robosuite env with distractors, table textures and ID/OOD presets.
 
@@ -323,6 +341,10 @@ class InjectedRobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         obs_mode: ``"privileged"`` only.
         robots: The robot (one arm).
         **robosuite_kwargs: Further keywords of the robosuite env.
+
+    Attributes:
+        holds_gripper: Whether the action ends in one gripper command, which the hold band
+            applies to (``True`` for the Panda).
 
     Raises:
         ValueError: For an unknown env, a two-arm env, a look-alike split, an unknown split,
@@ -414,6 +436,9 @@ class InjectedRobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         self._action_low = np.asarray(low, np.float32)
         self._action_high = np.asarray(high, np.float32)
         self.action_space = spaces.Box(self._action_low, self._action_high, dtype=np.float32)
+        self.holds_gripper = _ends_in_one_gripper_command(
+            self._env.robots[0], self._action_low.size
+        )
 
     @property
     def robosuite_env(self) -> Any:
@@ -450,8 +475,13 @@ class InjectedRobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
         return self._observation(observations), self._info()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """One control step; never terminates (gymnasium's time limit truncates)."""
+        """One control step; never terminates (gymnasium's time limit truncates).
+
+        A gripper command below the hold band holds the fingers (:attr:`holds_gripper`).
+        """
         array = np.clip(np.asarray(action, dtype=np.float64), self._action_low, self._action_high)
+        if self.holds_gripper:
+            array = hold_gripper_band(array)
         observations, reward, _, _ = self._env.step(array)
         return self._observation(observations), float(reward), False, False, self._info()
 

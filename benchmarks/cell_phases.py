@@ -2,7 +2,7 @@
 
 Usage:
     uv run python benchmarks/cell_phases.py [--demos 20] [--epochs 30] [--rollouts 20]
-        [--method transmask] [--scenes TransMask/metaworld-pick-place-v0 ...]
+        [--method transmask] [--scenes TransMask/metaworld-pick-place-v0 ...] [--splits id ood]
 
 For each scene (default: Meta-World pick-place and robosuite Lift, 4 distractors) it runs the
 three phases of :func:`~transmask_gym.training.experiment.run_experiment` as the cell does and,
@@ -14,8 +14,11 @@ in the same run, each phase's floor:
   attempts included;
 - train: :func:`train_bc` (imitation's BC loop) against the optimiser steps alone: the same
   number of batches of the same size, forward, MSE loss, backward and Adam step, on tensors;
-- evaluate: :func:`evaluate_policy_success` on ``id`` against the simulator's own ``step`` and
-  ``reset`` time of the evaluated episodes plus the batched policy forward passes alone.
+- evaluate: :func:`evaluate_policy_success` on each of ``--splits`` (default ``id`` and ``ood``)
+  against the simulator's own ``step`` and ``reset`` time of the evaluated episodes plus the
+  batched policy forward passes alone; the phase is the sum over the splits, and each split's
+  own time and floor are kept (failing OOD episodes run to the horizon, so they cost more than
+  ID ones).
 
 The raw simulator time is measured in the phase itself (the simulator's ``step`` and ``reset``
 are wrapped by a timer while the phase runs), so the floor covers exactly the phase's states and
@@ -28,8 +31,9 @@ Ratios are measured
 in the same run (the machine is shared: absolute times move with the load of
 other processes; phase and floor are timed back to back, so their ratio moves less). It also
 estimates the full ``benchmarks/sweeps/paper_privileged.yaml`` from the measured per-unit costs
-(per demo, per batch, per evaluation step) scaled to that sweep's sizes. Results go to
-``benchmarks/out/cell_phases.json`` (merged, written atomically).
+(per demo, per batch, per rollout of each split) scaled to that sweep's sizes; a sweep split the
+run did not measure is costed at the mean of the measured ones, and the estimate names them.
+Results go to ``benchmarks/out/cell_phases.json`` (merged, written atomically).
 """
 
 from __future__ import annotations
@@ -62,7 +66,7 @@ GOAL = 1.25
 # benchmarks/sweeps/paper_privileged.yaml: 6 scenes (3 per simulator) x 3 methods x 3 seeds,
 # 100 demos, 200 epochs, 100 rollouts on each of 2 splits; demos shared by the methods of a seed.
 PAPER = {"scenes_per_simulator": 3, "methods": 3, "seeds": 3, "demos": 100, "epochs": 200}
-PAPER_ROLLOUTS, PAPER_SPLITS = 100, 2
+PAPER_ROLLOUTS, PAPER_SPLITS = 100, ("id", "ood")
 
 
 def _raw_env(scene_env: Any) -> tuple[Any, Any]:
@@ -143,7 +147,7 @@ def optimiser_floor_seconds(config: TrainConfig, demos: Any, batches: int) -> fl
     start = time.perf_counter()
     for _ in range(batches):
         index = torch.randint(0, obs.shape[0], (config.batch_size,), generator=generator)
-        predicted = policy.get_distribution(obs[index]).mode()
+        predicted = policy._predict(obs[index], deterministic=True)  # the distribution's mode
         loss = 0.5 * ((predicted - acts[index]) ** 2).sum(-1).mean()
         optimiser.zero_grad(set_to_none=True)
         loss.backward()
@@ -165,6 +169,35 @@ def policy_forward_seconds(policy: Any, observation: np.ndarray, calls: int) -> 
             policy._predict(batch, deterministic=True)
             times.append(time.perf_counter() - start)
     return float(np.mean(times))
+
+
+_EVAL_ENVS = 4
+
+
+def evaluate_split(
+    policy: Any, config: CollectConfig, split: str, rollouts: int, forward_s: float
+) -> dict[str, Any]:
+    """One split's evaluation as the cell runs it, and its floor (simulator time + forwards)."""
+    with raw_simulator_timer(raw_simulator_class(config.scene)) as raw:
+        start = time.perf_counter()
+        scores = evaluate_policy_success(
+            policy, config, split, rollouts, n_envs=_EVAL_ENVS, progress=False
+        )
+        seconds = time.perf_counter() - start
+    steps = int(sum(outcome["steps"] for outcome in scores["outcomes"]))
+    step_s = raw["step_s"] / max(raw["steps"], 1)
+    reset_s = raw["reset_s"] / max(raw["resets"], 1)
+    vec_steps = int(np.ceil(steps / _EVAL_ENVS))
+    floor_s = steps * step_s + rollouts * reset_s + vec_steps * forward_s
+    return {
+        "seconds": seconds,
+        "floor_s": floor_s,
+        "ratio": seconds / floor_s,
+        "eval_steps": steps,
+        "raw_step_ms": step_s * 1e3,
+        "raw_reset_ms": reset_s * 1e3,
+        "success_rate": scores["success_rate"],
+    }
 
 
 def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
@@ -191,20 +224,14 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     batches = int(sum(row["batches"] for row in trained.curve))
     train_floor = optimiser_floor_seconds(config, demos, batches)
 
-    n_envs = 4
-    with raw_simulator_timer(raw_class) as evaluate_raw:
-        start = time.perf_counter()
-        scores = evaluate_policy_success(
-            trained.policy, collect_config, "id", args.rollouts, n_envs=n_envs, progress=False
-        )
-        evaluate_s = time.perf_counter() - start
-    steps = int(sum(outcome["steps"] for outcome in scores["outcomes"]))
-    vec_steps = int(np.ceil(steps / n_envs))
-    step_s = evaluate_raw["step_s"] / max(evaluate_raw["steps"], 1)
-    reset_s = evaluate_raw["reset_s"] / max(evaluate_raw["resets"], 1)
-    observation = np.repeat(demos.trajectories[0].obs[:1], n_envs, axis=0)
+    observation = np.repeat(demos.observations()[:1], _EVAL_ENVS, axis=0)
     forward_s = policy_forward_seconds(trained.policy, observation, 300)
-    evaluate_floor = steps * step_s + args.rollouts * reset_s + vec_steps * forward_s
+    per_split = {
+        split: evaluate_split(trained.policy, collect_config, split, args.rollouts, forward_s)
+        for split in args.splits
+    }
+    evaluate_s = sum(result["seconds"] for result in per_split.values())
+    evaluate_floor = sum(result["floor_s"] for result in per_split.values())
 
     phases = {
         "collect": {"seconds": collect_s, "floor_s": collect_floor},
@@ -221,16 +248,15 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
         "epochs": args.epochs,
         "batches": batches,
         "rollouts": args.rollouts,
-        "eval_steps": steps,
-        "raw_step_ms": step_s * 1e3,
-        "raw_reset_ms": reset_s * 1e3,
+        "evaluate_splits": per_split,
         "collect_raw": collect_raw,
         "policy_forward_ms": forward_s * 1e3,
-        "success_rate": scores["success_rate"],
         "per_unit": {
             "collect_s_per_demo": collect_s / args.demos,
             "train_s_per_batch": train_s / batches,
-            "evaluate_s_per_rollout": evaluate_s / args.rollouts,
+            "evaluate_s_per_rollout": {
+                split: result["seconds"] / args.rollouts for split, result in per_split.items()
+            },
             "transitions_per_demo": demos.n_transitions / args.demos,
         },
     }
@@ -243,7 +269,14 @@ def estimate_paper_sweep(per_scene: dict[str, dict[str, Any]], batch_size: int =
     same sweep if nothing but physics and optimiser steps took time).
     """
     totals = {"measured": 0.0, "floor": 0.0}
+    costed_like_measured: set[str] = set()
     for result in per_scene.values():
+        per_rollout = result["per_unit"]["evaluate_s_per_rollout"]
+        fallback = float(np.mean(list(per_rollout.values())))
+        costed_like_measured |= {split for split in PAPER_SPLITS if split not in per_rollout}
+        eval_s_per_cell = PAPER_ROLLOUTS * sum(
+            per_rollout.get(split, fallback) for split in PAPER_SPLITS
+        )
         unit, phases = result["per_unit"], result["phases"]
         batches = np.ceil(PAPER["demos"] * unit["transitions_per_demo"] / batch_size)
         scenes, seeds, methods = PAPER["scenes_per_simulator"], PAPER["seeds"], PAPER["methods"]
@@ -252,9 +285,7 @@ def estimate_paper_sweep(per_scene: dict[str, dict[str, Any]], batch_size: int =
                 name: 1.0 if kind == "measured" else 1.0 / phases[name]["ratio"] for name in phases
             }
             cell_train = PAPER["epochs"] * batches * unit["train_s_per_batch"] * share["train"]
-            cell_eval = (
-                PAPER_SPLITS * PAPER_ROLLOUTS * unit["evaluate_s_per_rollout"] * share["evaluate"]
-            )
+            cell_eval = eval_s_per_cell * share["evaluate"]
             collect = PAPER["demos"] * unit["collect_s_per_demo"] * share["collect"]  # per seed
             totals[kind] += scenes * seeds * (collect + methods * (cell_train + cell_eval))
     return {
@@ -263,6 +294,8 @@ def estimate_paper_sweep(per_scene: dict[str, dict[str, Any]], batch_size: int =
         "floor_one_worker_s": totals["floor"],
         "floor_two_workers_s": totals["floor"] / 2,
         "goal_s": 3600,
+        "splits": list(PAPER_SPLITS),
+        "splits_not_measured": sorted(costed_like_measured),
     }
 
 
@@ -292,6 +325,7 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=30)
     parser.add_argument("--rollouts", type=int, default=20)
     parser.add_argument("--method", default="transmask")
+    parser.add_argument("--splits", nargs="+", default=list(PAPER_SPLITS))
     args = parser.parse_args()
     torch.set_num_threads(1)
     warmup_s = warm_up(args.scenes)
@@ -310,12 +344,23 @@ def main() -> None:
                 f"  {name:9s} {phase['seconds']:8.2f} s   floor {phase['floor_s']:8.2f} s   "
                 f"ratio {phase['ratio']:5.2f}x  ({flag})"
             )
+        for split, split_result in result["evaluate_splits"].items():
+            print(
+                f"    {split:13s} {split_result['seconds']:8.2f} s   floor "
+                f"{split_result['floor_s']:8.2f} s   ratio {split_result['ratio']:5.2f}x   "
+                f"success {split_result['success_rate']:.2f}"
+            )
     estimate = estimate_paper_sweep(per_scene)
     print(
         "paper_privileged.yaml estimate: "
         f"{estimate['one_worker_s'] / 60:.0f} min on one worker, "
         f"{estimate['two_workers_s'] / 60:.0f} min on two (goal 60 min); its floor "
         f"{estimate['floor_two_workers_s'] / 60:.0f} min on two"
+        + (
+            f" (splits costed at the measured mean: {', '.join(estimate['splits_not_measured'])})"
+            if estimate["splits_not_measured"]
+            else ""
+        )
     )
     write_results(
         OUT,

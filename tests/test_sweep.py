@@ -24,6 +24,7 @@ from transmask_gym.sweep.cells import (
     expand_cells,
 )
 from transmask_gym.sweep.report import write_report
+from transmask_gym.sweep.rl_cells import expand_rl_cells
 from transmask_gym.sweep.runner import run_sweep
 from transmask_gym.sweep.spec import SweepSpecError, load_sweep, parse_sweep
 from transmask_gym.sweep.stats import repeated_measures_anova, summarize
@@ -363,6 +364,20 @@ def test_the_paper_sweep_file_validates() -> None:
     assert spec.grid.seeds == (0, 1, 2) and spec.grid.n_demos == (100,)
     assert spec.settings.n_rollouts == 100
     assert len(expand_cells(spec)) == 6 * 3 * 3
+
+
+@pytest.mark.parametrize("path", sorted(TINY.parent.glob("*.yaml")), ids=lambda path: path.stem)
+def test_every_checked_in_sweep_file_validates_and_expands(path: Path) -> None:
+    spec = load_sweep(path)
+    cells = [*expand_cells(spec), *expand_rl_cells(spec)]
+    assert cells and len({cell.cell_id for cell in cells}) == len(cells)
+
+
+def test_the_zero_distractor_row_moves_no_distractor() -> None:
+    spec = load_sweep(TINY.with_name("paper_privileged_0d.yaml"))
+    assert spec.grid.scenes == load_sweep(PAPER).grid.scenes
+    assert {cell.scene_kwargs["distractors"] for cell in expand_cells(spec)} == {0}
+    assert not {"ood-distractors", "ood-lookalike"} & set(spec.settings.splits)
 
 
 # --------------------------------------------------------------------------- command line

@@ -1,8 +1,9 @@
 # The 0-distractor row of the per-factor paper table: paper_privileged_powered.yaml's scenes,
 # methods and sizes without distractors. With nothing to remove, a mask can only cost: this row
-# checks that the default TransMASK matches BC where the shift is the table (ood-texture) or the
-# relevant objects' region (ood-target). ood-distractors and ood-lookalike move nothing here, so
-# they are left out, and the combined ood is ood-texture and ood-target at once.
+# checks that the default TransMASK matches BC where the relevant objects' region widens
+# (ood-target). The other factors are left out: ood-distractors and ood-lookalike move nothing
+# without distractors, and the table's texture does not reach the privileged state (ood-texture
+# is ID on other episodes; the combined ood is then ood-target).
 #
 #   transmask-gym sweep benchmarks/sweeps/paper_privileged_0d.yaml --out results/paper_privileged_0d
 #   transmask-gym report results/paper_privileged_0d
@@ -23,7 +24,7 @@ grid:
 settings:
   epochs: 200
   n_rollouts: 100
-  splits: [id, ood-texture, ood-target]
+  splits: [id, ood-target]
   scene_kwargs:
     distractors: 0
     obs_mode: privileged

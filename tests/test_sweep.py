@@ -27,7 +27,7 @@ from transmask_gym.sweep.report import write_report
 from transmask_gym.sweep.rl_cells import expand_rl_cells
 from transmask_gym.sweep.runner import run_sweep
 from transmask_gym.sweep.spec import SweepSpecError, load_sweep, parse_sweep
-from transmask_gym.sweep.stats import repeated_measures_anova, summarize
+from transmask_gym.sweep.stats import common_subjects, repeated_measures_anova, summarize
 
 TINY = Path(__file__).resolve().parents[1] / "benchmarks" / "sweeps" / "tiny.yaml"
 PAPER = TINY.with_name("paper_privileged.yaml")
@@ -255,6 +255,25 @@ def test_repeated_measures_anova_matches_the_textbook_formula() -> None:
     assert result.f_value == pytest.approx(expected)
     assert 0.0 < result.p_value < 1.0
     assert result.format().startswith(f"F({df_num}, {df_den}) = ")
+
+
+def test_task_averages_compare_methods_over_the_same_tasks_and_seeds() -> None:
+    # A sweep not finished: transmask lacks the hard task on ood only; bc lacks seed 1 on id.
+    rows = [
+        ("easy", 0, "bc", "id", 0.8), ("easy", 0, "transmask", "id", 0.9),
+        ("hard", 0, "bc", "id", 0.1), ("hard", 0, "transmask", "id", 0.3),
+        ("easy", 1, "transmask", "id", 0.7),
+        ("easy", 0, "bc", "ood", 0.6), ("easy", 0, "transmask", "ood", 0.8),
+        ("hard", 0, "bc", "ood", 0.0),
+    ]  # fmt: skip
+    frame = pd.DataFrame(rows, columns=["task", "seed", "method", "split", "success_rate"])
+    frame = frame.assign(state_type="privileged", head="mlp", n_demos=10)
+    kept, left_out = common_subjects(frame, ["bc", "transmask"])
+    assert left_out == ["easy seed 1 (no bc)", "hard seed 0 (no transmask)"]
+    by_split = kept.groupby(["split", "method"])["success_rate"].mean().round(3).to_dict()
+    assert by_split == {
+        ("id", "bc"): 0.45, ("id", "transmask"): 0.6, ("ood", "bc"): 0.6, ("ood", "transmask"): 0.8
+    }  # fmt: skip
 
 
 def test_anova_says_why_it_was_skipped() -> None:

@@ -33,7 +33,13 @@ from transmask_gym.sweep.results import (
     success_frame,
 )
 from transmask_gym.sweep.rl_report import rl_curve_frame, rl_report_sections
-from transmask_gym.sweep.stats import Summary, repeated_measures_anova, seed_means, summarize
+from transmask_gym.sweep.stats import (
+    Summary,
+    common_subjects,
+    repeated_measures_anova,
+    seed_means,
+    summarize,
+)
 
 __all__ = [
     "REPORT_DIR",
@@ -255,6 +261,17 @@ def _informative_sections(frame: pd.DataFrame, methods: Sequence[str]) -> list[s
     return sections
 
 
+def _left_out_sentence(left_out: Sequence[str]) -> str:
+    """The averages' caveat when some (task, seed) pairs lack a method (a sweep not finished)."""
+    if not left_out:
+        return ""
+    return (
+        " Averages are over the (task, seed) pairs that every method has; left out: "
+        + "; ".join(left_out)
+        + "."
+    )
+
+
 def _factor_sections(results: SweepResults, frame: pd.DataFrame, methods: list[str]) -> list[str]:
     """The per-factor table per variant and the power table (the comparisons' resolution)."""
     splits = list(results.spec.settings.splits)
@@ -266,10 +283,11 @@ def _factor_sections(results: SweepResults, frame: pd.DataFrame, methods: list[s
         "episodes: the ceiling.",
     ]
     for (state_type, head, n_demos), variant in frame.groupby(_VARIANT, sort=False):
-        sections += [
-            f"### {state_type} state, {str(head).upper()} head, {n_demos} demos",
-            factor_markdown(variant, expert, methods, splits),
-        ]
+        compared, left_out = common_subjects(variant, methods)
+        sections.append(f"### {state_type} state, {str(head).upper()} head, {n_demos} demos")
+        if left_out:
+            sections.append(_left_out_sentence(left_out).strip())
+        sections.append(factor_markdown(compared, expert, methods, splits))
     sections += [
         "## Power: the smallest difference each comparison could detect",
         "Each method against the first one, per split. MDD at p < 0.05 (two-sided) with power "
@@ -326,14 +344,16 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
         _status_markdown(results),
     ]
     for n_demos, by_demos in frame.groupby("n_demos", sort=True):
-        tasks = ", ".join(dict.fromkeys(by_demos["task"]))
-        seeds = sorted(set(by_demos["seed"]))
+        compared, left_out = common_subjects(by_demos, methods)
+        tasks = ", ".join(dict.fromkeys(compared["task"]))
+        seeds = sorted(set(compared["seed"]))
         sections += [
             f"## Table 1: success rate averaged over the tasks ({n_demos} demos)",
             f"Tasks: {tasks}. Seeds: {seeds}. {settings.epochs} epochs, {rollouts}. Each entry: "
             "mean ± std over seeds of the per-seed task average [95 % CI, t-distribution over "
-            "seeds, clipped to [0, 1]]; the best mean per column in bold.",
-            table1_markdown(by_demos, methods, heads),
+            "seeds, clipped to [0, 1]]; the best mean per column in bold."
+            + _left_out_sentence(left_out),
+            table1_markdown(compared, methods, heads),
         ]
         for state_type, by_state in by_demos.groupby("state_type", sort=False):
             path = out_dir / f"success__{state_type}__n{n_demos}.png"

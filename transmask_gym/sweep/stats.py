@@ -25,8 +25,10 @@ import numpy as np
 import pandas as pd
 
 __all__ = [
+    "SUBJECT_GROUPS",
     "AnovaResult",
     "Summary",
+    "common_subjects",
     "repeated_measures_anova",
     "seed_means",
     "summarize",
@@ -107,6 +109,47 @@ def seed_means(frame: pd.DataFrame, by: Sequence[str]) -> pd.DataFrame:
     grouped = frame.groupby([*by, "seed"], sort=False)["success_rate"]
     means = grouped.agg(success_rate="mean", tasks="count")
     return means.reset_index()
+
+
+SUBJECT_GROUPS = ("state_type", "head", "n_demos", "split")
+"""The columns within which methods are compared over the same (task, seed) subjects."""
+
+
+def common_subjects(frame: pd.DataFrame, methods: Sequence[str]) -> tuple[pd.DataFrame, list[str]]:
+    """The rows of the (task, seed) subjects that every method has, and what was left out.
+
+    An average over the tasks compares methods only when it is over the same tasks and seeds:
+    in a sweep that has not finished, a method missing one hard task would otherwise look
+    better than the others by that task's absence. Within each group of
+    :data:`SUBJECT_GROUPS`, a (task, seed) pair is kept when every one of ``methods`` has it.
+
+    Args:
+        frame: Success rows (``task``, ``seed``, ``method`` and the group columns).
+        methods: The methods compared.
+
+    Returns:
+        The kept rows, and one ``"<task> seed <seed> (no <methods>)"`` line per left-out pair.
+
+    Example:
+        >>> rows = pd.DataFrame({"task": ["a", "a", "b"], "seed": 0, "method": ["bc", "tm", "bc"],
+        ...     "state_type": "privileged", "head": "mlp", "n_demos": 10, "split": "id",
+        ...     "success_rate": [0.5, 0.9, 0.1]})
+        >>> kept, left_out = common_subjects(rows, ["bc", "tm"])
+        >>> kept["task"].tolist(), left_out
+        (['a', 'a'], ['b seed 0 (no tm)'])
+    """
+    groups = [column for column in SUBJECT_GROUPS if column in frame]
+    keep = pd.Series(False, index=frame.index)
+    left_out: dict[str, None] = {}
+    wanted = set(methods)
+    for _, group in frame.groupby(groups, sort=False) if groups else [(None, frame)]:
+        for (task, seed), subject in group.groupby(["task", "seed"], sort=False):
+            missing = [m for m in methods if m not in set(subject["method"])]
+            if missing:
+                left_out[f"{task} seed {seed} (no {', '.join(missing)})"] = None
+            else:
+                keep[subject.index[subject["method"].isin(wanted)]] = True
+    return frame[keep], list(left_out)
 
 
 @dataclass(frozen=True)

@@ -265,6 +265,7 @@ def test_task_averages_compare_methods_over_the_same_tasks_and_seeds() -> None:
         ("easy", 1, "transmask", "id", 0.7),
         ("easy", 0, "bc", "ood", 0.6), ("easy", 0, "transmask", "ood", 0.8),
         ("hard", 0, "bc", "ood", 0.0),
+        ("easy", 0, "bc", "ood-target", 0.5), ("hard", 0, "bc", "ood-target", 0.1),
     ]  # fmt: skip
     frame = pd.DataFrame(rows, columns=["task", "seed", "method", "split", "success_rate"])
     frame = frame.assign(state_type="privileged", head="mlp", n_demos=10)
@@ -272,7 +273,8 @@ def test_task_averages_compare_methods_over_the_same_tasks_and_seeds() -> None:
     assert left_out == ["easy seed 1 (no bc)", "hard seed 0 (no transmask)"]
     by_split = kept.groupby(["split", "method"])["success_rate"].mean().round(3).to_dict()
     assert by_split == {
-        ("id", "bc"): 0.45, ("id", "transmask"): 0.6, ("ood", "bc"): 0.6, ("ood", "transmask"): 0.8
+        ("id", "bc"): 0.45, ("id", "transmask"): 0.6, ("ood", "bc"): 0.6, ("ood", "transmask"): 0.8,
+        ("ood-target", "bc"): 0.3,  # a method absent from a whole column is not required there
     }  # fmt: skip
 
 

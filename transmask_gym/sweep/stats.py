@@ -121,7 +121,9 @@ def common_subjects(frame: pd.DataFrame, methods: Sequence[str]) -> tuple[pd.Dat
     An average over the tasks compares methods only when it is over the same tasks and seeds:
     in a sweep that has not finished, a method missing one hard task would otherwise look
     better than the others by that task's absence. Within each group of
-    :data:`SUBJECT_GROUPS`, a (task, seed) pair is kept when every one of ``methods`` has it.
+    :data:`SUBJECT_GROUPS`, a (task, seed) pair is kept when every one of ``methods`` that the
+    group has at all has it (a method with no row in a group, such as a head-less baseline
+    under the MLP head's columns, is simply not in that column).
 
     Args:
         frame: Success rows (``task``, ``seed``, ``method`` and the group columns).
@@ -143,8 +145,9 @@ def common_subjects(frame: pd.DataFrame, methods: Sequence[str]) -> tuple[pd.Dat
     left_out: dict[str, None] = {}
     wanted = set(methods)
     for _, group in frame.groupby(groups, sort=False) if groups else [(None, frame)]:
+        present = [m for m in methods if m in set(group["method"])]
         for (task, seed), subject in group.groupby(["task", "seed"], sort=False):
-            missing = [m for m in methods if m not in set(subject["method"])]
+            missing = [m for m in present if m not in set(subject["method"])]
             if missing:
                 left_out[f"{task} seed {seed} (no {', '.join(missing)})"] = None
             else:

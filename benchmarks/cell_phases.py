@@ -175,10 +175,15 @@ _EVAL_ENVS = 4
 
 
 def evaluate_split(
-    policy: Any, config: CollectConfig, split: str, rollouts: int, forward_s: float
+    policy: Any,
+    config: CollectConfig,
+    split: str,
+    rollouts: int,
+    forward_s: float,
+    raw_class: type,
 ) -> dict[str, Any]:
     """One split's evaluation as the cell runs it, and its floor (simulator time + forwards)."""
-    with raw_simulator_timer(raw_simulator_class(config.scene)) as raw:
+    with raw_simulator_timer(raw_class) as raw:
         start = time.perf_counter()
         scores = evaluate_policy_success(
             policy, config, split, rollouts, n_envs=_EVAL_ENVS, progress=False
@@ -227,7 +232,9 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     observation = np.repeat(demos.observations()[:1], _EVAL_ENVS, axis=0)
     forward_s = policy_forward_seconds(trained.policy, observation, 300)
     per_split = {
-        split: evaluate_split(trained.policy, collect_config, split, args.rollouts, forward_s)
+        split: evaluate_split(
+            trained.policy, collect_config, split, args.rollouts, forward_s, raw_class
+        )
         for split in args.splits
     }
     evaluate_s = sum(result["seconds"] for result in per_split.values())
@@ -271,13 +278,13 @@ def estimate_paper_sweep(per_scene: dict[str, dict[str, Any]], batch_size: int =
     totals = {"measured": 0.0, "floor": 0.0}
     costed_like_measured: set[str] = set()
     for result in per_scene.values():
-        per_rollout = result["per_unit"]["evaluate_s_per_rollout"]
+        unit, phases = result["per_unit"], result["phases"]
+        per_rollout = unit["evaluate_s_per_rollout"]
         fallback = float(np.mean(list(per_rollout.values())))
         costed_like_measured |= {split for split in PAPER_SPLITS if split not in per_rollout}
         eval_s_per_cell = PAPER_ROLLOUTS * sum(
             per_rollout.get(split, fallback) for split in PAPER_SPLITS
         )
-        unit, phases = result["per_unit"], result["phases"]
         batches = np.ceil(PAPER["demos"] * unit["transitions_per_demo"] / batch_size)
         scenes, seeds, methods = PAPER["scenes_per_simulator"], PAPER["seeds"], PAPER["methods"]
         for kind in totals:

@@ -198,11 +198,11 @@ def repeated_measures_anova(frame: pd.DataFrame) -> AnovaResult:
         than two methods or two complete subjects, or no variance within subjects).
     """
     methods = tuple(dict.fromkeys(frame["method"]))
-    data = frame.assign(subject=frame["task"].astype(str) + "/seed" + frame["seed"].astype(str))
-    counts = data.groupby("subject")["method"].nunique()
-    complete = counts[counts == len(methods)].index
-    data = data[data["subject"].isin(complete)]
-    n_subjects = len(complete)
+    complete, _ = common_subjects(frame, methods)
+    data = complete.assign(
+        subject=complete["task"].astype(str) + "/seed" + complete["seed"].astype(str)
+    )
+    n_subjects = int(data["subject"].nunique())
 
     def skip(reason: str) -> AnovaResult:
         return AnovaResult(math.nan, math.nan, math.nan, math.nan, n_subjects, methods, reason)

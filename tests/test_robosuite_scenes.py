@@ -437,9 +437,11 @@ def test_expert_succeeds(task):
 @pytest.mark.parametrize("task", TASKS)
 @pytest.mark.parametrize("split", ["id", "ood"])
 def test_expert_success_rate(task, split):
-    successes = expert_successes(task, split, range(200, 210))
-    # The Push expert's own ID rate is ~0.85 (seeds 200-239: 33/40 with the cubes' yaw on the
-    # full circle, 35/40 within a quarter turn), so 0.9 on 10 seeds would be luck.
+    # The Push expert's own ID rate is ~0.85 (seeds 200-239: 35/40 with the cubes' yaw within a
+    # quarter turn). Ten episodes cannot tell that from 0.8 (seeds 200-209 give 7/10; 7 or fewer of
+    # 10 has probability 0.18 at p = 0.85), so Push is judged on 40.
+    seeds = range(200, 240) if task == "Push" else range(200, 210)
+    successes = expert_successes(task, split, seeds)
     floor = {"id": 0.8 if task == "Push" else 0.9, "ood": 0.7}[split]
     assert np.mean(successes) >= floor
 

@@ -81,6 +81,9 @@ class TransMask(BaseFeaturesExtractor):
         mlp_hidden: Hidden widths of the ``"mlp"`` parameterization (paper: 1024 x 3).
         mlp_input_size: ``k`` for ``"mlp"``; ``None`` means ``k = n`` as in the paper's code.
         init_std: Initial logit noise of the ``"direct"`` parameterization.
+        init_diagonal: Initial logit of each row's own element in the ``"direct"``
+            parameterization (0: near-uniform rows; see
+            :class:`~transmask_gym.masking.parameterization.DirectMaskLogits`).
         logit_scale: Learning-rate multiplier of the ``"direct"`` logits under Adam (see
             :class:`~transmask_gym.masking.parameterization.DirectMaskLogits`).
         max_mask_parameters: Configurations with more mask parameters are refused.
@@ -110,6 +113,7 @@ class TransMask(BaseFeaturesExtractor):
         mlp_input_size: int | None = None,
         init_std: float = 0.01,
         logit_scale: float = 30.0,
+        init_diagonal: float = 0.0,
         max_mask_parameters: int = MAX_MASK_PARAMETERS,
         state_layout: Mapping[str, Any] | None = None,
         row_scale: str = "l2",
@@ -155,6 +159,7 @@ class TransMask(BaseFeaturesExtractor):
             mlp_input_size=mlp_input_size,
             init_std=init_std,
             logit_scale=logit_scale,
+            init_diagonal=init_diagonal,
             max_parameters=max_mask_parameters,
         )
         self._mask_parameters = list(self.mask_logits.parameters())

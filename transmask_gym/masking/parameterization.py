@@ -20,6 +20,7 @@ Example:
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 
 import torch
@@ -40,26 +41,44 @@ MAX_MASK_PARAMETERS = 300_000_000
 
 
 class DirectMaskLogits(nn.Module):
-    """An ``n x n`` logit matrix ``logit_scale * P``, initialised near zero (near-uniform rows).
+    """An ``n x n`` logit matrix ``logit_scale * P``, initialised near ``init_diagonal * I``.
 
     Adam moves every parameter by about the learning rate per step, whatever its gradient's
     scale, so ``logit_scale`` acts as a learning-rate multiplier for the mask. It stands in for
     what the paper's MLP does implicitly: each logit there is a sum over ~1000 last-layer weights,
     so it moves ~1000 times faster than one directly trained logit.
 
+    With ``init_diagonal = 0`` the rows start near uniform. A positive ``init_diagonal`` starts
+    each row leaning on its own element (``z`` near ``s``, where plain BC starts), so every
+    column is in use when the head begins to learn, and a column leaves the mask only when the
+    imitation loss moves its row elsewhere.
+
     Args:
         n: State size.
         init_std: Standard deviation of the random initial logits (independent of the scale).
         logit_scale: Multiplier between the parameter and the logits.
+        init_diagonal: Initial logit of each row's own element, over the others' 0.
+
+    Example:
+        >>> logits = DirectMaskLogits(3, init_std=0.0, init_diagonal=0.5)()
+        >>> logits.diagonal().tolist(), float(logits[0, 1])
+        ([0.5, 0.5, 0.5], 0.0)
     """
 
-    def __init__(self, n: int, init_std: float = 0.01, logit_scale: float = 30.0) -> None:
+    def __init__(
+        self, n: int, init_std: float = 0.01, logit_scale: float = 30.0, init_diagonal: float = 0.0
+    ) -> None:
         super().__init__()
         if not logit_scale > 0:
             raise ValueError(f"logit_scale must be positive, got {logit_scale!r}.")
+        if not (init_std >= 0 and math.isfinite(init_std)):
+            raise ValueError(f"init_std must be a finite number >= 0, got {init_std!r}.")
+        if not math.isfinite(init_diagonal):
+            raise ValueError(f"init_diagonal must be a finite number, got {init_diagonal!r}.")
         self.n = n
         self.logit_scale = float(logit_scale)
-        self.weight = nn.Parameter(torch.randn(n, n) * (init_std / self.logit_scale))
+        start = torch.randn(n, n) * init_std + torch.eye(n) * init_diagonal
+        self.weight = nn.Parameter(start / self.logit_scale)
 
     def forward(self) -> torch.Tensor:
         """Returns the ``(n, n)`` logits."""
@@ -118,6 +137,7 @@ def build_mask_logits(
     mlp_input_size: int | None = None,
     init_std: float = 0.01,
     logit_scale: float = 30.0,
+    init_diagonal: float = 0.0,
     max_parameters: int = MAX_MASK_PARAMETERS,
 ) -> nn.Module:
     """Builds the logit module, refusing configurations too large to train.
@@ -129,6 +149,7 @@ def build_mask_logits(
         mlp_input_size: ``k``; ``None`` means ``k = n`` as in the paper's code.
         init_std: Initial logit noise of the direct parameter.
         logit_scale: Learning-rate multiplier of the direct parameter (:class:`DirectMaskLogits`).
+        init_diagonal: Initial diagonal logit of the direct parameter.
         max_parameters: Refuse configurations with more trainable parameters than this.
 
     Raises:
@@ -143,5 +164,7 @@ def build_mask_logits(
             "mlp_hidden, or raise max_mask_parameters if you really have the memory."
         )
     if parameterization == "direct":
-        return DirectMaskLogits(n, init_std=init_std, logit_scale=logit_scale)
+        return DirectMaskLogits(
+            n, init_std=init_std, logit_scale=logit_scale, init_diagonal=init_diagonal
+        )
     return MLPMaskLogits(n, tuple(mlp_hidden), n if mlp_input_size is None else mlp_input_size)

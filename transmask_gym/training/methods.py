@@ -187,11 +187,16 @@ class MethodSpec:
         )
 
     def option_kwargs(self, method_kwargs: Mapping[str, Any]) -> dict[str, Any]:
-        """The extractor keywords ``method_kwargs`` stands for (checked; plain data)."""
+        """The extractor keywords ``method_kwargs`` stands for (checked; ``None`` left out)."""
         options = self.parse_options(method_kwargs)
         if options is None:
             return {}
-        return {key: _plain(value) for key, value in dataclasses.asdict(options).items()}
+        # A field left at None keeps the extractor's (or the method's fixed) value.
+        return {
+            key: _plain(value)
+            for key, value in dataclasses.asdict(options).items()
+            if value is not None
+        }
 
     def check_head(self, head: str) -> None:
         """Raises ``ValueError`` when the method does not work with ``head``."""
@@ -237,6 +242,7 @@ def _transmask(
         name=name,
         extractor=f"transmask_gym.masking:{'PixelTransMask' if pixels else 'TransMask'}",
         extractor_kwargs=kwargs,
+        options="transmask_gym.masking.options:TransMaskOptions",
         masked=True,
         uses_layout=True,
         needs_layout=pixels,

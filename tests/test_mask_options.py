@@ -1,0 +1,67 @@
+"""How a TransMask method's mask starts and moves: ``method_kwargs`` reach the extractor."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from gymnasium import spaces
+
+from transmask_gym.masking import TransMask
+from transmask_gym.masking.normalizers import row_normalize
+from transmask_gym.masking.parameterization import DirectMaskLogits
+from transmask_gym.training import ExperimentConfig, TrainConfig
+from transmask_gym.training.methods import extractor_kwargs, get_method
+from transmask_gym.training.policy import build_policy
+
+STATS = {"input_mean": (0.0,) * 6, "input_std": (1.0,) * 6}
+
+
+def _box(n: int) -> spaces.Box:
+    return spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
+
+
+def test_a_diagonal_start_leans_each_row_on_its_own_element_and_still_trains() -> None:
+    torch.manual_seed(0)
+    logits = DirectMaskLogits(6, init_diagonal=0.9)
+    mask = row_normalize(logits(), "sparsemax", 1.0)
+    own = mask.diagonal()
+    others = mask.masked_fill(torch.eye(6, dtype=torch.bool), 0.0)
+    assert bool((own > 0.8).all()) and bool((others.sum(dim=1) < 0.2).all())
+    # Every row keeps more than its own element in support, so sparsemax passes gradient.
+    assert bool(((mask > 0).sum(dim=1) > 1).all())
+    (mask * torch.randn(6, 6)).sum().backward()
+    assert logits.weight.grad is not None and float(logits.weight.grad.abs().sum()) > 0
+    with pytest.raises(ValueError, match="init_diagonal must be a finite number, got nan"):
+        DirectMaskLogits(6, init_diagonal=float("nan"))
+
+
+def test_method_kwargs_reach_the_extractor_and_keep_the_methods_own_keywords() -> None:
+    method = get_method("transmask")
+    kwargs = extractor_kwargs(method, STATS, method_kwargs={"init_diagonal": 0.5, "logit_scale": 3})
+    assert kwargs["init_diagonal"] == 0.5 and kwargs["logit_scale"] == 3
+    assert kwargs["normalization"] == "sparsemax" and kwargs["row_scale"] == "l2"
+    assert "temperature" not in kwargs  # left at None: the extractor's own default
+    policy = build_policy(
+        method, "mlp", _box(6), _box(2), STATS, method_kwargs={"temperature": 0.5}
+    )
+    extractor = policy.features_extractor
+    assert isinstance(extractor, TransMask) and extractor.temperature == 0.5
+    assert ExperimentConfig(
+        method="transmask-softmax", method_kwargs={"init_diagonal": 0.5}
+    ).train_config().method_kwargs == {"init_diagonal": 0.5}
+
+
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"temperature": 0.0}, "temperature must be a positive finite number, got 0.0"),
+        ({"logit_scale": -1.0}, "logit_scale must be a positive finite number, got -1.0"),
+        ({"init_std": -0.1}, "init_std must be a finite number >= 0, got -0.1"),
+        ({"init_diagonal": "big"}, "init_diagonal must be a finite number, got 'big'"),
+        ({"init_diag": 1.0}, r"Unknown method_kwargs \['init_diag'\] for the transmask method"),
+    ],
+)
+def test_bad_mask_options_are_clear_errors(options: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        TrainConfig(method="transmask", method_kwargs=options)

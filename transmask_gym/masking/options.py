@@ -1,0 +1,55 @@
+"""The options a TransMask method takes from ``method_kwargs`` (how its mask starts and moves).
+
+- :class:`TransMaskOptions`: ``temperature``, ``logit_scale``, ``init_std`` and
+  ``init_diagonal``; a field left at ``None`` keeps the method's own value.
+
+Example:
+    >>> TransMaskOptions(init_diagonal=0.5).init_diagonal
+    0.5
+    >>> TransMaskOptions(temperature=0.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: temperature must be a positive finite number, got 0.0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["TransMaskOptions"]
+
+
+@dataclass(frozen=True)
+class TransMaskOptions:
+    """How a TransMask method's mask starts and how fast it moves (``None``: the method's value).
+
+    Attributes:
+        temperature: Divides the logits before row normalisation.
+        logit_scale: Learning-rate multiplier of the direct logits under Adam.
+        init_std: Initial logit noise of the direct logits.
+        init_diagonal: Initial logit of each row's own element over the others' 0.
+    """
+
+    temperature: float | None = None
+    logit_scale: float | None = None
+    init_std: float | None = None
+    init_diagonal: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("temperature", "logit_scale"):
+            value = getattr(self, name)
+            if value is not None and not (_is_number(value) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be a positive finite number, got {value!r}.")
+        if self.init_std is not None and not (
+            _is_number(self.init_std) and math.isfinite(self.init_std) and self.init_std >= 0
+        ):
+            raise ValueError(f"init_std must be a finite number >= 0, got {self.init_std!r}.")
+        if self.init_diagonal is not None and not (
+            _is_number(self.init_diagonal) and math.isfinite(self.init_diagonal)
+        ):
+            raise ValueError(f"init_diagonal must be a finite number, got {self.init_diagonal!r}.")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)

@@ -11,12 +11,14 @@ Example:
     >>> import gymnasium as gym, numpy as np, torch
     >>> space = gym.spaces.Box(-1.0, 1.0, shape=(5,), dtype=np.float32)
     >>> extractor = TransMask(space, normalization="sparsemax")
-    >>> extractor.features_dim
-    5
+    >>> extractor.mask().shape, extractor.features_dim  # 3 rows per element by default
+    (torch.Size([15, 5]), 15)
     >>> extractor(torch.zeros(2, 5)).shape
-    torch.Size([2, 5])
-    >>> bool(torch.allclose(extractor.mask().sum(dim=1), torch.ones(5)))
+    torch.Size([2, 15])
+    >>> bool(torch.allclose(extractor.mask().sum(dim=1), torch.ones(15)))
     True
+    >>> TransMask(space, rows_per_element=1).features_dim  # the paper's square mask
+    5
 """
 
 from __future__ import annotations
@@ -53,7 +55,8 @@ class TransMask(BaseFeaturesExtractor):
     """A learned static mask in front of any SB3 policy head.
 
     Use it as ``policy_kwargs=dict(features_extractor_class=TransMask)`` with imitation's
-    ``bc.BC`` or any SB3 algorithm. ``features_dim`` equals the flattened state size ``n``.
+    ``bc.BC`` or any SB3 algorithm. ``M`` has ``m = rows_per_element * n`` rows for the
+    flattened state's ``n`` elements, and ``features_dim`` is ``m``.
 
     The observation is flattened (a ``Dict`` in its key order), standardised (see
     :class:`~transmask_gym.masking.standardize.Standardizer`; the default running z-score keeps a
@@ -89,6 +92,14 @@ class TransMask(BaseFeaturesExtractor):
         max_mask_parameters: Configurations with more mask parameters are refused.
         state_layout: Optional ``StateLayout.to_dict()`` naming groups of the flattened state;
             used by :meth:`element_names` and :meth:`importance_by_group`.
+        rows_per_element: ``m / n``, the rows of ``M`` per state element (default 3; 1 is the
+            paper's square mask). Each row is a distribution over the elements, so with
+            ``m = n`` the rows compete: an element the head needs only weakly in the training
+            region (the hand's x where the reach starts at one place) loses every row to
+            stronger ones, and the policy then fails where that element matters (the target's
+            region widens). More rows than elements leave room for every relevant element;
+            irrelevant ones still lose every row. Chosen on factor-wise splits over seeds
+            (README, "Choosing the default mask").
         row_scale: ``"l2"`` (default) or ``"none"`` (``z = M s``): with ``"l2"`` each row of
             ``M`` is divided by its L2 norm before it multiplies ``s``,
             ``z_i = M_i s / ||M_i||``. A dense softmax row
@@ -117,8 +128,18 @@ class TransMask(BaseFeaturesExtractor):
         max_mask_parameters: int = MAX_MASK_PARAMETERS,
         state_layout: Mapping[str, Any] | None = None,
         row_scale: str = "l2",
+        rows_per_element: int = 3,
     ) -> None:
         n, default_names = flat_layout_of_space(observation_space)
+        if (
+            isinstance(rows_per_element, bool)
+            or not isinstance(rows_per_element, int)
+            or rows_per_element < 1
+        ):
+            raise ValueError(
+                f"rows_per_element must be a positive integer (1: the paper's square mask), "
+                f"got {rows_per_element!r}."
+            )
         if row_scale not in ROW_SCALES:
             raise ValueError(f"Unknown row_scale {row_scale!r}; choose one of {list(ROW_SCALES)}.")
         if normalization not in ROW_NORMALIZERS:
@@ -132,8 +153,10 @@ class TransMask(BaseFeaturesExtractor):
             raise ValueError(
                 f"state_layout describes {layout.size} elements but the observation space has {n}."
             )
-        super().__init__(observation_space, features_dim=n)
+        super().__init__(observation_space, features_dim=n * rows_per_element)
         self.n = n
+        self.rows = n * rows_per_element
+        self.rows_per_element = rows_per_element
         self.normalization = normalization
         self.parameterization = parameterization
         self.temperature = float(temperature)
@@ -160,12 +183,13 @@ class TransMask(BaseFeaturesExtractor):
             init_std=init_std,
             logit_scale=logit_scale,
             init_diagonal=init_diagonal,
+            rows=self.rows,
             max_parameters=max_mask_parameters,
         )
         self._mask_parameters = list(self.mask_logits.parameters())
 
     def mask(self) -> torch.Tensor:
-        """The row-normalised ``(n, n)`` mask ``M`` (differentiable).
+        """The row-normalised ``(m, n)`` mask ``M`` (differentiable).
 
         Without autograd (rollouts, evaluation) ``M`` is computed once and reused until the mask
         parameters change (an optimiser step or a load bumps their version counters).
@@ -179,7 +203,7 @@ class TransMask(BaseFeaturesExtractor):
         return self._mask_cache[1]
 
     def forward(self, observations: torch.Tensor | Mapping[str, torch.Tensor]) -> torch.Tensor:
-        """Maps a batch of observations to ``z = M s``, shape ``(batch, n)``."""
+        """Maps a batch of observations to ``z = M s``, shape ``(batch, m)``."""
         state = flatten_observation(observations, self._keys)
         if self._can_fuse() and self.standardizer.check_finite(state) is None:
             weight, bias = self._fused_affine()
@@ -187,7 +211,7 @@ class TransMask(BaseFeaturesExtractor):
         return torch.nn.functional.linear(self.standardizer(state), self.weights())
 
     def weights(self) -> torch.Tensor:
-        """The ``(n, n)`` matrix that multiplies the standardised state (differentiable).
+        """The ``(m, n)`` matrix that multiplies the standardised state (differentiable).
 
         ``M`` itself under ``row_scale="none"``; ``M`` with its rows at unit L2 norm under
         ``"l2"``. The read-out (:meth:`importance`) uses :meth:`mask`; applying the mask outside
@@ -305,6 +329,7 @@ class TransMask(BaseFeaturesExtractor):
             torch.save(
                 {
                     "n": self.n,
+                    "rows": self.rows,
                     "parameterization": self.parameterization,
                     "state_dict": self.mask_logits.state_dict(),
                     "mask": mask,
@@ -326,6 +351,12 @@ class TransMask(BaseFeaturesExtractor):
             raise ValueError(
                 f"The mask in {path} was saved for n={saved['n']} state elements, but this "
                 f"extractor has n={self.n}. Use a scene with the same state layout."
+            )
+        rows = int(saved.get("rows", saved["n"]))  # files from before rows were square
+        if rows != self.rows:
+            raise ValueError(
+                f"The mask in {path} has {rows} rows ({rows // self.n} per element), but this "
+                f"extractor has {self.rows}; build it with rows_per_element={rows // self.n}."
             )
         if saved["parameterization"] != self.parameterization:
             raise ValueError(

@@ -1,7 +1,7 @@
-"""The options a TransMask method takes from ``method_kwargs`` (how its mask starts and moves).
+"""The options a TransMask method takes from ``method_kwargs`` (its mask's size, start, speed).
 
-- :class:`TransMaskOptions`: ``temperature``, ``logit_scale``, ``init_std`` and
-  ``init_diagonal``; a field left at ``None`` keeps the method's own value.
+- :class:`TransMaskOptions`: ``rows_per_element``, ``temperature``, ``logit_scale``,
+  ``init_std`` and ``init_diagonal``; a field left at ``None`` keeps the method's own value.
 
 Example:
     >>> TransMaskOptions(init_diagonal=0.5).init_diagonal
@@ -22,21 +22,28 @@ __all__ = ["TransMaskOptions"]
 
 @dataclass(frozen=True)
 class TransMaskOptions:
-    """How a TransMask method's mask starts and how fast it moves (``None``: the method's value).
+    """A TransMask method's mask size, start and speed (``None``: the method's value).
 
     Attributes:
+        rows_per_element: Rows of ``M`` per state element (1: the paper's square mask).
         temperature: Divides the logits before row normalisation.
         logit_scale: Learning-rate multiplier of the direct logits under Adam.
         init_std: Initial logit noise of the direct logits.
         init_diagonal: Initial logit of each row's own element over the others' 0.
     """
 
+    rows_per_element: int | None = None
     temperature: float | None = None
     logit_scale: float | None = None
     init_std: float | None = None
     init_diagonal: float | None = None
 
     def __post_init__(self) -> None:
+        rows = self.rows_per_element
+        if rows is not None and not (isinstance(rows, int) and not isinstance(rows, bool)):
+            raise ValueError(f"rows_per_element must be a positive integer, got {rows!r}.")
+        if rows is not None and rows < 1:
+            raise ValueError(f"rows_per_element must be a positive integer, got {rows!r}.")
         for name in ("temperature", "logit_scale"):
             value = getattr(self, name)
             if value is not None and not (_is_number(value) and math.isfinite(value) and value > 0):

@@ -228,14 +228,15 @@ class PixelTransMask(TransMask):
         input_mean: Per-element means of the whole observation.
         input_std: Per-element standard deviations of the whole observation.
         **mask_kwargs: :class:`~transmask_gym.TransMask` options (``normalization``,
-            ``temperature``, ``logit_scale``, ``row_scale``, ...).
+            ``temperature``, ``logit_scale``, ``row_scale``, ``rows_per_element``, ...).
 
     Example:
         >>> import gymnasium as gym
         >>> layout = StateLayout.from_sizes(
         ...     [("image_env", 3072, False), ("image_ego", 3072, False), ("robot", 4, True)])
         >>> space = gym.spaces.Box(0.0, 255.0, shape=(layout.size,), dtype=np.float32)
-        >>> extractor = PixelTransMask(space, state_layout=layout.to_dict(), image_dim=8)
+        >>> extractor = PixelTransMask(
+        ...     space, state_layout=layout.to_dict(), image_dim=8, rows_per_element=1)
         >>> extractor(torch.zeros(2, layout.size)).shape
         torch.Size([2, 20])
     """

@@ -62,14 +62,14 @@ def column_importance(mask: np.ndarray | torch.Tensor) -> np.ndarray:
     """Column sums of ``M`` divided by the largest one: 1 for the most used element, 0 for unused.
 
     Args:
-        mask: Row-normalised ``(n, n)`` mask.
+        mask: Row-normalised ``(m, n)`` mask (``m`` rows over ``n`` state elements).
 
     Returns:
         Array of shape ``(n,)`` in ``[0, 1]``.
     """
     array = _as_array(mask)
-    if array.ndim != 2 or array.shape[0] != array.shape[1]:
-        raise ValueError(f"Expected a square (n, n) mask, got shape {array.shape}.")
+    if array.ndim != 2 or array.shape[0] < 1:
+        raise ValueError(f"Expected an (m, n) mask, got shape {array.shape}.")
     sums = array.sum(axis=0)
     top = sums.max()
     return sums / top if top > 0 else np.zeros_like(sums)
@@ -155,7 +155,7 @@ def collapse_diagnostics(
     """Diagnoses whether a mask has collapsed onto a single column.
 
     Args:
-        mask: Row-normalised ``(n, n)`` mask.
+        mask: Row-normalised ``(m, n)`` mask.
         rank_threshold: An effective rank below this, with one distinct top column, is a collapse.
     """
     array = _as_array(mask)

@@ -64,8 +64,9 @@ class MaskSource:
     """A mask as plain arrays.
 
     Attributes:
-        mask: Row-normalised ``(n, n)`` float32 ``M`` (the read-out's matrix).
-        weights: The ``(n, n)`` float32 matrix that multiplies the standardised state: ``M``,
+        mask: Row-normalised ``(m, n)`` float32 ``M`` (the read-out's matrix; ``m`` rows
+            over ``n`` state elements).
+        weights: The ``(m, n)`` float32 matrix that multiplies the standardised state: ``M``,
             or ``M`` with unit-L2 rows for an extractor with ``row_scale="l2"``.
         scale: ``(n,)`` standardisation scale (``1 / std``).
         shift: ``(n,)`` standardisation shift (``-mean / std``).
@@ -82,7 +83,12 @@ class MaskSource:
 
     @property
     def n(self) -> int:
-        """State size."""
+        """State size (the columns of ``M``)."""
+        return int(self.mask.shape[1])
+
+    @property
+    def rows(self) -> int:
+        """Rows of ``M``: the size of ``z``."""
         return int(self.mask.shape[0])
 
     def standardize(self, state: np.ndarray) -> np.ndarray:
@@ -193,9 +199,10 @@ class MaskObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstr
     """Applies a learned TransMask to the observations of any flat-``Box`` environment.
 
     ``mode="soft"`` returns ``z = M standardize(s)``, the extractor's features (float32,
-    unbounded ``Box`` of size ``n``). ``mode="select"`` returns ``s[keep]``, the raw elements
-    whose importance is ``>= threshold``, in the matching slice of the original ``Box``; the
-    reduced layout is :attr:`state_layout`. See the module docstring for the example.
+    unbounded ``Box`` with one element per row of ``M``). ``mode="select"`` returns
+    ``s[keep]``, the raw elements whose importance is ``>= threshold``, in the matching slice of
+    the original ``Box``; the reduced layout is :attr:`state_layout`. See the module docstring
+    for the example.
 
     Args:
         env: An environment with a flat ``Box`` observation space of size ``n``.
@@ -248,9 +255,10 @@ class MaskObservation(gymnasium.ObservationWrapper, gymnasium.utils.RecordConstr
             base_layout = source.layout
         if mode == "soft":
             self.observation_space = spaces.Box(
-                -np.inf, np.inf, shape=(source.n,), dtype=np.float32
+                -np.inf, np.inf, shape=(source.rows,), dtype=np.float32
             )
-            self.state_layout = base_layout
+            # z has a row per row of M: the state's layout describes it only for a square M.
+            self.state_layout = base_layout if source.rows == source.n else None
             return
         if not self.keep.any():
             raise ValueError(

@@ -2,9 +2,10 @@
 
 - :class:`MethodSpec`: one method (plain data: ``"module:attribute"`` paths, imported lazily,
   fixed keywords, an options dataclass and capability flags).
-- :data:`METHODS`: ``bc``, the TransMask variants (``transmask``: the default, sparsemax rows
-  at unit L2 norm, the same as ``transmask-sparsemax-l2``; ``transmask-softmax``: the paper's
-  softmax mask; ``transmask-sparsemax``, ``transmask-entmax15``, ``transmask-l2``)
+- :data:`METHODS`: ``bc``, the TransMask variants (``transmask``: the default, 3 sparsemax
+  rows per element at unit L2 norm; ``transmask-sparsemax-l2``: the same rows in the paper's
+  square mask; ``transmask-softmax``: the paper's softmax mask; ``transmask-sparsemax``,
+  ``transmask-entmax15``, ``transmask-l2``; all but ``transmask`` are square)
   and the baselines of :mod:`transmask_gym.baselines` (``oracle``, ``group-lasso``, ``stg``,
   ``vae``, ``vinn``, ``class`` and ``class-mlp``); ``bc-pixels``, ``transmask-pixels``,
   ``transmask-sparsemax-pixels``: BC and TransMASK over a trainable ResNet-18 per camera, for
@@ -232,11 +233,22 @@ def _plain(value: Any) -> Any:
 
 
 def _transmask(
-    name: str, normalization: str, row_scale: str = "none", pixels: bool = False
+    name: str,
+    normalization: str,
+    row_scale: str = "none",
+    pixels: bool = False,
+    rows_per_element: int = 1,
 ) -> MethodSpec:
-    # Both written out, so a saved policy keeps its mask whatever TransMask's defaults become.
-    kwargs = {"normalization": normalization, "standardize": "fixed", "row_scale": row_scale}
+    # All written out, so a saved policy keeps its mask whatever TransMask's defaults become.
+    kwargs = {
+        "normalization": normalization,
+        "standardize": "fixed",
+        "row_scale": row_scale,
+        "rows_per_element": rows_per_element,
+    }
     scaled = "" if row_scale == "none" else f", rows scaled to unit {row_scale}"
+    if rows_per_element > 1:
+        scaled += f", {rows_per_element} rows per element"
     encoder = " over a trainable ResNet-18 per camera (obs_mode=pixels)" if pixels else ""
     return MethodSpec(
         name=name,
@@ -258,9 +270,11 @@ METHODS: dict[str, MethodSpec] = {
         extractor="transmask_gym.masking:NormalizedFlattenExtractor",
         description="plain BC: the standardised state goes straight to the head",
     ),
-    # The default: sparsemax rows at unit L2 norm (issue 11: over seeds and factor splits it
-    # matched BC under extrapolation, where softmax lost to it, and kept the distractor gain).
-    "transmask": _transmask("transmask", "sparsemax", row_scale="l2"),
+    # The default: 3 sparsemax rows per element at unit L2 norm (issue 11: over seeds and factor
+    # splits it matched BC under extrapolation without distractors, where the square mask and
+    # softmax lost to it, and kept the distractor gain). The other variants keep the square mask
+    # they were measured with.
+    "transmask": _transmask("transmask", "sparsemax", row_scale="l2", rows_per_element=3),
     "transmask-softmax": _transmask("transmask-softmax", "softmax"),  # the paper's mask
     "transmask-sparsemax": _transmask("transmask-sparsemax", "sparsemax"),
     "transmask-entmax15": _transmask("transmask-entmax15", "entmax15"),

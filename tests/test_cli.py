@@ -148,3 +148,13 @@ def test_demo_at_tiny_size(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     assert document["summary"]["bc"]["auroc"] is None
     assert 0.0 <= document["summary"]["transmask"]["auroc"] <= 1.0
     assert (out / "mask.png").stat().st_size > 1000
+
+
+def test_a_repeated_list_option_adds_to_the_list() -> None:
+    # `--set a --set b` once kept only b: a sweep run that way silently ignored its first edits.
+    parser = build_parser()
+    namespace = parser.parse_args(
+        ["sweep", "f.yaml", "--out", "o", "--set", "grid.seeds=[0]", "--set", "a=1", "b=2"]
+    )
+    assert namespace.set == ["grid.seeds=[0]", "a=1", "b=2"]
+    assert parser.parse_args(["sweep", "f.yaml", "--out", "o"]).__dict__.get("set") is None

@@ -65,3 +65,38 @@ def test_method_kwargs_reach_the_extractor_and_keep_the_methods_own_keywords() -
 def test_bad_mask_options_are_clear_errors(options: dict, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         TrainConfig(method="transmask", method_kwargs=options)
+
+
+def test_rows_per_element_sizes_the_mask_and_bad_values_are_clear_errors(tmp_path) -> None:
+    three = TransMask(_box(4), rows_per_element=3)
+    assert three.mask().shape == (12, 4) and three.features_dim == 12
+    assert three.importance().shape == (4,)
+    for bad in (0, 1.5, True):
+        with pytest.raises(ValueError, match="rows_per_element must be a positive integer"):
+            TransMask(_box(4), rows_per_element=bad)
+    with pytest.raises(ValueError, match="rows_per_element must be a positive integer, got 0"):
+        TrainConfig(method="transmask", method_kwargs={"rows_per_element": 0})
+    # A saved mask names its rows; loading it into another row count says which to build.
+    three.save_mask(tmp_path / "mask.pt")
+    square = TransMask(_box(4), rows_per_element=1)
+    with pytest.raises(ValueError, match=r"has 12 rows .* build it with rows_per_element=3"):
+        square.load_mask(tmp_path / "mask.pt")
+    TransMask(_box(4), rows_per_element=3).load_mask(tmp_path / "mask.pt")
+
+
+def test_the_registry_writes_the_rows_out_and_old_checkpoints_load_square(tmp_path) -> None:
+    assert get_method("transmask").extractor_kwargs["rows_per_element"] == 3
+    assert get_method("transmask-softmax").extractor_kwargs["rows_per_element"] == 1
+    policy = build_policy(get_method("transmask-sparsemax-l2"), "mlp", _box(6), _box(2), STATS)
+    path = tmp_path / "policy.pt"
+    policy.save(str(path))
+    # A checkpoint from before masks had rows: its extractor keywords do not name them.
+    saved = torch.load(path, weights_only=False)
+    del saved["data"]["features_extractor_kwargs"]["rows_per_element"]
+    torch.save(saved, path)
+    loaded = type(policy).load(str(path))
+    assert loaded.features_extractor.mask().shape == (6, 6)
+    obs = np.zeros((1, 6), dtype=np.float32)
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], policy.predict(obs, deterministic=True)[0]
+    )

@@ -28,17 +28,25 @@ NORMALIZATIONS = ("softmax", "sparsemax", "entmax15")
 
 @pytest.mark.parametrize("normalization", NORMALIZATIONS)
 @pytest.mark.parametrize("parameterization", ["direct", "mlp"])
-def test_mask_rows_are_distributions_and_features_dim_is_n(normalization, parameterization):
+@pytest.mark.parametrize("rows_per_element", [1, 3])  # the paper's square mask, the default
+def test_mask_rows_are_distributions_and_features_dim_is_the_rows(
+    normalization, parameterization, rows_per_element
+):
     extractor = TransMask(
-        box(7), normalization=normalization, parameterization=parameterization, mlp_hidden=(16,)
+        box(7),
+        normalization=normalization,
+        parameterization=parameterization,
+        mlp_hidden=(16,),
+        rows_per_element=rows_per_element,
     )
-    assert extractor.features_dim == 7
+    rows = 7 * rows_per_element
+    assert extractor.features_dim == rows
     mask = extractor.mask()
-    assert mask.shape == (7, 7)
+    assert mask.shape == (rows, 7)
     assert torch.all(mask >= 0)
-    torch.testing.assert_close(mask.sum(dim=1), torch.ones(7))
+    torch.testing.assert_close(mask.sum(dim=1), torch.ones(rows))
     z = extractor(torch.randn(5, 7))
-    assert z.shape == (5, 7)
+    assert z.shape == (5, rows)
     importance = extractor.importance()
     assert importance.shape == (7,)
     assert importance.max() == pytest.approx(1.0)
@@ -79,7 +87,7 @@ def test_temperature_sharpens_the_mask():
 def test_dict_space_is_flattened_in_key_order_with_names():
     space = gym.spaces.Dict({"robot": box(2), "cube_pos": box(3)})
     extractor = TransMask(space, standardize="none")
-    assert extractor.features_dim == 5
+    assert extractor.n == 5 and extractor.features_dim == 15  # 3 rows per element
     assert extractor.element_names()[:4] == [
         "cube_pos[0]",
         "cube_pos[1]",
@@ -136,10 +144,12 @@ def test_bad_options_get_clear_errors():
 
 
 def test_mlp_mask_too_large_for_memory_is_refused_with_the_alternative():
-    with pytest.raises(ValueError, match=r"n=1000 has 1,02\d,\d{3},\d{3} parameters.*'direct'"):
-        TransMask(box(1000), parameterization="mlp")
-    # The direct parameterization at the same size is fine.
-    assert TransMask(box(1000)).features_dim == 1000
+    with pytest.raises(
+        ValueError, match=r"n=1000 \(1000 rows\) has 1,02\d,\d{3},\d{3} parameters.*'direct'"
+    ):
+        TransMask(box(1000), parameterization="mlp", rows_per_element=1)
+    # The direct parameterization at the same size is fine, with 3 rows per element too.
+    assert TransMask(box(1000)).features_dim == 3000
 
 
 def test_loading_a_mask_of_another_size_names_both_sizes(tmp_path):
@@ -295,22 +305,35 @@ def flatten_shifted_mse(confusion_task):
 
 
 @pytest.mark.parametrize(
-    ("normalization", "row_scale"),
-    [("sparsemax", "l2"), ("sparsemax", "none"), ("softmax", "none")],  # default, -, the paper's
+    ("normalization", "row_scale", "rows_per_element"),
+    [
+        ("sparsemax", "l2", 3),  # the default
+        ("sparsemax", "l2", 1),
+        ("sparsemax", "none", 1),
+        ("softmax", "none", 1),  # the paper's
+    ],
 )
 def test_bc_with_transmask_ignores_confounders_and_survives_the_shift(
-    normalization, row_scale, confusion_task, flatten_shifted_mse
+    normalization, row_scale, rows_per_element, confusion_task, flatten_shifted_mse
 ):
-    kwargs = {"normalization": normalization, "row_scale": row_scale}
+    kwargs = {
+        "normalization": normalization,
+        "row_scale": row_scale,
+        "rows_per_element": rows_per_element,
+    }
     mse, extractor = _bc_shifted_mse(TransMask, kwargs, confusion_task)
     importance = extractor.importance()
     relevant = confusion_task.layout.relevant_mask()
     assert importance_auroc(importance, relevant) >= 0.95
     assert mse * 5 <= flatten_shifted_mse, (mse, flatten_shifted_mse)
     assert not extractor.collapse_diagnostics().collapsed
-    if normalization == "sparsemax":
+    if normalization == "sparsemax" and rows_per_element == 1:
         exactly_zero = int((importance[~relevant] == 0.0).sum())
         assert exactly_zero > (~relevant).sum() / 2, importance
+    if rows_per_element > 1:
+        # Three times the rows leave a little mass on more irrelevant columns in these 20
+        # epochs, but far below every relevant one.
+        assert importance[~relevant].max() * 3 < importance[relevant].min(), importance
 
 
 def test_gradients_reaching_irrelevant_columns_are_smaller_early_in_training(confusion_task):

@@ -94,7 +94,7 @@ def test_bc_trains_the_encoder_end_to_end_and_the_policy_round_trips(
     assert isinstance(extractor, PixelTransMask)
     assert extractor.layout is not None
     assert extractor.layout.names[:3] == ["image_env", "image_ego", "box/robot/env"]
-    assert extractor.features_dim == extractor.layout.size
+    assert extractor.features_dim == extractor.rows_per_element * extractor.layout.size
     conv = extractor.encoder.trunk("image_env").conv1.weight
     projection = extractor.encoder.projections["image_ego"].weight
     # Gradients of the policy loss reach the encoder's weights, the projection and the mask.

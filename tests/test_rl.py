@@ -267,7 +267,9 @@ def _sparse_extractor(env: gymnasium.Env) -> TransMask:
     )
     relevant = torch.as_tensor(layout.relevant_mask())
     with torch.no_grad():
-        logits = torch.randn(extractor.n, extractor.n, generator=torch.Generator().manual_seed(0))
+        logits = torch.randn(
+            extractor.rows, extractor.n, generator=torch.Generator().manual_seed(0)
+        )
         logits[:, ~relevant] = -1e3
         extractor.mask_logits.weight.copy_(logits / extractor.mask_logits.logit_scale)
     return extractor
@@ -334,7 +336,7 @@ def test_select_mode_passes_check_env_and_gives_the_masked_policy_actions() -> N
         warnings.simplefilter("ignore")
         check_env(wrapped, skip_render_check=True)
     # A head on z acts the same whether z comes from the full state or from the kept elements.
-    head = torch.nn.Sequential(torch.nn.Linear(extractor.n, 16), torch.nn.Tanh())
+    head = torch.nn.Sequential(torch.nn.Linear(extractor.features_dim, 16), torch.nn.Tanh())
     selected, _ = wrapped.reset(seed=5)
     with torch.no_grad():
         from_policy = head(extractor(torch.as_tensor(wrapped.last_state)[None]))

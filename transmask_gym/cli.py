@@ -123,7 +123,8 @@ def _option_kwargs(annotation: Any, default: Any) -> dict[str, Any]:
         return {"action": argparse.BooleanOptionalAction}
     if origin is tuple or origin is list:
         item = typing.get_args(inner)[0] if typing.get_args(inner) else str
-        return {"nargs": "+", "type": item, "metavar": item.__name__.upper()}
+        # Repeating the option adds to the list (``--set a --set b`` is ``--set a b``).
+        return {"nargs": "+", "action": "extend", "type": item, "metavar": item.__name__.upper()}
     if origin is dict or inner is dict:
         return {"type": _json_object, "metavar": "JSON"}
     if inner in (int, float, str):

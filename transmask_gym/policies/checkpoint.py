@@ -4,13 +4,14 @@
   and check a ``"head"`` entry beside SB3's ``state_dict`` and constructor ``data``.
 - :func:`read_checkpoint`: reads a checkpoint and checks its head.
 
-Checkpoints written before heads were named (SB3's plain ``policy.save``) count as ``mlp``.
+Checkpoints written before heads were named (SB3's plain ``policy.save``) count as ``mlp``;
+TransMask extractors saved before masks could have more rows than elements load square.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import ClassVar, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import torch
 from stable_baselines3.common.utils import get_device
@@ -64,7 +65,21 @@ class HeadCheckpointMixin:
         """Loads what :meth:`save` wrote; a checkpoint of another head raises ``ValueError``."""
         device = get_device(device)
         saved = read_checkpoint(path, cls.head_name, device)
-        model = cls(**saved["data"])
+        model = cls(**_with_square_masks_of_old_checkpoints(saved["data"]))
         model.load_state_dict(saved["state_dict"])  # type: ignore[attr-defined]
         model.to(device)  # type: ignore[attr-defined]
         return model
+
+
+def _with_square_masks_of_old_checkpoints(data: dict[str, Any]) -> dict[str, Any]:
+    # TransMask's default became 3 rows per element; a checkpoint that does not name
+    # rows_per_element was written when every mask was square.
+    from transmask_gym.masking import TransMask
+
+    extractor_class = data.get("features_extractor_class")
+    kwargs = data.get("features_extractor_kwargs")
+    if not (isinstance(extractor_class, type) and issubclass(extractor_class, TransMask)):
+        return data
+    if not isinstance(kwargs, dict) or "rows_per_element" in kwargs:
+        return data
+    return {**data, "features_extractor_kwargs": {**kwargs, "rows_per_element": 1}}

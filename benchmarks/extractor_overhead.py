@@ -8,16 +8,19 @@ paper's 1024 x 3 MLP) it measures, in alternating rounds:
 - the time of one BC epoch (imitation's bc.BC, MSE loss, batch 64, 100 batches) and
 - PPO environment steps per second (n_steps 512, one update epoch) on a cheap n-dimensional
   environment, so that the policy's cost dominates,
-with TransMask and with FlattenExtractor, and reports the ratio TransMask / Flatten (time) and
-Flatten / TransMask (steps per second), plus the mask module's parameter count and memory
-(float32 weights, and with Adam's two moment buffers). Configurations the extractor refuses as
-too large are reported as refused. Goal: <= 1.05x training time at n = 64, default configuration.
+with TransMask (the default, and the paper's square mask) and with FlattenExtractor, and
+reports the ratio TransMask / Flatten (time) and Flatten / TransMask (steps per second), plus
+the mask module's parameter count and memory (float32 weights, and with Adam's two moment
+buffers; the default mask has 3 rows per element).
+Configurations the extractor refuses as too large are reported as refused. Goal: <= 1.05x
+training time at n = 64, default configuration.
 Results: benchmarks/out/extractor_overhead.json (written atomically).
 """
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import platform
 import warnings
 from functools import partial
@@ -68,6 +71,8 @@ def _extractor(
     if kind == "flatten":
         return FlattenExtractor, {}
     kwargs: dict[str, Any] = {"parameterization": parameterization}
+    if kind == "transmask-square":  # the paper's n x n mask; the default has 3 rows per element
+        kwargs["rows_per_element"] = 1
     if standardize != "running":  # "running" is the extractor's default
         kwargs["standardize"] = standardize
     if standardize == "fixed":
@@ -125,7 +130,8 @@ def _ppo_steps(
 
 
 def _mask_memory(n: int, parameterization: str) -> dict[str, Any]:
-    count = mask_parameter_count(parameterization, n, (1024, 1024, 1024))
+    rows = n * inspect.signature(TransMask).parameters["rows_per_element"].default
+    count = mask_parameter_count(parameterization, n, (1024, 1024, 1024), rows=rows)
     return {
         "parameters": count,
         "weights_mib": count * 4 / 2**20,
@@ -162,11 +168,15 @@ def bench(
                 {
                     f"{task}_{kind}": partial(measure, n, kind, parameterization, standardize)
                     for task, measure in (("bc", _bc_epoch), ("ppo", _ppo_steps))
-                    for kind in ("flatten", "transmask")
+                    for kind in ("flatten", "transmask", "transmask-square")
                 },
             )
             bc_ratio = timings["bc_transmask"].median_ms / timings["bc_flatten"].median_ms
             ppo_ratio = timings["ppo_transmask"].median_ms / timings["ppo_flatten"].median_ms
+            bc_square = timings["bc_transmask-square"].median_ms / timings["bc_flatten"].median_ms
+            ppo_square = (
+                timings["ppo_transmask-square"].median_ms / timings["ppo_flatten"].median_ms
+            )
             case.update(
                 {
                     "bc_epoch_ms": {
@@ -176,6 +186,8 @@ def bench(
                         k: v.to_dict() for k, v in timings.items() if k.startswith("ppo")
                     },
                     "bc_epoch_ratio": bc_ratio,
+                    "bc_epoch_ratio_square": bc_square,
+                    "ppo_time_ratio_square": ppo_square,
                     "ppo_steps_per_s": {
                         "flatten": 1e3 / timings["ppo_flatten"].median_ms,
                         "transmask": 1e3 / timings["ppo_transmask"].median_ms,
@@ -190,6 +202,7 @@ def bench(
                 f"{case['ppo_steps_per_s']['transmask']:7.0f} vs "
                 f"{case['ppo_steps_per_s']['flatten']:7.0f} steps/s -> {ppo_ratio:5.2f}x time | "
                 f"mask {memory['parameters']:,} params, {memory['with_adam_mib']:.1f} MiB with Adam"
+                f" | square mask: BC {bc_square:5.2f}x, PPO {ppo_square:5.2f}x"
             )
             results["cases"].append(case)
     return results

@@ -1,18 +1,15 @@
-# How should the default TransMask's mask start and move? (issue 11, item 6). Without
-# distractors, the near-uniform start with fast logits (init_diagonal 0, logit_scale 30) lost to
-# plain BC on pick-place `ood-target` (100 demos, 200 epochs, 100 rollouts, seeds 0-2: 0.47 vs
-# 0.80): 14 rows for 14 columns, the mask drops elements that are redundant in the training
-# region (the hand's x, the goal's y) and mixes the puck's x into rows with its height, so the
-# head cannot extrapolate where the puck goes further out. Starting each row on its own element
-# (z near s, as plain BC starts) with slower logits keeps every relevant column while the head
-# learns, and the imitation loss then moves the rows of irrelevant elements away.
+# Does a start near z = s fix the square mask's extrapolation loss? (issue 11, item 6; a
+# negative result, kept as the evidence). Without distractors the square sparsemax mask lost to
+# plain BC on pick-place `ood-target` (0.47 vs 0.80 over seeds 0-2). Starting each row on its own
+# element with slower logits (init_diagonal 0.9, logit_scale 3; `method_kwargs` of any TransMask
+# method) matched BC there (0.86), but it also keeps the distractors' columns: with 4
+# distractors (this file, pick-place, seeds 0-2) ID fell from 0.97 to 0.82 and `ood-distractors`
+# from 0.99 to 0.82, near BC's 0.80 / 0.72. What fixed it is more rows (mask_rows.yaml).
 #
 # Both starts are written out, so this file means the same whatever the defaults are:
 #   transmask-gym sweep benchmarks/sweeps/mask_start.yaml --out results/mask_start
-#   transmask-gym sweep benchmarks/sweeps/mask_start.yaml --out results/mask_start_0d \
-#     --set settings.scene_kwargs.distractors=0 'settings.splits=[id, ood-target]'
 #   transmask-gym report results/mask_start
-# 18 cells; ~35 min with 2 workers on 2 cores (the 0-distractor run ~15 min).
+# 18 cells; ~40 min with 2 workers on 2 cores.
 name: mask_start
 grid:
   scenes:
@@ -34,5 +31,5 @@ settings:
     lr: 0.0001
     expert_ceiling: false
   method_kwargs:
-    transmask-sparsemax-l2: {init_diagonal: 0.0, logit_scale: 30.0}  # the start before
-    transmask: {init_diagonal: 0.9, logit_scale: 3.0}                # the start after
+    transmask-sparsemax-l2: {init_diagonal: 0.0, logit_scale: 30.0}  # the near-uniform start
+    transmask: {init_diagonal: 0.9, logit_scale: 3.0, rows_per_element: 1}  # near z = s

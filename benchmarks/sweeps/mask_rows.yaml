@@ -10,12 +10,13 @@
 #   transmask-gym sweep benchmarks/sweeps/mask_rows.yaml --out results/mask_rows_0d \
 #     --set settings.scene_kwargs.distractors=0 'settings.splits=[id, ood-target]'
 #   transmask-gym report results/mask_rows
-# 18 cells each; ~40 min (4 distractors) and ~15 min (none) with 2 workers on 2 cores.
+# 27 cells each; ~35 min (4 distractors) and ~20 min (none) with 2 workers on 2 cores.
 name: mask_rows
 grid:
   scenes:
     - TransMask/metaworld-pick-place-v0
     - TransMask/metaworld-push-v0
+    - TransMask/metaworld-dial-turn-v0
   methods: [bc, transmask-sparsemax-l2, transmask]  # plain BC, the square mask, 3 rows per element
   heads: [mlp]
   n_demos: [100]

@@ -20,7 +20,6 @@ Results: benchmarks/out/extractor_overhead.json (written atomically).
 from __future__ import annotations
 
 import argparse
-import inspect
 import platform
 import warnings
 from functools import partial
@@ -39,6 +38,7 @@ from benchmarks._timing import interleaved, time_call, write_results
 from transmask_gym import TransMask
 from transmask_gym.data.arrays import transitions_from_arrays
 from transmask_gym.masking import MSELossCalculator
+from transmask_gym.masking.extractor import DEFAULT_ROWS_PER_ELEMENT
 from transmask_gym.masking.parameterization import MAX_MASK_PARAMETERS, mask_parameter_count
 
 OUT = Path(__file__).parent / "out" / "extractor_overhead.json"
@@ -130,7 +130,7 @@ def _ppo_steps(
 
 
 def _mask_memory(n: int, parameterization: str) -> dict[str, Any]:
-    rows = n * inspect.signature(TransMask).parameters["rows_per_element"].default
+    rows = n * DEFAULT_ROWS_PER_ELEMENT
     count = mask_parameter_count(parameterization, n, (1024, 1024, 1024), rows=rows)
     return {
         "parameters": count,

@@ -1,6 +1,7 @@
 """What the baselines' extractors share: option checks and the layout they are given.
 
 - :func:`check_number`: a finite number within bounds, or a ``ValueError`` naming the option.
+- :func:`check_positive_int`: an integer ``>= 1`` (not a bool), or a ``ValueError`` naming it.
 - :func:`layout_of`: ``state_layout`` keywords as a :class:`~transmask_gym.StateLayout` that
   fits the state size.
 
@@ -21,7 +22,7 @@ from typing import Any
 
 from transmask_gym.layout import StateLayout
 
-__all__ = ["check_number", "layout_of"]
+__all__ = ["check_number", "check_positive_int", "layout_of"]
 
 
 def check_number(
@@ -43,6 +44,30 @@ def check_number(
     if number < minimum or (strict and number == minimum):
         raise ValueError(f"{name} must be a number{bound}, got {value!r}.")
     return number
+
+
+def check_positive_int(name: str, value: Any, note: str = "") -> int:
+    """``value`` when it is an ``int`` ``>= 1`` (a bool is not one).
+
+    Args:
+        name: The option, for the message.
+        value: What was given.
+        note: Appended to "a positive integer" in the message (e.g. ``" (1: square)"``).
+
+    Raises:
+        ValueError: Saying which option, what is allowed and what was given.
+
+    Example:
+        >>> check_positive_int("rows", 3)
+        3
+        >>> check_positive_int("rows", True)
+        Traceback (most recent call last):
+        ...
+        ValueError: rows must be a positive integer, got True.
+    """
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f"{name} must be a positive integer{note}, got {value!r}.")
+    return value
 
 
 def layout_of(state_layout: Mapping[str, Any] | None, n: int, method: str) -> StateLayout | None:

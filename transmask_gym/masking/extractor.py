@@ -34,6 +34,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from transmask_gym.atomic import atomic_path
+from transmask_gym.baselines.common import check_positive_int
 from transmask_gym.layout import StateLayout
 from transmask_gym.masking.normalizers import ROW_NORMALIZERS, row_normalize
 from transmask_gym.masking.parameterization import MAX_MASK_PARAMETERS, build_mask_logits
@@ -46,9 +47,11 @@ from transmask_gym.masking.readout import (
 from transmask_gym.masking.spaces import flat_layout_of_space, flatten_observation
 from transmask_gym.masking.standardize import Standardizer
 
-__all__ = ["ROW_SCALES", "TransMask"]
+__all__ = ["DEFAULT_ROWS_PER_ELEMENT", "ROW_SCALES", "TransMask"]
 
 ROW_SCALES = ("none", "l2")
+DEFAULT_ROWS_PER_ELEMENT = 3
+"""Rows of ``M`` per state element in the default mask (1 is the paper's square mask)."""
 
 
 class TransMask(BaseFeaturesExtractor):
@@ -128,18 +131,10 @@ class TransMask(BaseFeaturesExtractor):
         max_mask_parameters: int = MAX_MASK_PARAMETERS,
         state_layout: Mapping[str, Any] | None = None,
         row_scale: str = "l2",
-        rows_per_element: int = 3,
+        rows_per_element: int = DEFAULT_ROWS_PER_ELEMENT,
     ) -> None:
         n, default_names = flat_layout_of_space(observation_space)
-        if (
-            isinstance(rows_per_element, bool)
-            or not isinstance(rows_per_element, int)
-            or rows_per_element < 1
-        ):
-            raise ValueError(
-                f"rows_per_element must be a positive integer (1: the paper's square mask), "
-                f"got {rows_per_element!r}."
-            )
+        check_positive_int("rows_per_element", rows_per_element, " (1: the paper's square mask)")
         if row_scale not in ROW_SCALES:
             raise ValueError(f"Unknown row_scale {row_scale!r}; choose one of {list(ROW_SCALES)}.")
         if normalization not in ROW_NORMALIZERS:
@@ -155,7 +150,6 @@ class TransMask(BaseFeaturesExtractor):
             )
         super().__init__(observation_space, features_dim=n * rows_per_element)
         self.n = n
-        self.rows = n * rows_per_element
         self.rows_per_element = rows_per_element
         self.normalization = normalization
         self.parameterization = parameterization
@@ -187,6 +181,11 @@ class TransMask(BaseFeaturesExtractor):
             max_parameters=max_mask_parameters,
         )
         self._mask_parameters = list(self.mask_logits.parameters())
+
+    @property
+    def rows(self) -> int:
+        """``m``, the rows of ``M`` (``rows_per_element * n``): the size of ``z``."""
+        return self.n * self.rows_per_element
 
     def mask(self) -> torch.Tensor:
         """The row-normalised ``(m, n)`` mask ``M`` (differentiable).

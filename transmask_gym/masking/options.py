@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from transmask_gym.baselines.common import check_positive_int
+
 __all__ = ["TransMaskOptions"]
 
 
@@ -39,11 +41,8 @@ class TransMaskOptions:
     init_diagonal: float | None = None
 
     def __post_init__(self) -> None:
-        rows = self.rows_per_element
-        if rows is not None and not (isinstance(rows, int) and not isinstance(rows, bool)):
-            raise ValueError(f"rows_per_element must be a positive integer, got {rows!r}.")
-        if rows is not None and rows < 1:
-            raise ValueError(f"rows_per_element must be a positive integer, got {rows!r}.")
+        if self.rows_per_element is not None:
+            check_positive_int("rows_per_element", self.rows_per_element)
         for name in ("temperature", "logit_scale"):
             value = getattr(self, name)
             if value is not None and not (_is_number(value) and math.isfinite(value) and value > 0):

@@ -29,6 +29,8 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+from transmask_gym.baselines.common import check_positive_int
+
 __all__ = [
     "MAX_MASK_PARAMETERS",
     "PARAMETERIZATIONS",
@@ -127,11 +129,7 @@ class MLPMaskLogits(nn.Module):
 
 
 def _rows(n: int, rows: int | None) -> int:
-    if rows is None:
-        return n
-    if isinstance(rows, bool) or not isinstance(rows, int) or rows < 1:
-        raise ValueError(f"rows must be a positive integer, got {rows!r}.")
-    return rows
+    return n if rows is None else check_positive_int("rows", rows)
 
 
 def mask_parameter_count(

@@ -66,9 +66,8 @@ def plot_mask(
     rows, n = mask.shape
     if layout is not None and layout.size != n:
         raise ValueError(f"layout describes {layout.size} elements but the mask has n={n}.")
-    figure = Figure(
-        figsize=(max(6.0, n * 0.18), max(7.0, rows * 0.08 + n * 0.08)), layout="constrained"
-    )
+    # (rows + n) * 0.11 is the square mask's n * 0.22 as before, taller with more rows.
+    figure = Figure(figsize=(max(6.0, n * 0.18), max(7.0, (rows + n) * 0.11)), layout="constrained")
     heat_axis, bar_axis = figure.subplots(2, 1, height_ratios=(3, 1))
     image = heat_axis.imshow(mask, cmap="viridis", aspect="auto", interpolation="nearest")
     figure.colorbar(image, ax=heat_axis, fraction=0.03, label="M[i, j]")

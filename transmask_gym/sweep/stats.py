@@ -145,9 +145,11 @@ def common_subjects(frame: pd.DataFrame, methods: Sequence[str]) -> tuple[pd.Dat
     left_out: dict[str, None] = {}
     wanted = set(methods)
     for _, group in frame.groupby(groups, sort=False) if groups else [(None, frame)]:
-        present = [m for m in methods if m in set(group["method"])]
+        in_group = set(group["method"])
+        present = [m for m in methods if m in in_group]
         for (task, seed), subject in group.groupby(["task", "seed"], sort=False):
-            missing = [m for m in present if m not in set(subject["method"])]
+            in_subject = set(subject["method"])
+            missing = [m for m in present if m not in in_subject]
             if missing:
                 left_out[f"{task} seed {seed} (no {', '.join(missing)})"] = None
             else:

@@ -94,6 +94,7 @@ from typing import Any
 
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
+from transmask_gym.masking.extractor import DEFAULT_ROWS_PER_ELEMENT
 from transmask_gym.registries import parse_options, resolve
 
 __all__ = [
@@ -274,7 +275,9 @@ METHODS: dict[str, MethodSpec] = {
     # splits it matched BC under extrapolation without distractors, where the square mask and
     # softmax lost to it, and kept the distractor gain). The other variants keep the square mask
     # they were measured with.
-    "transmask": _transmask("transmask", "sparsemax", row_scale="l2", rows_per_element=3),
+    "transmask": _transmask(
+        "transmask", "sparsemax", row_scale="l2", rows_per_element=DEFAULT_ROWS_PER_ELEMENT
+    ),
     "transmask-softmax": _transmask("transmask-softmax", "softmax"),  # the paper's mask
     "transmask-sparsemax": _transmask("transmask-sparsemax", "sparsemax"),
     "transmask-entmax15": _transmask("transmask-entmax15", "entmax15"),

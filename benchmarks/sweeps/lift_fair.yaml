@@ -16,7 +16,7 @@ grid:
   seeds: [0, 1, 2]
 settings:
   epochs: 300          # replaced by the search's choice
-  n_rollouts: 50
+  n_rollouts: 100
   splits: [id, ood-target]
   scene_kwargs:
     distractors: 0

@@ -1,8 +1,8 @@
 # The privileged-state MLP columns of the paper's Table 1, on this project's MuJoCo scenes:
 # three Meta-World tasks and three robosuite tasks, BC against TransMASK (the paper's softmax mask
-# `transmask-softmax`, and this library's default `transmask`: sparsemax rows at unit L2 norm),
-# three seeds, 100 demonstrations, 100 evaluation rollouts per split (ID: wooden table, 0.1 m
-# spawn disc; OOD: marble table, 0.2 m disc), 4 distractors.
+# `transmask-softmax`, and this library's default `transmask`: 3 sparsemax rows per element at
+# unit L2 norm), three seeds, 100 demonstrations, 100 evaluation rollouts per split (ID: wooden
+# table, 0.1 m spawn disc; OOD: marble table, 0.2 m disc), 4 distractors.
 #
 # Epochs: the paper's code trains 500; 200 keeps the full grid (54 cells) within a day on CPU.
 # Later methods (VAE, ...) and heads (diffusion) are new entries of `methods` / `heads`.

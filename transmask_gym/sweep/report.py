@@ -40,6 +40,7 @@ from transmask_gym.sweep.stats import (
     seed_means,
     summarize,
 )
+from transmask_gym.sweep.tuning import search_grid, training_budget_sentence, tuning_markdown
 
 __all__ = [
     "REPORT_DIR",
@@ -266,7 +267,7 @@ def _left_out_sentence(left_out: Sequence[str]) -> str:
     if not left_out:
         return ""
     return (
-        " Averages are over the (task, seed) pairs that every method has; left out: "
+        "Averages are over the (task, seed) pairs that every method has; left out: "
         + "; ".join(left_out)
         + "."
     )
@@ -286,7 +287,7 @@ def _factor_sections(results: SweepResults, frame: pd.DataFrame, methods: list[s
         compared, left_out = common_subjects(variant, methods)
         sections.append(f"### {state_type} state, {str(head).upper()} head, {n_demos} demos")
         if left_out:
-            sections.append(_left_out_sentence(left_out).strip())
+            sections.append(_left_out_sentence(left_out))
         sections.append(factor_markdown(compared, expert, methods, splits))
     sections += [
         "## Power: the smallest difference each comparison could detect",
@@ -339,6 +340,8 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
 
     settings = spec.settings
     rollouts = f"{settings.n_rollouts} rollouts per split"
+    grid = search_grid(settings.experiment, settings.epochs)
+    budget = training_budget_sentence(grid, settings.epochs)
     sections = [
         f"# Sweep report: {spec.name}",
         _status_markdown(results),
@@ -349,10 +352,10 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
         seeds = sorted(set(compared["seed"]))
         sections += [
             f"## Table 1: success rate averaged over the tasks ({n_demos} demos)",
-            f"Tasks: {tasks}. Seeds: {seeds}. {settings.epochs} epochs, {rollouts}. Each entry: "
+            f"Tasks: {tasks}. Seeds: {seeds}. Training: {budget}; {rollouts}. Each entry: "
             "mean ± std over seeds of the per-seed task average [95 % CI, t-distribution over "
             "seeds, clipped to [0, 1]]; the best mean per column in bold."
-            + _left_out_sentence(left_out),
+            + (" " + _left_out_sentence(left_out) if left_out else ""),
             table1_markdown(compared, methods, heads),
         ]
         for state_type, by_state in by_demos.groupby("state_type", sort=False):
@@ -372,6 +375,13 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
         sections += [
             f"### {state_type} state, {str(head).upper()} head, {n_demos} demos",
             per_task_markdown(variant, methods),
+        ]
+    if grid is not None:
+        sections += [
+            "## Validation search: the lr and epochs each method's cells chose",
+            f"Every method gets the same search ({budget}); the evaluation splits never steer "
+            "it. Each cell's points and held-out errors are in its `result.json` (`tuning`).",
+            tuning_markdown(frame, methods),
         ]
     sections += _factor_sections(results, frame, methods)
     sections += [

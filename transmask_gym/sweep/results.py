@@ -133,9 +133,10 @@ def success_frame(results: SweepResults) -> pd.DataFrame:
 
     Columns: the cell's axes (:data:`CELL_COLUMNS`), ``split``, ``success_rate``, ``successes``,
     ``episodes``, ``auroc``, ``table_mix`` (``"wood+marble"`` when the demonstrations were
-    collected on a mix of tables, else ``None``), ``wall_time_s``, the scalar ``collapse.*``
-    diagnostics and the ``informative.*`` scores (AUROC over the elements that vary in the
-    demos, group AUROC).
+    collected on a mix of tables, else ``None``), ``wall_time_s``, the final training's
+    ``train.*`` figures (``train.lr`` and ``train.epochs`` are the validation search's choice
+    where the sweep runs one), the scalar ``collapse.*`` diagnostics and the ``informative.*``
+    scores (AUROC over the elements that vary in the demos, group AUROC).
     """
     rows = []
     for cell in results.done:
@@ -152,6 +153,7 @@ def success_frame(results: SweepResults) -> pd.DataFrame:
                     "auroc": result.get("auroc"),
                     "table_mix": _table_mix(result),
                     "wall_time_s": float(result["wall_time_s"]),
+                    **_scalars("train", result.get("train")),
                     **_scalars("collapse", result.get("collapse")),
                     **_scalars("informative", result.get("informative")),
                 }

@@ -1,0 +1,37 @@
+# Does TransMASK's gain survive a fair baseline? (issue 11, item 5.) Every method gets the same
+# validation search (learning rate x epochs), scored on 20 % of the ID training demonstrations
+# held out from training; the evaluation splits never steer it. With the paper's fixed optimiser
+# (lr 1e-4, 200 epochs) plain BC underfits robosuite Lift (ID 0.01-0.11, training loss 0.019-0.022);
+# the search picks lr 1e-3 and BC reaches 0.78-0.92 (benchmarks/sweeps/lift_fair.yaml).
+#
+#   transmask-gym sweep benchmarks/sweeps/fair_tuning.yaml --out results/fair_tuning
+#   transmask-gym sweep benchmarks/sweeps/fair_tuning.yaml --out results/fair_tuning_0d \
+#     --set settings.scene_kwargs.distractors=0 'settings.splits=[id, ood-target]'
+#   transmask-gym sweep benchmarks/sweeps/fair_tuning.yaml --out results/fair_tuning_lift \
+#     --set 'grid.scenes=[TransMask/robosuite-lift-v0]'
+#   transmask-gym report results/fair_tuning
+# Cost: 6 trainings per cell for the search (on 80 of the 100 demos) plus the final one.
+name: fair_tuning
+grid:
+  scenes:
+    - TransMask/metaworld-pick-place-v0
+    - TransMask/metaworld-push-v0
+    - TransMask/metaworld-dial-turn-v0
+  methods: [bc, transmask]
+  heads: [mlp]
+  n_demos: [100]
+  seeds: [0, 1, 2]
+settings:
+  epochs: 300          # replaced by the search's choice
+  n_rollouts: 100
+  splits: [id, ood-distractors, ood-target]
+  scene_kwargs:
+    distractors: 4
+    obs_mode: privileged
+  experiment:
+    batch_size: 64
+    lr: 0.0001         # replaced by the search's choice
+    expert_ceiling: false
+    tune_lr: [0.0001, 0.0003, 0.001]
+    tune_epochs: [100, 300]
+    tune_holdout: 0.2

@@ -4,6 +4,9 @@
 # every cell are in its result.json ("tuning"), the report's cells keep them.
 #
 # Without distractors the mask has nothing to remove, so BC and TransMASK should match in ID.
+# Measured (seeds 0-2, mean; 2873 s summed over the 9 cells, ~27 min with 2 workers on 2 cores):
+# ID / ood-target bc 0.88 / 0.77 (lr 1e-3, 100 epochs on every seed), transmask-softmax
+# 0.81 / 0.54, transmask 0.85 / 0.53. At the fixed lr 1e-4 x 200 epochs BC had 0.05 / 0.17.
 #   transmask-gym sweep benchmarks/sweeps/lift_fair.yaml --out results/lift_fair
 #   transmask-gym report results/lift_fair
 # Cost: 6 trainings per cell for the search (on 80 of the 100 demos) plus the final one.

@@ -8,6 +8,11 @@
 #   transmask-gym sweep benchmarks/sweeps/paper_privileged_0d.yaml --out results/paper_privileged_0d
 #   transmask-gym report results/paper_privileged_0d
 # One seed (--set 'grid.seeds=[0]'): 18 cells.
+# Training budget: every method gets the same validation search (lr x epochs, scored on 20 % of
+# the ID demonstrations held out from training; benchmarks/sweeps/fair_tuning.yaml). At the
+# paper's fixed lr 1e-4 x 200 epochs plain BC underfits robosuite Lift (ID 0.05 against 0.88
+# searched, lift_fair.yaml). The search costs about 4x a cell's training (fair_tuning: 430 s per
+# Meta-World cell with 3 splits, against ~95 s at the fixed budget).
 name: paper_privileged_0d
 grid:
   scenes:
@@ -22,7 +27,7 @@ grid:
   n_demos: [100]
   seeds: [0, 1, 2]
 settings:
-  epochs: 200
+  epochs: 300          # replaced by the search's choice
   n_rollouts: 100
   splits: [id, ood-target]
   scene_kwargs:
@@ -30,4 +35,7 @@ settings:
     obs_mode: privileged
   experiment:
     batch_size: 64
-    lr: 0.0001
+    lr: 0.0001         # replaced by the search's choice
+    tune_lr: [0.0001, 0.0003, 0.001]   # every method: the same validation search (fair_tuning.yaml)
+    tune_epochs: [100, 300]
+    tune_holdout: 0.2

@@ -16,9 +16,16 @@
 # paper-size cell measured on this machine when idle (DESIGN.md section 5: 300 epochs ~70 s of
 # training, 100 rollouts on 2 splits ~60-90 s): 200 epochs ~47 s, 6 splits ~225 s, so ~270 s;
 # plus 24 demonstration sets at ~10 s. About 5.5 h on one worker, 2.8 h with 2 workers on an
-# idle 2-core machine; paper_privileged.yaml (54 cells, 2 splits) is about 1.9 h / 1 h.
+# idle 2-core machine; paper_privileged.yaml (54 cells, 2 splits) is about 1.9 h / 1 h. Those
+# figures are for the fixed 200 epochs; the validation search below adds six trainings on 80 of
+# the 100 demos (~225 s per cell at that rate), so about 10 h on one worker, 5 h with 2.
 # benchmarks/cell_phases.py measures the per-unit costs on the machine at hand and prints its
 # own estimate of paper_privileged.yaml.
+# Training budget: every method gets the same validation search (lr x epochs, scored on 20 % of
+# the ID demonstrations held out from training; benchmarks/sweeps/fair_tuning.yaml). At the
+# paper's fixed lr 1e-4 x 200 epochs plain BC underfits robosuite Lift (ID 0.05 against 0.88
+# searched, lift_fair.yaml). The search costs about 4x a cell's training (fair_tuning: 430 s per
+# Meta-World cell with 3 splits, against ~95 s at the fixed budget).
 name: paper_privileged_powered
 grid:
   scenes:
@@ -33,7 +40,7 @@ grid:
   n_demos: [100]
   seeds: [0, 1, 2, 3]
 settings:
-  epochs: 200
+  epochs: 300          # replaced by the search's choice
   n_rollouts: 100
   splits: [id, ood, ood-texture, ood-distractors, ood-target, ood-lookalike]
   scene_kwargs:
@@ -43,4 +50,7 @@ settings:
     TransMask/metaworld-dial-turn-v0: {distractors: 3}
   experiment:
     batch_size: 64
-    lr: 0.0001
+    lr: 0.0001         # replaced by the search's choice
+    tune_lr: [0.0001, 0.0003, 0.001]   # every method: the same validation search (fair_tuning.yaml)
+    tune_epochs: [100, 300]
+    tune_holdout: 0.2

@@ -18,7 +18,8 @@
 # plus 24 demonstration sets at ~10 s. About 5.5 h on one worker, 2.8 h with 2 workers on an
 # idle 2-core machine; paper_privileged.yaml (54 cells, 2 splits) is about 1.9 h / 1 h. Those
 # figures are for the fixed 200 epochs; the validation search below adds six trainings on 80 of
-# the 100 demos (~225 s per cell at that rate), so about 10 h on one worker, 5 h with 2.
+# the 100 demos (225-335 s per cell: that rate, and fair_tuning.yaml's measured cells), so
+# about 10-12 h on one worker, 5-6 h with 2.
 # benchmarks/cell_phases.py measures the per-unit costs on the machine at hand and prints its
 # own estimate of paper_privileged.yaml.
 # Training budget: every method gets the same validation search (lr x epochs, scored on 20 % of

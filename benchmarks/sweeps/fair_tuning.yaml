@@ -13,8 +13,8 @@
 # Cost: 6 trainings per cell for the search (on 80 of the 100 demos) plus the final one.
 # Measured (seeds 0-2, mean over the three tasks; 18 cells, 7739 s summed, 69 min with 2
 # workers on 2 cores), ID / ood-distractors / ood-target: bc 0.91 / 0.85 / 0.54, transmask
-# 0.96 / 0.96 / 0.66 (AnovaRM p = 0.052 / 0.054 / 0.002). The 0-distractor and Lift runs above
-# were not run yet.
+# 0.96 / 0.96 / 0.66 (AnovaRM p = 0.052 / 0.054 / 0.002). Lift (6 cells, 5152 s summed):
+# bc 0.76 / 0.46 / 0.43, transmask 0.86 / 0.80 / 0.55. The 0-distractor run is not run yet.
 name: fair_tuning
 grid:
   scenes:

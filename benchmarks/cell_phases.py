@@ -65,14 +65,15 @@ SCENES = ("TransMask/metaworld-pick-place-v0", "TransMask/robosuite-lift-v0")
 GOAL = 1.25
 # benchmarks/sweeps/paper_privileged.yaml: 6 scenes (3 per simulator) x 3 methods x 3 seeds,
 # 100 demos, 100 rollouts on each of 2 splits; demos shared by the methods of a seed. "epochs"
-# is the training each cell pays: its validation search trains each (lr, epochs) point of
-# {1e-4, 3e-4, 1e-3} x {100, 300} on 80 % of the demos, then the final policy (costed at 300).
+# is the training each cell pays: its validation search trains one run per lr of
+# {1e-4, 3e-4, 1e-3} to 300 epochs on 80 % of the demos (scored at 100 and 300 on the way),
+# then the final policy (costed at 300).
 PAPER = {
     "scenes_per_simulator": 3,
     "methods": 3,
     "seeds": 3,
     "demos": 100,
-    "epochs": 300 + 0.8 * 3 * (100 + 300),
+    "epochs": 300 + 0.8 * 3 * 300,
 }
 PAPER_ROLLOUTS, PAPER_SPLITS = 100, ("id", "ood")
 

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import pytest
 
 from transmask_gym.data.collect import CollectConfig, collect_demonstrations
 from transmask_gym.training.bc_train import TrainConfig
-from transmask_gym.training.tune import split_demos, tune_hyperparameters
+from transmask_gym.training.train import train_policy
+from transmask_gym.training.tune import heldout_mse, split_demos, tune_hyperparameters
 
 
 @pytest.fixture(scope="module")
@@ -35,3 +38,22 @@ def test_search_prefers_the_point_that_generalises(demos, method: str) -> None:
     assert (result.lr, result.epochs) == (1e-3, 40)
     assert (result.n_fit, result.n_heldout) == (3, 2)
     assert result.to_dict()["points"][0]["lr"] == 1e-3
+
+
+@pytest.mark.parametrize("method", ["bc", "transmask", "stg"])
+def test_one_run_per_lr_scores_what_separate_runs_end_with(demos, method: str) -> None:
+    config = TrainConfig(method=method, batch_size=32, progress=False)
+    result = tune_hyperparameters(config, demos, lrs=[1e-3], epochs=[4, 2], holdout=0.4)
+    fit, heldout = split_demos(demos, 0.4, seed=config.train_seed)
+    for point in result.points:
+        alone = dataclasses.replace(config, lr=point["lr"], epochs=int(point["epochs"]))
+        trained = train_policy(alone, fit)
+        assert point["heldout_mse"] == heldout_mse(trained.policy, heldout)
+        assert point["final_loss"] == trained.metadata["final_loss"]
+    assert [p["epochs"] for p in result.points] == [4, 2]  # the grid's order
+
+
+def test_epoch_hook_is_refused_where_the_trainer_has_none(demos) -> None:
+    config = TrainConfig(method="bc", head="dp", epochs=1, progress=False)
+    with pytest.raises(ValueError, match="no per-epoch hook"):
+        train_policy(config, demos, epoch_hook=lambda epoch, policy, loss: None)

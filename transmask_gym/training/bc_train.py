@@ -2,7 +2,8 @@
 
 - :class:`TrainConfig`: method, head, epochs and the paper's optimiser defaults.
 - :class:`TrainedPolicy`: a trained policy with its metadata; ``save`` / ``load`` a run directory.
-- :func:`train_bc`: trains the MLP head on a :class:`~transmask_gym.data.DemoSet`.
+- :func:`train_bc`: trains the MLP head on a :class:`~transmask_gym.data.DemoSet` (an
+  :data:`EpochHook` can look at the policy after each epoch).
 - :func:`training_metadata`: ``training.json`` of a run (shared with the other heads' trainers).
 
 Defaults follow the paper's code: MSE on the deterministic (tanh-bounded) action, Adam with
@@ -23,6 +24,7 @@ import json
 import tempfile
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -55,6 +57,7 @@ __all__ = [
     "CURVE_FILE",
     "POLICY_FILE",
     "TRAINING_FILE",
+    "EpochHook",
     "TrainConfig",
     "TrainedPolicy",
     "train_bc",
@@ -65,6 +68,9 @@ POLICY_FILE = "policy.pt"
 TRAINING_FILE = "training.json"
 CURVE_FILE = "training_curve.csv"
 LOSSES = ("mse", "nll")
+
+EpochHook = Callable[[int, BasePolicy, float], None]
+"""``hook(epoch, policy, loss)``: called by :func:`train_bc` after each epoch (1-based)."""
 
 
 @dataclass
@@ -280,7 +286,10 @@ def training_metadata(
 
 
 def train_bc(
-    config: TrainConfig, demos: DemoSet, out_dir: Path | str | None = None
+    config: TrainConfig,
+    demos: DemoSet,
+    out_dir: Path | str | None = None,
+    epoch_hook: EpochHook | None = None,
 ) -> TrainedPolicy:
     """Trains ``config.method`` on ``demos`` with imitation's ``bc.BC``.
 
@@ -292,6 +301,10 @@ def train_bc(
         demos: The demonstrations (their manifest gives the spaces and the state layout).
         out_dir: If given, the run directory: checkpoints, the curve and the final policy are
             written there as training goes.
+        epoch_hook: If given, called as ``epoch_hook(epoch, policy, loss)`` after each epoch
+            (1-based), e.g. to score the policy part-way (the validation search does). It must
+            not draw from torch's random stream or change the policy; training mode is set
+            back after it returns, so a hook may call ``set_training_mode(False)``.
 
     Returns:
         The trained policy with its metadata and curve.
@@ -371,6 +384,9 @@ def train_bc(
             epoch_start = time.perf_counter()
             if writer is not None:
                 writer.add_scalar("bc/loss", loss, epoch)
+            if epoch_hook is not None:
+                epoch_hook(epoch, policy, loss)
+                policy.set_training_mode(True)
             if run_dir is not None:
                 atomic_write_text(run_dir / CURVE_FILE, _curve_csv(curve))
                 if config.checkpoint_every and epoch % config.checkpoint_every == 0:

@@ -3,6 +3,7 @@
 - :func:`train_policy`: the method's own trainer where it has one, else ``config.head``'s
   trainer (``mlp``: imitation's ``bc.BC`` in :mod:`.bc_train`; ``dp``: the diffusion loop in
   :mod:`.dp_train`) on a demonstration set.
+- :func:`takes_epoch_hook`: whether that trainer can call a per-epoch hook.
 """
 
 from __future__ import annotations
@@ -12,14 +13,28 @@ from pathlib import Path
 
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.policies import get_head
-from transmask_gym.training.bc_train import TrainConfig, TrainedPolicy
-from transmask_gym.training.methods import get_method
+from transmask_gym.training.bc_train import EpochHook, TrainConfig, TrainedPolicy
+from transmask_gym.training.methods import MethodSpec, get_method
 
-__all__ = ["train_policy"]
+__all__ = ["takes_epoch_hook", "train_policy"]
+
+
+def takes_epoch_hook(method: MethodSpec, head: str) -> bool:
+    """Whether ``method`` with ``head`` trains with a trainer that takes an ``epoch_hook``.
+
+    Those are the trainers the validation search scores: the method's own where it says
+    ``validation_search``, else the head's where it says so (the ``mlp`` head's ``train_bc``).
+    """
+    if not method.validation_search:
+        return False
+    return method.trainer is not None or get_head(head).validation_search
 
 
 def train_policy(
-    config: TrainConfig, demos: DemoSet, out_dir: Path | str | None = None
+    config: TrainConfig,
+    demos: DemoSet,
+    out_dir: Path | str | None = None,
+    epoch_hook: EpochHook | None = None,
 ) -> TrainedPolicy:
     """Trains ``config.method`` with ``config.head`` on ``demos``.
 
@@ -29,6 +44,9 @@ def train_policy(
         demos: The demonstrations.
         out_dir: If given, the run directory (``policy.pt``, ``training.json``, the curve and
             checkpoints), loadable with :meth:`TrainedPolicy.load` whatever the head.
+        epoch_hook: Called after each epoch (:data:`~transmask_gym.training.bc_train.EpochHook`).
+            Only the trainers the validation search can score take it (a head's or a
+            method's ``validation_search``); for the others it is refused.
 
     Raises:
         ValueError: If the method cannot use the demonstrations' state (e.g. it needs image
@@ -39,4 +57,11 @@ def train_policy(
     train: Callable[..., TrainedPolicy] = (
         method.train_function() or get_head(config.head).train_function()
     )
-    return train(config, demos, out_dir)
+    if epoch_hook is None:
+        return train(config, demos, out_dir)
+    if not takes_epoch_hook(method, config.head):
+        raise ValueError(
+            f"The {config.method} method with the {config.head} head has no per-epoch hook "
+            "(only trainers the validation search scores take one); train without epoch_hook."
+        )
+    return train(config, demos, out_dir, epoch_hook=epoch_hook)

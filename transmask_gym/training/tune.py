@@ -3,8 +3,11 @@
 - :func:`split_demos`: the training demonstrations split by episode into fit and held-out sets.
 - :func:`heldout_mse`: a policy's mean squared action error on held-out demonstrations (its
   deterministic, tanh-bounded action against the expert's, in the policy's action scale).
-- :class:`TuneResult` / :func:`tune_hyperparameters`: trains once per (lr, epochs) point of a
-  grid on the fit set, scores each on the held-out set, and picks the lowest error.
+- :class:`TuneResult` / :func:`tune_hyperparameters`: scores each (lr, epochs) point of a grid
+  on the held-out set after training on the fit set, and picks the lowest error. One run per
+  learning rate serves all its epoch counts: it is scored as it passes each of them, which is
+  the same policy a separate run of that many epochs ends with (constant learning rate, the
+  same seed and batch order), at the cost of the longest run alone.
 - :func:`check_validation_search`: refuses a method / head pair the search cannot score.
 
 Only demonstrations from the training split (``id``) are ever used: the evaluation splits never
@@ -25,10 +28,9 @@ import torch
 from stable_baselines3.common.policies import BasePolicy
 
 from transmask_gym.data.storage import DemoSet
-from transmask_gym.policies import get_head
 from transmask_gym.training.bc_train import TrainConfig
 from transmask_gym.training.methods import get_method
-from transmask_gym.training.train import train_policy
+from transmask_gym.training.train import takes_epoch_hook, train_policy
 
 __all__ = [
     "TuneResult",
@@ -55,7 +57,7 @@ def check_validation_search(method: str, head: str) -> None:
             f"The validation search (tune_lr / tune_epochs) does not apply to the {method} "
             "method; leave both empty for it."
         )
-    if spec.trainer is None and not get_head(head).validation_search:
+    if not takes_epoch_hook(spec, head):
         raise ValueError(
             "The validation search (tune_lr / tune_epochs) scores single-step actions from one "
             f"observation, which the {head} head does not act on; leave both empty for it."
@@ -130,7 +132,7 @@ def tune_hyperparameters(
     epochs: Sequence[int],
     holdout: float = 0.2,
 ) -> TuneResult:
-    """Trains ``config`` once per (lr, epochs) on the fit part; picks the lowest held-out error.
+    """Trains ``config`` once per lr on the fit part, scored at each epoch count; picks the best.
 
     Args:
         config: The training config; its ``lr`` and ``epochs`` are replaced per point.
@@ -144,21 +146,28 @@ def tune_hyperparameters(
     """
     check_validation_search(config.method, config.head)
     fit, heldout = split_demos(demos, holdout, config.train_seed)
-    points = []
+    epoch_counts = sorted({int(n) for n in tuple(epochs) or (config.epochs,)})
+    scores: dict[tuple[float, int], dict[str, float]] = {}
     for lr in tuple(lrs) or (config.lr,):
-        for n_epochs in tuple(epochs) or (config.epochs,):
-            point = dataclasses.replace(
-                config, lr=float(lr), epochs=int(n_epochs), checkpoint_every=0, progress=False
-            )
-            trained = train_policy(point, fit)
-            points.append(
-                {
-                    "lr": float(lr),
-                    "epochs": int(n_epochs),
-                    "heldout_mse": heldout_mse(trained.policy, heldout),
-                    "final_loss": float(trained.metadata["final_loss"]),
+        run = dataclasses.replace(
+            config, lr=float(lr), epochs=epoch_counts[-1], checkpoint_every=0, progress=False
+        )
+
+        def score(epoch: int, policy: BasePolicy, loss: float, lr: float = float(lr)) -> None:
+            if epoch in epoch_counts:
+                scores[(lr, epoch)] = {
+                    "lr": lr,
+                    "epochs": epoch,
+                    "heldout_mse": heldout_mse(policy, heldout),
+                    "final_loss": float(loss),
                 }
-            )
+
+        train_policy(run, fit, epoch_hook=score)
+    points = [
+        scores[(float(lr), int(n))]
+        for lr in tuple(lrs) or (config.lr,)
+        for n in tuple(epochs) or (config.epochs,)
+    ]
     best = min(points, key=lambda p: p["heldout_mse"])
     return TuneResult(
         lr=float(best["lr"]),

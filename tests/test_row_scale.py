@@ -52,3 +52,22 @@ def test_one_hot_rows_are_unchanged_and_bad_names_are_refused() -> None:
         assert torch.equal(extractor._scaled(one_hot), one_hot)
     with pytest.raises(ValueError, match="Unknown row_scale 'max'"):
         _extractor("max")
+
+
+def test_column_scale_gives_a_column_read_by_many_rows_the_weight_of_one() -> None:
+    space = gym.spaces.Box(-10.0, 10.0, shape=(3,), dtype=np.float32)
+    extractor = TransMask(space, column_scale="count", rows_per_element=2, standardize="none")
+    # Four one-hot rows on element 0, one on element 1, a faint share of element 2 in row 5.
+    mask = torch.tensor([[1, 0, 0]] * 4 + [[0, 1, 0], [0, 0.99, 0.01]], dtype=torch.float32)
+    with torch.no_grad():
+        weights = extractor._scaled(mask)
+    energy = (weights**2).sum(dim=0)  # what each element contributes to |z|^2 per unit input
+    torch.testing.assert_close(energy[0], torch.tensor(1.0))  # 4 rows of 1/2, not 4 rows of 1
+    assert 0.9 < float(energy[1]) < 1.01
+    assert float(energy[2]) < 0.02  # a faded column stays faded
+    states = torch.randn(5, 3)
+    with torch.no_grad():
+        fused = extractor(states)
+    torch.testing.assert_close(fused, extractor(states).detach())
+    with pytest.raises(ValueError, match="Unknown column_scale 'rows'"):
+        TransMask(space, column_scale="rows")

@@ -2,6 +2,7 @@
 
 - :class:`TransMask`: a ``BaseFeaturesExtractor`` with a learned, static, row-normalised mask.
 - :data:`ROW_SCALES`: how the mask's rows are scaled before they multiply the state.
+- :data:`COLUMN_SCALES`: how its columns are then scaled (by how many rows read them).
 
 The mask ``M = rownorm(logits / temperature)`` does not depend on the observation; it is trained
 only by the policy's loss (imitation or RL). Because the expert ignores irrelevant elements, the
@@ -47,9 +48,10 @@ from transmask_gym.masking.readout import (
 from transmask_gym.masking.spaces import flat_layout_of_space, flatten_observation
 from transmask_gym.masking.standardize import Standardizer
 
-__all__ = ["DEFAULT_ROWS_PER_ELEMENT", "ROW_SCALES", "TransMask"]
+__all__ = ["COLUMN_SCALES", "DEFAULT_ROWS_PER_ELEMENT", "ROW_SCALES", "TransMask"]
 
 ROW_SCALES = ("none", "l2")
+COLUMN_SCALES = ("none", "count")
 DEFAULT_ROWS_PER_ELEMENT = 3
 """Rows of ``M`` per state element in the default mask (1 is the paper's square mask)."""
 
@@ -110,6 +112,13 @@ class TransMask(BaseFeaturesExtractor):
             ``1/n`` at the uniform start), so the head must read tiny input variations with
             large weights, which then blow up under extrapolation; ``"l2"`` keeps ``z`` at the
             scale of ``s`` (a one-hot row is unchanged). The read-out uses ``M`` itself.
+        column_scale: ``"none"`` (default) or ``"count"``: with ``"count"`` each column of the
+            (row-scaled) matrix is divided by the square root of its column sum in ``M``, so
+            an element read by ``k`` one-hot rows reaches the head with the weight of one
+            (``k`` rows of ``s_j / sqrt(k)``), and a faded column stays faded (its energy
+            ``sum_i W_ij^2`` shrinks with its weight). Without it the rows pile onto a few
+            elements (the hand's height and a block's tilt took 9-15 of 42 rows on
+            Meta-World pick-place), and the head then leans on them where they extrapolate.
     """
 
     def __init__(
@@ -132,11 +141,16 @@ class TransMask(BaseFeaturesExtractor):
         state_layout: Mapping[str, Any] | None = None,
         row_scale: str = "l2",
         rows_per_element: int = DEFAULT_ROWS_PER_ELEMENT,
+        column_scale: str = "none",
     ) -> None:
         n, default_names = flat_layout_of_space(observation_space)
         check_positive_int("rows_per_element", rows_per_element, " (1: the paper's square mask)")
         if row_scale not in ROW_SCALES:
             raise ValueError(f"Unknown row_scale {row_scale!r}; choose one of {list(ROW_SCALES)}.")
+        if column_scale not in COLUMN_SCALES:
+            raise ValueError(
+                f"Unknown column_scale {column_scale!r}; choose one of {list(COLUMN_SCALES)}."
+            )
         if normalization not in ROW_NORMALIZERS:
             raise ValueError(
                 f"Unknown normalization {normalization!r}; choose one of {sorted(ROW_NORMALIZERS)}."
@@ -155,6 +169,7 @@ class TransMask(BaseFeaturesExtractor):
         self.parameterization = parameterization
         self.temperature = float(temperature)
         self.row_scale = row_scale
+        self.column_scale = column_scale
         self.layout = layout
         self._default_names = default_names
         self._key_sizes: dict[str, int] = (
@@ -220,9 +235,12 @@ class TransMask(BaseFeaturesExtractor):
 
     def _scaled(self, mask: torch.Tensor) -> torch.Tensor:
         """The matrix that multiplies ``s``: ``M``, or ``M`` with unit-L2 rows (``row_scale``)."""
-        if self.row_scale == "none":
-            return mask
-        return mask / torch.linalg.vector_norm(mask, dim=1, keepdim=True).clamp_min(1e-12)
+        scaled = mask
+        if self.row_scale == "l2":
+            scaled = mask / torch.linalg.vector_norm(mask, dim=1, keepdim=True).clamp_min(1e-12)
+        if self.column_scale == "count":
+            scaled = scaled / mask.sum(dim=0, keepdim=True).clamp_min(1e-12).sqrt()
+        return scaled
 
     def _can_fuse(self) -> bool:
         # Without autograd, with unclipped and unchanging statistics, z = M ((s - mu) / sigma)
@@ -334,6 +352,7 @@ class TransMask(BaseFeaturesExtractor):
                     "mask": mask,
                     "weights": weights,
                     "row_scale": self.row_scale,
+                    "column_scale": self.column_scale,
                     "scale": scale,
                     "shift": shift,
                     "standardize": standardizer.mode,

@@ -1,7 +1,8 @@
 """The options a TransMask method takes from ``method_kwargs`` (its mask's size, start, speed).
 
 - :class:`TransMaskOptions`: ``rows_per_element``, ``temperature``, ``logit_scale``,
-  ``init_std`` and ``init_diagonal``; a field left at ``None`` keeps the method's own value.
+  ``init_std``, ``init_diagonal`` and ``column_scale``; a field left at ``None`` keeps the
+  method's own value.
 
 Example:
     >>> TransMaskOptions(init_diagonal=0.5).init_diagonal
@@ -18,6 +19,7 @@ import math
 from dataclasses import dataclass
 
 from transmask_gym.baselines.common import check_positive_int
+from transmask_gym.masking.extractor import COLUMN_SCALES
 
 __all__ = ["TransMaskOptions"]
 
@@ -32,6 +34,7 @@ class TransMaskOptions:
         logit_scale: Learning-rate multiplier of the direct logits under Adam.
         init_std: Initial logit noise of the direct logits.
         init_diagonal: Initial logit of each row's own element over the others' 0.
+        column_scale: ``"none"`` or ``"count"`` (see :class:`~transmask_gym.masking.TransMask`).
     """
 
     rows_per_element: int | None = None
@@ -39,6 +42,7 @@ class TransMaskOptions:
     logit_scale: float | None = None
     init_std: float | None = None
     init_diagonal: float | None = None
+    column_scale: str | None = None
 
     def __post_init__(self) -> None:
         if self.rows_per_element is not None:
@@ -55,6 +59,10 @@ class TransMaskOptions:
             _is_number(self.init_diagonal) and math.isfinite(self.init_diagonal)
         ):
             raise ValueError(f"init_diagonal must be a finite number, got {self.init_diagonal!r}.")
+        if self.column_scale is not None and self.column_scale not in COLUMN_SCALES:
+            raise ValueError(
+                f"column_scale must be one of {list(COLUMN_SCALES)}, got {self.column_scale!r}."
+            )
 
 
 def _is_number(value: object) -> bool:

@@ -10,7 +10,9 @@
 #   transmask-gym sweep benchmarks/sweeps/fair_tuning.yaml --out results/fair_tuning_lift \
 #     --set 'grid.scenes=[TransMask/robosuite-lift-v0]'
 #   transmask-gym report results/fair_tuning
-# Cost: 6 trainings per cell for the search (on 80 of the 100 demos) plus the final one.
+# Cost: one search run per learning rate (300 epochs on 80 of the 100 demos, scored at 100 and
+# 300 on the way) plus the final training. The timings below were measured when the search
+# still trained each (lr, epochs) point from scratch (6 runs), about a fifth more training.
 # Measured (seeds 0-2, mean over the three tasks; 18 cells, 7739 s summed, 69 min with 2
 # workers on 2 cores), ID / ood-distractors / ood-target: bc 0.91 / 0.85 / 0.54, transmask
 # 0.96 / 0.96 / 0.66 (AnovaRM p = 0.052 / 0.054 / 0.002). Lift (6 cells, 5152 s summed):

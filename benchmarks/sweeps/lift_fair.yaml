@@ -9,7 +9,9 @@
 # 0.81 / 0.54, transmask 0.85 / 0.53. At the fixed lr 1e-4 x 200 epochs BC had 0.05 / 0.17.
 #   transmask-gym sweep benchmarks/sweeps/lift_fair.yaml --out results/lift_fair
 #   transmask-gym report results/lift_fair
-# Cost: 6 trainings per cell for the search (on 80 of the 100 demos) plus the final one.
+# Cost: one search run per learning rate (300 epochs on 80 of the 100 demos, scored at 100 and
+# 300 on the way) plus the final training. The timings below were measured when the search
+# still trained each (lr, epochs) point from scratch (6 runs), about a fifth more training.
 name: lift_fair
 grid:
   scenes: [TransMask/robosuite-lift-v0]

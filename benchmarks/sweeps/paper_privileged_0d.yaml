@@ -12,7 +12,8 @@
 # the ID demonstrations held out from training; benchmarks/sweeps/fair_tuning.yaml). At the
 # paper's fixed lr 1e-4 x 200 epochs plain BC underfits robosuite Lift (ID 0.05 against 0.88
 # searched, lift_fair.yaml). The search costs about 4x a cell's training (fair_tuning: 430 s per
-# Meta-World cell with 3 splits, against ~95 s at the fixed budget).
+# Meta-World cell with 3 splits, against ~95 s at the fixed budget, measured when it trained all
+# 6 points from scratch; it now trains one run per learning rate, about a fifth less training).
 name: paper_privileged_0d
 grid:
   scenes:

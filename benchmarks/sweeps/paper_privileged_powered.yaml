@@ -17,16 +17,19 @@
 # training, 100 rollouts on 2 splits ~60-90 s): 200 epochs ~47 s, 6 splits ~225 s, so ~270 s;
 # plus 24 demonstration sets at ~10 s. About 5.5 h on one worker, 2.8 h with 2 workers on an
 # idle 2-core machine; paper_privileged.yaml (54 cells, 2 splits) is about 1.9 h / 1 h. Those
-# figures are for the fixed 200 epochs; the validation search below adds six trainings on 80 of
-# the 100 demos (225-335 s per cell: that rate, and fair_tuning.yaml's measured cells), so
-# about 10-12 h on one worker, 5-6 h with 2.
+# figures are for the fixed 200 epochs; the validation search below adds three runs of 300
+# epochs on 80 of the 100 demos (one per learning rate, scored at 100 and 300 on the way):
+# 225-335 s per cell when it trained all six points from scratch (that rate, and
+# fair_tuning.yaml's measured cells), three quarters of that now, so about 9-10.5 h on one
+# worker, 4.5-5.3 h with 2 (estimate).
 # benchmarks/cell_phases.py measures the per-unit costs on the machine at hand and prints its
 # own estimate of paper_privileged.yaml.
 # Training budget: every method gets the same validation search (lr x epochs, scored on 20 % of
 # the ID demonstrations held out from training; benchmarks/sweeps/fair_tuning.yaml). At the
 # paper's fixed lr 1e-4 x 200 epochs plain BC underfits robosuite Lift (ID 0.05 against 0.88
 # searched, lift_fair.yaml). The search costs about 4x a cell's training (fair_tuning: 430 s per
-# Meta-World cell with 3 splits, against ~95 s at the fixed budget).
+# Meta-World cell with 3 splits, against ~95 s at the fixed budget, measured when it trained all
+# 6 points from scratch; it now trains one run per learning rate, about a fifth less training).
 name: paper_privileged_powered
 grid:
   scenes:

@@ -57,14 +57,17 @@ def test_one_hot_rows_are_unchanged_and_bad_names_are_refused() -> None:
 def test_column_scale_gives_a_column_read_by_many_rows_the_weight_of_one() -> None:
     space = gym.spaces.Box(-10.0, 10.0, shape=(3,), dtype=np.float32)
     extractor = TransMask(space, column_scale="count", rows_per_element=2, standardize="none")
-    # Four one-hot rows on element 0, one on element 1, a faint share of element 2 in row 5.
-    mask = torch.tensor([[1, 0, 0]] * 4 + [[0, 1, 0], [0, 0.99, 0.01]], dtype=torch.float32)
+    plain = TransMask(space, rows_per_element=2, standardize="none")
+    # Five rows on element 0 (one shares 0.01 with element 2), one on element 1.
+    mask = torch.tensor([[1, 0, 0]] * 4 + [[0, 1, 0], [0.99, 0, 0.01]], dtype=torch.float32)
     with torch.no_grad():
-        weights = extractor._scaled(mask)
+        weights, unscaled = extractor._scaled(mask), plain._scaled(mask)
     energy = (weights**2).sum(dim=0)  # what each element contributes to |z|^2 per unit input
-    torch.testing.assert_close(energy[0], torch.tensor(1.0))  # 4 rows of 1/2, not 4 rows of 1
-    assert 0.9 < float(energy[1]) < 1.01
-    assert float(energy[2]) < 0.02  # a faded column stays faded
+    # About 5 rows of 1/sqrt(5), not 5 rows of 1.
+    torch.testing.assert_close(energy[0], torch.tensor(1.0), atol=0.01, rtol=0.0)
+    assert float((unscaled**2).sum(dim=0)[0]) > 4.9
+    # At most one row's weight: left as without the option (a faint column is not amplified).
+    torch.testing.assert_close(weights[:, 1:], unscaled[:, 1:])
     states = torch.randn(5, 3)
     with torch.no_grad():
         fused = extractor(states)

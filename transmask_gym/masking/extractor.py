@@ -113,12 +113,14 @@ class TransMask(BaseFeaturesExtractor):
             large weights, which then blow up under extrapolation; ``"l2"`` keeps ``z`` at the
             scale of ``s`` (a one-hot row is unchanged). The read-out uses ``M`` itself.
         column_scale: ``"none"`` (default) or ``"count"``: with ``"count"`` each column of the
-            (row-scaled) matrix is divided by the square root of its column sum in ``M``, so
-            an element read by ``k`` one-hot rows reaches the head with the weight of one
-            (``k`` rows of ``s_j / sqrt(k)``), and a faded column stays faded (its energy
-            ``sum_i W_ij^2`` shrinks with its weight). Without it the rows pile onto a few
-            elements (the hand's height and a block's tilt took 9-15 of 42 rows on
-            Meta-World pick-place), and the head then leans on them where they extrapolate.
+            (row-scaled) matrix whose weight in ``M`` (its column sum, the rows it takes) is
+            above one is divided by the square root of that weight, so an element read by
+            ``k`` one-hot rows reaches the head with the weight of one (``k`` rows of
+            ``s_j / sqrt(k)``); a column with less than one row's weight is left as it is, so
+            a fading column is not amplified. Without it the rows pile onto a few elements
+            (the hand's height and a block's tilt took 9-15 of 42 rows on Meta-World
+            pick-place), and the head then leans on them where they extrapolate (README,
+            "Choosing the default mask").
     """
 
     def __init__(
@@ -239,7 +241,8 @@ class TransMask(BaseFeaturesExtractor):
         if self.row_scale == "l2":
             scaled = mask / torch.linalg.vector_norm(mask, dim=1, keepdim=True).clamp_min(1e-12)
         if self.column_scale == "count":
-            scaled = scaled / mask.sum(dim=0, keepdim=True).clamp_min(1e-12).sqrt()
+            # Only columns with more than one row's weight: a faint column is not amplified.
+            scaled = scaled / mask.sum(dim=0, keepdim=True).clamp_min(1.0).sqrt()
         return scaled
 
     def _can_fuse(self) -> bool:

@@ -230,13 +230,15 @@ class TransMask(BaseFeaturesExtractor):
         """The ``(m, n)`` matrix that multiplies the standardised state (differentiable).
 
         ``M`` itself under ``row_scale="none"``; ``M`` with its rows at unit L2 norm under
-        ``"l2"``. The read-out (:meth:`importance`) uses :meth:`mask`; applying the mask outside
-        this class (:class:`~transmask_gym.rl.MaskObservation`) uses this.
+        ``"l2"``; then, under ``column_scale="count"``, each column of more than one row's
+        weight divided by the square root of that weight. The read-out (:meth:`importance`)
+        uses :meth:`mask`; applying the mask outside this class
+        (:class:`~transmask_gym.rl.MaskObservation`) uses this.
         """
         return self._scaled(self.mask())
 
     def _scaled(self, mask: torch.Tensor) -> torch.Tensor:
-        """The matrix that multiplies ``s``: ``M``, or ``M`` with unit-L2 rows (``row_scale``)."""
+        """The matrix that multiplies ``s``: ``mask`` after ``row_scale`` and ``column_scale``."""
         scaled = mask
         if self.row_scale == "l2":
             scaled = mask / torch.linalg.vector_norm(mask, dim=1, keepdim=True).clamp_min(1e-12)

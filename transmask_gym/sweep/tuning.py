@@ -54,15 +54,18 @@ def search_grid(experiment: Mapping[str, Any], epochs: int) -> SearchGrid | None
     :class:`~transmask_gym.training.experiment.ExperimentConfig`'s default.
     """
     from transmask_gym.training.experiment import ExperimentConfig
+    from transmask_gym.training.tune import search_axes
 
     defaults = {f.name: f.default for f in dataclasses.fields(ExperimentConfig)}
-    lrs = tuple(float(v) for v in experiment.get("tune_lr", ()))
-    counts = tuple(int(v) for v in experiment.get("tune_epochs", ()))
-    if not lrs and not counts:
+    tune_lr, tune_epochs = experiment.get("tune_lr", ()), experiment.get("tune_epochs", ())
+    if not tune_lr and not tune_epochs:
         return None
+    lrs, counts = search_axes(
+        tune_lr, tune_epochs, lr=experiment.get("lr", defaults["lr"]), n_epochs=epochs
+    )
     return SearchGrid(
-        lrs=lrs or (float(experiment.get("lr", defaults["lr"])),),
-        epochs=counts or (int(epochs),),
+        lrs=lrs,
+        epochs=counts,
         holdout=float(experiment.get("tune_holdout", defaults["tune_holdout"])),
     )
 

@@ -36,6 +36,7 @@ __all__ = [
     "TuneResult",
     "check_validation_search",
     "heldout_mse",
+    "search_axes",
     "split_demos",
     "tune_hyperparameters",
 ]
@@ -62,6 +63,21 @@ def check_validation_search(method: str, head: str) -> None:
             "The validation search (tune_lr / tune_epochs) scores single-step actions from one "
             f"observation, which the {head} head does not act on; leave both empty for it."
         )
+
+
+def search_axes(
+    lrs: Sequence[float], epochs: Sequence[int], lr: float, n_epochs: int
+) -> tuple[tuple[float, ...], tuple[int, ...]]:
+    """The grid's learning rates and epoch counts; an empty axis holds the fixed value only.
+
+    Example:
+        >>> search_axes([1e-4, 1e-3], [], lr=3e-4, n_epochs=300)
+        ((0.0001, 0.001), (300,))
+    """
+    return (
+        tuple(float(v) for v in lrs) or (float(lr),),
+        tuple(int(v) for v in epochs) or (int(n_epochs),),
+    )
 
 
 def split_demos(demos: DemoSet, holdout: float, seed: int) -> tuple[DemoSet, DemoSet]:
@@ -146,14 +162,15 @@ def tune_hyperparameters(
     """
     check_validation_search(config.method, config.head)
     fit, heldout = split_demos(demos, holdout, config.train_seed)
-    epoch_counts = sorted({int(n) for n in tuple(epochs) or (config.epochs,)})
+    lr_values, epoch_values = search_axes(lrs, epochs, config.lr, config.epochs)
+    epoch_counts = sorted(set(epoch_values))
     scores: dict[tuple[float, int], dict[str, float]] = {}
-    for lr in tuple(lrs) or (config.lr,):
+    for lr in lr_values:
         run = dataclasses.replace(
-            config, lr=float(lr), epochs=epoch_counts[-1], checkpoint_every=0, progress=False
+            config, lr=lr, epochs=epoch_counts[-1], checkpoint_every=0, progress=False
         )
 
-        def score(epoch: int, policy: BasePolicy, loss: float, lr: float = float(lr)) -> None:
+        def score(epoch: int, policy: BasePolicy, loss: float, lr: float = lr) -> None:
             if epoch in epoch_counts:
                 scores[(lr, epoch)] = {
                     "lr": lr,
@@ -163,11 +180,7 @@ def tune_hyperparameters(
                 }
 
         train_policy(run, fit, epoch_hook=score)
-    points = [
-        scores[(float(lr), int(n))]
-        for lr in tuple(lrs) or (config.lr,)
-        for n in tuple(epochs) or (config.epochs,)
-    ]
+    points = [scores[(lr, n)] for lr in lr_values for n in epoch_values]
     best = min(points, key=lambda p: p["heldout_mse"])
     return TuneResult(
         lr=float(best["lr"]),

@@ -55,6 +55,8 @@ from benchmarks._timing import write_results
 from transmask_gym.data.collect import CollectConfig, collect_demonstrations
 from transmask_gym.data.scene_config import make_scene_env
 from transmask_gym.masking import fit_standardization
+from transmask_gym.sweep.spec import load_sweep
+from transmask_gym.sweep.tuning import search_grid
 from transmask_gym.training.bc_train import TrainConfig, train_bc
 from transmask_gym.training.evaluate import evaluate_policy_success
 from transmask_gym.training.methods import get_method
@@ -63,19 +65,45 @@ from transmask_gym.training.policy import build_policy
 OUT = Path(__file__).parent / "out" / "cell_phases.json"
 SCENES = ("TransMask/metaworld-pick-place-v0", "TransMask/robosuite-lift-v0")
 GOAL = 1.25
-# benchmarks/sweeps/paper_privileged.yaml: 6 scenes (3 per simulator) x 3 methods x 3 seeds,
-# 100 demos, 100 rollouts on each of 2 splits; demos shared by the methods of a seed. "epochs"
-# is the training each cell pays: its validation search trains one run per lr of
-# {1e-4, 3e-4, 1e-3} to 300 epochs on 80 % of the demos (scored at 100 and 300 on the way),
-# then the final policy (costed at 300).
-PAPER = {
-    "scenes_per_simulator": 3,
-    "methods": 3,
-    "seeds": 3,
-    "demos": 100,
-    "epochs": 300 + 0.8 * 3 * 300,
-}
-PAPER_ROLLOUTS, PAPER_SPLITS = 100, ("id", "ood")
+PAPER_SWEEP = Path(__file__).parent / "sweeps" / "paper_privileged.yaml"
+
+
+def paper_sweep_sizes(path: Path = PAPER_SWEEP) -> dict[str, Any]:
+    """The sizes of the sweep file the estimate costs, read from the file itself.
+
+    ``scenes_per_simulator`` maps each simulator (``metaworld``, ``robosuite``: the scene id's
+    part after ``TransMask/`` up to the first ``-``) to its scene count; demos are shared by the
+    methods of a seed. ``epochs`` is the training each cell pays: under a validation search, one
+    run per learning rate to the largest epoch count on the demos not held out (the smaller
+    counts are scored on the way), plus the final policy, costed at the largest count.
+
+    Example:
+        >>> sizes = paper_sweep_sizes()
+        >>> sizes["scenes_per_simulator"], sizes["methods"], sizes["seeds"], round(sizes["epochs"])
+        ({'metaworld': 3, 'robosuite': 3}, 3, 3, 1020)
+    """
+    spec = load_sweep(path)
+    settings = spec.settings
+    grid = search_grid(settings.experiment, settings.epochs)
+    epochs = float(settings.epochs)
+    if grid is not None:
+        longest = max(grid.epochs)
+        epochs = longest + (1.0 - grid.holdout) * len(grid.lrs) * longest
+    scenes_per_simulator: dict[str, int] = {}
+    for scene_id in spec.grid.scenes:
+        simulator = _simulator(scene_id)
+        scenes_per_simulator[simulator] = scenes_per_simulator.get(simulator, 0) + 1
+    if len(set(spec.grid.n_demos)) != 1:
+        raise ValueError(f"{path}: the estimate costs one demo count, got {spec.grid.n_demos}.")
+    return {
+        "scenes_per_simulator": scenes_per_simulator,
+        "methods": len(spec.grid.methods),
+        "seeds": len(spec.grid.seeds),
+        "demos": spec.grid.n_demos[0],
+        "epochs": epochs,
+        "rollouts": settings.n_rollouts,
+        "splits": tuple(settings.splits),
+    }
 
 
 def _raw_env(scene_env: Any) -> tuple[Any, Any]:
@@ -278,31 +306,45 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def estimate_paper_sweep(per_scene: dict[str, dict[str, Any]], batch_size: int = 64) -> dict:
+def estimate_paper_sweep(
+    per_scene: dict[str, dict[str, Any]],
+    sizes: dict[str, Any] | None = None,
+    batch_size: int = 64,
+) -> dict:
     """Seconds of the paper sweep on one worker, each simulator's tasks costed like its bench.
 
     Two estimates from the same per-unit costs: the phases as measured, and their floors (the
-    same sweep if nothing but physics and optimiser steps took time).
+    same sweep if nothing but physics and optimiser steps took time). ``sizes`` are
+    :func:`paper_sweep_sizes` (default: ``paper_privileged.yaml``'s). Each simulator's scenes in
+    the sweep are costed at the mean of its benched scenes; a simulator without a benched scene
+    is left out of the estimate and named in ``simulators_not_measured``.
     """
+    sizes = paper_sweep_sizes() if sizes is None else sizes
+    splits = sizes["splits"]
+    benched: dict[str, int] = {}
+    for scene_id in per_scene:
+        benched[_simulator(scene_id)] = benched.get(_simulator(scene_id), 0) + 1
     totals = {"measured": 0.0, "floor": 0.0}
     costed_like_measured: set[str] = set()
-    for result in per_scene.values():
+    for scene_id, result in per_scene.items():
+        simulator = _simulator(scene_id)
+        scenes = sizes["scenes_per_simulator"].get(simulator, 0) / benched[simulator]
         unit, phases = result["per_unit"], result["phases"]
         per_rollout = unit["evaluate_s_per_rollout"]
         fallback = float(np.mean(list(per_rollout.values())))
-        costed_like_measured |= {split for split in PAPER_SPLITS if split not in per_rollout}
-        eval_s_per_cell = PAPER_ROLLOUTS * sum(
-            per_rollout.get(split, fallback) for split in PAPER_SPLITS
+        costed_like_measured |= {split for split in splits if split not in per_rollout}
+        eval_s_per_cell = sizes["rollouts"] * sum(
+            per_rollout.get(split, fallback) for split in splits
         )
-        batches = np.ceil(PAPER["demos"] * unit["transitions_per_demo"] / batch_size)
-        scenes, seeds, methods = PAPER["scenes_per_simulator"], PAPER["seeds"], PAPER["methods"]
+        batches = np.ceil(sizes["demos"] * unit["transitions_per_demo"] / batch_size)
+        seeds, methods = sizes["seeds"], sizes["methods"]
         for kind in totals:
             share = {
                 name: 1.0 if kind == "measured" else 1.0 / phases[name]["ratio"] for name in phases
             }
-            cell_train = PAPER["epochs"] * batches * unit["train_s_per_batch"] * share["train"]
+            cell_train = sizes["epochs"] * batches * unit["train_s_per_batch"] * share["train"]
             cell_eval = eval_s_per_cell * share["evaluate"]
-            collect = PAPER["demos"] * unit["collect_s_per_demo"] * share["collect"]  # per seed
+            collect = sizes["demos"] * unit["collect_s_per_demo"] * share["collect"]  # per seed
             totals[kind] += scenes * seeds * (collect + methods * (cell_train + cell_eval))
     return {
         "one_worker_s": totals["measured"],
@@ -310,9 +352,15 @@ def estimate_paper_sweep(per_scene: dict[str, dict[str, Any]], batch_size: int =
         "floor_one_worker_s": totals["floor"],
         "floor_two_workers_s": totals["floor"] / 2,
         "goal_s": 3600,
-        "splits": list(PAPER_SPLITS),
+        "splits": list(splits),
         "splits_not_measured": sorted(costed_like_measured),
+        "simulators_not_measured": sorted(set(sizes["scenes_per_simulator"]) - set(benched)),
     }
+
+
+def _simulator(scene_id: str) -> str:
+    """``"metaworld"`` for ``"TransMask/metaworld-pick-place-v0"``."""
+    return scene_id.split("/")[-1].split("-")[0]
 
 
 def warm_up(scenes: list[str]) -> dict[str, float]:
@@ -341,7 +389,7 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=30)
     parser.add_argument("--rollouts", type=int, default=20)
     parser.add_argument("--method", default="transmask")
-    parser.add_argument("--splits", nargs="+", default=list(PAPER_SPLITS))
+    parser.add_argument("--splits", nargs="+", default=list(paper_sweep_sizes()["splits"]))
     args = parser.parse_args()
     torch.set_num_threads(1)
     warmup_s = warm_up(args.scenes)
@@ -375,6 +423,11 @@ def main() -> None:
         + (
             f" (splits costed at the measured mean: {', '.join(estimate['splits_not_measured'])})"
             if estimate["splits_not_measured"]
+            else ""
+        )
+        + (
+            f" (not costed, no scene benched: {', '.join(estimate['simulators_not_measured'])})"
+            if estimate["simulators_not_measured"]
             else ""
         )
     )

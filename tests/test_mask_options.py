@@ -101,3 +101,40 @@ def test_the_registry_writes_the_rows_out_and_old_checkpoints_load_square(tmp_pa
     np.testing.assert_array_equal(
         loaded.predict(obs, deterministic=True)[0], policy.predict(obs, deterministic=True)[0]
     )
+
+
+def test_the_registry_writes_the_column_scale_out_and_old_checkpoints_load_unscaled(
+    tmp_path,
+) -> None:
+    assert TransMask(_box(4)).column_scale == "count"
+    assert get_method("transmask").extractor_kwargs["column_scale"] == "count"
+    assert get_method("transmask-sparsemax-l2").extractor_kwargs["column_scale"] == "none"
+    policy = build_policy(get_method("transmask"), "mlp", _box(6), _box(2), STATS)
+    with torch.no_grad():  # every row on the first column: scaling it changes z
+        policy.features_extractor.mask_logits.weight.zero_()
+        policy.features_extractor.mask_logits.weight[:, 0] = 1.0
+    path = tmp_path / "policy.pt"
+    policy.save(str(path))
+    obs = np.linspace(-1.0, 1.0, 6, dtype=np.float32)[None]
+    expected = policy.predict(obs, deterministic=True)[0]
+    assert type(policy).load(str(path)).features_extractor.column_scale == "count"
+    # A checkpoint from before column_scale: its extractor keywords do not name it, and it was
+    # trained unscaled, so it loads unscaled (not under today's default).
+    saved = torch.load(path, weights_only=False)
+    del saved["data"]["features_extractor_kwargs"]["column_scale"]
+    torch.save(saved, path)
+    loaded = type(policy).load(str(path))
+    assert loaded.features_extractor.column_scale == "none"
+    assert not np.array_equal(loaded.predict(obs, deterministic=True)[0], expected)
+    unscaled = build_policy(
+        get_method("transmask"),
+        "mlp",
+        _box(6),
+        _box(2),
+        STATS,
+        method_kwargs={"column_scale": "none"},
+    )
+    unscaled.load_state_dict(policy.state_dict())
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], unscaled.predict(obs, deterministic=True)[0]
+    )

@@ -16,6 +16,7 @@ def _extractor(row_scale: str, n: int = 6) -> TransMask:
     return TransMask(
         space,
         row_scale=row_scale,
+        column_scale="none",  # the row scale alone; column_scale has its own test below
         standardize="fixed",
         input_mean=[0.5] * n,
         input_std=[2.0] * n,
@@ -57,7 +58,7 @@ def test_one_hot_rows_are_unchanged_and_bad_names_are_refused() -> None:
 def test_column_scale_gives_a_column_read_by_many_rows_the_weight_of_one() -> None:
     space = gym.spaces.Box(-10.0, 10.0, shape=(3,), dtype=np.float32)
     extractor = TransMask(space, column_scale="count", rows_per_element=2, standardize="none")
-    plain = TransMask(space, rows_per_element=2, standardize="none")
+    plain = TransMask(space, column_scale="none", rows_per_element=2, standardize="none")
     # Five rows on element 0 (one shares 0.01 with element 2), one on element 1.
     mask = torch.tensor([[1, 0, 0]] * 4 + [[0, 1, 0], [0.99, 0, 0.01]], dtype=torch.float32)
     with torch.no_grad():

@@ -85,6 +85,26 @@ def test_rows_per_element_sizes_the_mask_and_bad_values_are_clear_errors(tmp_pat
     TransMask(_box(4), rows_per_element=3).load_mask(tmp_path / "mask.pt")
 
 
+def test_a_saved_mask_loads_only_under_the_scales_it_was_trained_with(tmp_path) -> None:
+    TransMask(_box(4), column_scale="none").save_mask(tmp_path / "unscaled.pt")
+    with pytest.raises(
+        ValueError, match=r"trained with column_scale='none'.* build it with column_scale='none'"
+    ):
+        TransMask(_box(4)).load_mask(tmp_path / "unscaled.pt")  # the default: "count"
+    TransMask(_box(4), column_scale="none").load_mask(tmp_path / "unscaled.pt")
+    with pytest.raises(ValueError, match=r"trained with row_scale='l2'.*row_scale='l2'"):
+        TransMask(_box(4), row_scale="none", column_scale="none").load_mask(
+            tmp_path / "unscaled.pt"
+        )
+    # A file from before the scales were saved: they did not exist, so it loads unscaled.
+    saved = torch.load(tmp_path / "unscaled.pt", weights_only=True)
+    del saved["column_scale"], saved["row_scale"]
+    torch.save(saved, tmp_path / "old.pt")
+    TransMask(_box(4), row_scale="none", column_scale="none").load_mask(tmp_path / "old.pt")
+    with pytest.raises(ValueError, match=r"trained with row_scale='none'"):
+        TransMask(_box(4)).load_mask(tmp_path / "old.pt")
+
+
 def test_the_registry_writes_the_rows_out_and_old_checkpoints_load_square(tmp_path) -> None:
     assert get_method("transmask").extractor_kwargs["rows_per_element"] == 3
     assert get_method("transmask-softmax").extractor_kwargs["rows_per_element"] == 1

@@ -386,4 +386,12 @@ class TransMask(BaseFeaturesExtractor):
                 f"The mask in {path} uses parameterization={saved['parameterization']!r}, this "
                 f"extractor {self.parameterization!r}."
             )
+        # Files from before a scale was saved were written when it did not exist ("none").
+        for name in ("row_scale", "column_scale"):
+            trained_with, this = saved.get(name, "none"), getattr(self, name)
+            if trained_with != this:
+                raise ValueError(
+                    f"The mask in {path} was trained with {name}={trained_with!r}, but this "
+                    f"extractor has {name}={this!r}; build it with {name}={trained_with!r}."
+                )
         self.mask_logits.load_state_dict(saved["state_dict"])

@@ -70,12 +70,11 @@ def confusion() -> dict[str, tuple[float, float]]:
 
 
 def test_oracle_and_transmask_beat_bc_under_the_shift(confusion) -> None:
-    # The oracle reaches the task's noise floor (~1e-4); BC, which reads the confounders, does
-    # not. The default mask's scaled columns move off the confounders more slowly (in these 20
-    # epochs ~9e-4, against ~3e-4 unscaled and ~7e-3 for BC; 30 epochs halve it).
+    # Both reach the task's noise floor (~1e-4; the default sparsemax mask drops the confounders
+    # exactly, so it can land below the oracle there); BC, which reads the confounders, does not.
     shifted = {method: numbers[1] for method, numbers in confusion.items()}
     assert shifted["oracle"] * 10 <= shifted["bc"], shifted
-    assert shifted["transmask"] * 5 <= shifted["bc"], shifted
+    assert shifted["transmask"] * 10 <= shifted["bc"], shifted
 
 
 @pytest.mark.parametrize("method", NEW_METHODS)

@@ -90,7 +90,7 @@ def test_a_saved_mask_loads_only_under_the_scales_it_was_trained_with(tmp_path) 
     with pytest.raises(
         ValueError, match=r"trained with column_scale='none'.* build it with column_scale='none'"
     ):
-        TransMask(_box(4)).load_mask(tmp_path / "unscaled.pt")  # the default: "count"
+        TransMask(_box(4), column_scale="count").load_mask(tmp_path / "unscaled.pt")
     TransMask(_box(4), column_scale="none").load_mask(tmp_path / "unscaled.pt")
     with pytest.raises(ValueError, match=r"trained with row_scale='l2'.*row_scale='l2'"):
         TransMask(_box(4), row_scale="none", column_scale="none").load_mask(
@@ -102,7 +102,7 @@ def test_a_saved_mask_loads_only_under_the_scales_it_was_trained_with(tmp_path) 
     torch.save(saved, tmp_path / "old.pt")
     TransMask(_box(4), row_scale="none", column_scale="none").load_mask(tmp_path / "old.pt")
     with pytest.raises(ValueError, match=r"trained with row_scale='none'"):
-        TransMask(_box(4)).load_mask(tmp_path / "old.pt")
+        TransMask(_box(4)).load_mask(tmp_path / "old.pt")  # the default: row_scale="l2"
 
 
 def test_the_registry_writes_the_rows_out_and_old_checkpoints_load_square(tmp_path) -> None:
@@ -123,38 +123,28 @@ def test_the_registry_writes_the_rows_out_and_old_checkpoints_load_square(tmp_pa
     )
 
 
-def test_the_registry_writes_the_column_scale_out_and_old_checkpoints_load_unscaled(
-    tmp_path,
-) -> None:
-    assert TransMask(_box(4)).column_scale == "count"
-    assert get_method("transmask").extractor_kwargs["column_scale"] == "count"
-    assert get_method("transmask-sparsemax-l2").extractor_kwargs["column_scale"] == "none"
-    policy = build_policy(get_method("transmask"), "mlp", _box(6), _box(2), STATS)
+def test_the_registry_writes_the_column_scale_out_and_a_saved_policy_keeps_it(tmp_path) -> None:
+    # Written out, so a policy keeps its columns' scale if TransMask's default changes.
+    assert TransMask(_box(4)).column_scale == "none"
+    assert get_method("transmask").extractor_kwargs["column_scale"] == "none"
+    assert get_method("transmask-softmax").extractor_kwargs["column_scale"] == "none"
+    method = get_method("transmask")
+    policy = build_policy(
+        method, "mlp", _box(6), _box(2), STATS, method_kwargs={"column_scale": "count"}
+    )
     with torch.no_grad():  # every row on the first column: scaling it changes z
         policy.features_extractor.mask_logits.weight.zero_()
         policy.features_extractor.mask_logits.weight[:, 0] = 1.0
     path = tmp_path / "policy.pt"
     policy.save(str(path))
-    obs = np.linspace(-1.0, 1.0, 6, dtype=np.float32)[None]
-    expected = policy.predict(obs, deterministic=True)[0]
-    assert type(policy).load(str(path)).features_extractor.column_scale == "count"
-    # A checkpoint from before column_scale: its extractor keywords do not name it, and it was
-    # trained unscaled, so it loads unscaled (not under today's default).
-    saved = torch.load(path, weights_only=False)
-    del saved["data"]["features_extractor_kwargs"]["column_scale"]
-    torch.save(saved, path)
     loaded = type(policy).load(str(path))
-    assert loaded.features_extractor.column_scale == "none"
-    assert not np.array_equal(loaded.predict(obs, deterministic=True)[0], expected)
-    unscaled = build_policy(
-        get_method("transmask"),
-        "mlp",
-        _box(6),
-        _box(2),
-        STATS,
-        method_kwargs={"column_scale": "none"},
-    )
-    unscaled.load_state_dict(policy.state_dict())
+    assert loaded.features_extractor.column_scale == "count"
+    obs = np.linspace(-1.0, 1.0, 6, dtype=np.float32)[None]
     np.testing.assert_array_equal(
-        loaded.predict(obs, deterministic=True)[0], unscaled.predict(obs, deterministic=True)[0]
+        loaded.predict(obs, deterministic=True)[0], policy.predict(obs, deterministic=True)[0]
+    )
+    unscaled = build_policy(method, "mlp", _box(6), _box(2), STATS)
+    unscaled.load_state_dict(policy.state_dict())
+    assert not np.array_equal(
+        unscaled.predict(obs, deterministic=True)[0], policy.predict(obs, deterministic=True)[0]
     )

@@ -305,22 +305,21 @@ def flatten_shifted_mse(confusion_task):
 
 
 @pytest.mark.parametrize(
-    ("normalization", "row_scale", "rows_per_element", "column_scale"),
+    ("normalization", "row_scale", "rows_per_element"),
     [
-        ("sparsemax", "l2", 3, "none"),  # the default before column_scale
-        ("sparsemax", "l2", 1, "none"),
-        ("sparsemax", "none", 1, "none"),
-        ("softmax", "none", 1, "none"),  # the paper's
+        ("sparsemax", "l2", 3),  # the default
+        ("sparsemax", "l2", 1),
+        ("sparsemax", "none", 1),
+        ("softmax", "none", 1),  # the paper's
     ],
 )
 def test_bc_with_transmask_ignores_confounders_and_survives_the_shift(
-    normalization, row_scale, rows_per_element, column_scale, confusion_task, flatten_shifted_mse
+    normalization, row_scale, rows_per_element, confusion_task, flatten_shifted_mse
 ):
     kwargs = {
         "normalization": normalization,
         "row_scale": row_scale,
         "rows_per_element": rows_per_element,
-        "column_scale": column_scale,
     }
     mse, extractor = _bc_shifted_mse(TransMask, kwargs, confusion_task)
     importance = extractor.importance()
@@ -335,23 +334,6 @@ def test_bc_with_transmask_ignores_confounders_and_survives_the_shift(
         # Three times the rows leave a little mass on more irrelevant columns in these 20
         # epochs, but far below every relevant one.
         assert importance[~relevant].max() * 3 < importance[relevant].min(), importance
-
-
-def test_the_default_mask_ignores_confounders_and_survives_the_shift(
-    confusion_task, flatten_shifted_mse
-):
-    # column_scale="count" (the default) divides the heavy columns the relevant elements take,
-    # so the mask moves off the confounders more slowly than unscaled: in these 20 epochs the
-    # shifted error is about 3x the unscaled mask's, and one confounder keeps about a third of
-    # the weakest relevant column's weight (AUROC 0.94). Both still far from plain BC.
-    mse, extractor = _bc_shifted_mse(TransMask, {}, confusion_task)
-    assert extractor.column_scale == "count" and extractor.rows_per_element == 3
-    importance = extractor.importance()
-    relevant = confusion_task.layout.relevant_mask()
-    assert importance_auroc(importance, relevant) >= 0.9
-    assert mse * 5 <= flatten_shifted_mse, (mse, flatten_shifted_mse)
-    assert not extractor.collapse_diagnostics().collapsed
-    assert int((importance[~relevant] == 0.0).sum()) >= (~relevant).sum() / 2, importance
 
 
 def test_gradients_reaching_irrelevant_columns_are_smaller_early_in_training(confusion_task):

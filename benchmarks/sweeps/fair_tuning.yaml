@@ -16,10 +16,11 @@
 # Measured (seeds 0-2, mean over the three tasks; 18 cells, 7739 s summed, 69 min with 2
 # workers on 2 cores), ID / ood-distractors / ood-target: bc 0.91 / 0.85 / 0.54, transmask
 # 0.96 / 0.96 / 0.66 (AnovaRM p = 0.052 / 0.054 / 0.002). Lift (6 cells, 5152 s summed):
-# bc 0.76 / 0.46 / 0.43, transmask 0.86 / 0.80 / 0.55. Those transmask cells predate
-# column_scale="count" (the default since): with it, the 4 tasks average 0.93 / 0.92 / 0.56
-# against bc's 0.87 / 0.75 / 0.52 (12 cells, 6661 s summed, 55 min with 2 workers), and without
-# distractors 0.70 against bc's 0.71 on ood-target (README, "Choosing the default mask").
+# bc 0.76 / 0.46 / 0.43, transmask 0.86 / 0.80 / 0.55. With column_scale="count" (an option;
+# --set 'grid.methods=[transmask-sparsemax-l2]' 'settings.method_kwargs={transmask-sparsemax-l2:
+# {rows_per_element: 3, column_scale: count}}') the 4 tasks average 0.93 / 0.92 / 0.56 against
+# bc's 0.87 / 0.75 / 0.52 (12 cells, 6661 s summed, 56 min with 2 workers), and without
+# distractors 0.74 against bc's 0.71 on ood-target (README, "Choosing the default mask").
 name: fair_tuning
 grid:
   scenes:

@@ -112,7 +112,7 @@ class TransMask(BaseFeaturesExtractor):
             ``1/n`` at the uniform start), so the head must read tiny input variations with
             large weights, which then blow up under extrapolation; ``"l2"`` keeps ``z`` at the
             scale of ``s`` (a one-hot row is unchanged). The read-out uses ``M`` itself.
-        column_scale: ``"count"`` (default) or ``"none"``: with ``"count"`` each column of the
+        column_scale: ``"none"`` (default) or ``"count"``: with ``"count"`` each column of the
             (row-scaled) matrix whose weight in ``M`` (its column sum, the rows it takes) is
             above one is divided by the square root of that weight, so an element read by
             ``k`` one-hot rows reaches the head with the weight of one (``k`` rows of
@@ -143,7 +143,7 @@ class TransMask(BaseFeaturesExtractor):
         state_layout: Mapping[str, Any] | None = None,
         row_scale: str = "l2",
         rows_per_element: int = DEFAULT_ROWS_PER_ELEMENT,
-        column_scale: str = "count",
+        column_scale: str = "none",
     ) -> None:
         n, default_names = flat_layout_of_space(observation_space)
         check_positive_int("rows_per_element", rows_per_element, " (1: the paper's square mask)")

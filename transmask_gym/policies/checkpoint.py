@@ -65,26 +65,21 @@ class HeadCheckpointMixin:
         """Loads what :meth:`save` wrote; a checkpoint of another head raises ``ValueError``."""
         device = get_device(device)
         saved = read_checkpoint(path, cls.head_name, device)
-        model = cls(**_with_mask_defaults_of_old_checkpoints(saved["data"]))
+        model = cls(**_with_square_masks_of_old_checkpoints(saved["data"]))
         model.load_state_dict(saved["state_dict"])  # type: ignore[attr-defined]
         model.to(device)  # type: ignore[attr-defined]
         return model
 
 
-def _with_mask_defaults_of_old_checkpoints(data: dict[str, Any]) -> dict[str, Any]:
-    # A TransMask keyword whose default changed, and the value a checkpoint that does not name
-    # it was written under: masks were square before rows_per_element, and columns unscaled
-    # before column_scale.
+def _with_square_masks_of_old_checkpoints(data: dict[str, Any]) -> dict[str, Any]:
+    # TransMask's default became 3 rows per element; a checkpoint that does not name
+    # rows_per_element was written when every mask was square.
     from transmask_gym.masking import TransMask
 
     extractor_class = data.get("features_extractor_class")
     kwargs = data.get("features_extractor_kwargs")
     if not (isinstance(extractor_class, type) and issubclass(extractor_class, TransMask)):
         return data
-    if not isinstance(kwargs, dict):
+    if not isinstance(kwargs, dict) or "rows_per_element" in kwargs:
         return data
-    missing = {key: value for key, value in _OLD_MASK_DEFAULTS.items() if key not in kwargs}
-    return {**data, "features_extractor_kwargs": {**kwargs, **missing}} if missing else data
-
-
-_OLD_MASK_DEFAULTS: dict[str, Any] = {"rows_per_element": 1, "column_scale": "none"}
+    return {**data, "features_extractor_kwargs": {**kwargs, "rows_per_element": 1}}

@@ -42,6 +42,7 @@ import argparse
 import platform
 import time
 import warnings
+from collections import Counter
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -55,6 +56,7 @@ from benchmarks._timing import write_results
 from transmask_gym.data.collect import CollectConfig, collect_demonstrations
 from transmask_gym.data.scene_config import make_scene_env
 from transmask_gym.masking import fit_standardization
+from transmask_gym.sweep.results import task_name
 from transmask_gym.sweep.spec import load_sweep
 from transmask_gym.sweep.tuning import search_grid
 from transmask_gym.training.bc_train import TrainConfig, train_bc
@@ -89,14 +91,10 @@ def paper_sweep_sizes(path: Path = PAPER_SWEEP) -> dict[str, Any]:
     if grid is not None:
         longest = max(grid.epochs)
         epochs = longest + (1.0 - grid.holdout) * len(grid.lrs) * longest
-    scenes_per_simulator: dict[str, int] = {}
-    for scene_id in spec.grid.scenes:
-        simulator = _simulator(scene_id)
-        scenes_per_simulator[simulator] = scenes_per_simulator.get(simulator, 0) + 1
     if len(set(spec.grid.n_demos)) != 1:
         raise ValueError(f"{path}: the estimate costs one demo count, got {spec.grid.n_demos}.")
     return {
-        "scenes_per_simulator": scenes_per_simulator,
+        "scenes_per_simulator": dict(Counter(map(_simulator, spec.grid.scenes))),
         "methods": len(spec.grid.methods),
         "seeds": len(spec.grid.seeds),
         "demos": spec.grid.n_demos[0],
@@ -321,9 +319,7 @@ def estimate_paper_sweep(
     """
     sizes = paper_sweep_sizes() if sizes is None else sizes
     splits = sizes["splits"]
-    benched: dict[str, int] = {}
-    for scene_id in per_scene:
-        benched[_simulator(scene_id)] = benched.get(_simulator(scene_id), 0) + 1
+    benched = Counter(map(_simulator, per_scene))
     totals = {"measured": 0.0, "floor": 0.0}
     costed_like_measured: set[str] = set()
     for scene_id, result in per_scene.items():
@@ -360,7 +356,7 @@ def estimate_paper_sweep(
 
 def _simulator(scene_id: str) -> str:
     """``"metaworld"`` for ``"TransMask/metaworld-pick-place-v0"``."""
-    return scene_id.split("/")[-1].split("-")[0]
+    return task_name(scene_id).split("-")[0]
 
 
 def warm_up(scenes: list[str]) -> dict[str, float]:
@@ -389,7 +385,8 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=30)
     parser.add_argument("--rollouts", type=int, default=20)
     parser.add_argument("--method", default="transmask")
-    parser.add_argument("--splits", nargs="+", default=list(paper_sweep_sizes()["splits"]))
+    sizes = paper_sweep_sizes()
+    parser.add_argument("--splits", nargs="+", default=list(sizes["splits"]))
     args = parser.parse_args()
     torch.set_num_threads(1)
     warmup_s = warm_up(args.scenes)
@@ -414,7 +411,7 @@ def main() -> None:
                 f"{split_result['floor_s']:8.2f} s   ratio {split_result['ratio']:5.2f}x   "
                 f"success {split_result['success_rate']:.2f}"
             )
-    estimate = estimate_paper_sweep(per_scene)
+    estimate = estimate_paper_sweep(per_scene, sizes)
     print(
         "paper_privileged.yaml estimate: "
         f"{estimate['one_worker_s'] / 60:.0f} min on one worker, "

@@ -59,7 +59,10 @@ def test_method_kwargs_reach_the_extractor_and_keep_the_methods_own_keywords() -
         ({"logit_scale": -1.0}, "logit_scale must be a positive finite number, got -1.0"),
         ({"init_std": -0.1}, "init_std must be a finite number >= 0, got -0.1"),
         ({"init_diagonal": "big"}, "init_diagonal must be a finite number, got 'big'"),
-        ({"column_scale": "rows"}, r"column_scale must be one of \['none', 'count'\], got 'rows'"),
+        (
+            {"column_scale": "rows"},
+            r"column_scale must be one of \['none', 'count', 'phased-count'\], got 'rows'",
+        ),
         ({"init_diag": 1.0}, r"Unknown method_kwargs \['init_diag'\] for the transmask method"),
     ],
 )

@@ -75,3 +75,31 @@ def test_column_scale_gives_a_column_read_by_many_rows_the_weight_of_one() -> No
     torch.testing.assert_close(fused, extractor(states).detach())
     with pytest.raises(ValueError, match="Unknown column_scale 'rows'"):
         TransMask(space, column_scale="rows")
+
+
+def test_phased_column_scale_starts_unscaled_and_reaches_the_count_scale_as_rows_settle() -> None:
+    space = gym.spaces.Box(-10.0, 10.0, shape=(3,), dtype=np.float32)
+    builds = {
+        scale: TransMask(space, column_scale=scale, rows_per_element=2, standardize="none")
+        for scale in ("none", "count", "phased-count")
+    }
+    phased = builds["phased-count"]
+    uniform = torch.full((6, 3), 1.0 / 3.0)
+    settled = torch.tensor([[1, 0, 0]] * 5 + [[0, 1, 0]], dtype=torch.float32)
+    halfway = 0.5 * uniform + 0.5 * settled  # mean row max 2/3: half-way from 1/3 to 1
+    with torch.no_grad():
+        torch.testing.assert_close(phased._scaled(uniform), builds["none"]._scaled(uniform))
+        torch.testing.assert_close(phased._scaled(settled), builds["count"]._scaled(settled))
+        # Half-way: element 0's column (weight 3.5 in M) is divided by 3.5 ** (0.5 * 0.5).
+        column_weight = float(halfway[:, 0].sum())
+        torch.testing.assert_close(
+            phased._scaled(halfway)[:, 0],
+            builds["none"]._scaled(halfway)[:, 0] / column_weight**0.25,
+        )
+    # The phase is read off M without gradient: the gradient is that of a fixed exponent.
+    through_phase = halfway.clone().requires_grad_(True)
+    phased._scaled(through_phase).sum().backward()
+    fixed = halfway.clone().requires_grad_(True)
+    rows = fixed / fixed.norm(dim=1, keepdim=True)
+    (rows / fixed.sum(dim=0, keepdim=True).clamp_min(1.0) ** 0.25).sum().backward()
+    torch.testing.assert_close(through_phase.grad, fixed.grad)

@@ -51,7 +51,7 @@ from transmask_gym.masking.standardize import Standardizer
 __all__ = ["COLUMN_SCALES", "DEFAULT_ROWS_PER_ELEMENT", "ROW_SCALES", "TransMask"]
 
 ROW_SCALES = ("none", "l2")
-COLUMN_SCALES = ("none", "count")
+COLUMN_SCALES = ("none", "count", "phased-count")
 DEFAULT_ROWS_PER_ELEMENT = 3
 """Rows of ``M`` per state element in the default mask (1 is the paper's square mask)."""
 
@@ -120,7 +120,12 @@ class TransMask(BaseFeaturesExtractor):
             a fading column is not amplified. Without it the rows pile onto a few elements
             (the hand's height and a block's tilt took 9-15 of 42 rows on Meta-World
             pick-place), and the head then leans on them where they extrapolate (README,
-            "Choosing the default mask").
+            "Choosing the default mask"). ``"phased-count"`` brings the same scale in as the
+            rows settle: the exponent is ``0.5 * settledness``, where settledness is how far
+            the mean row maximum of ``M`` has moved from ``1/n`` (uniform rows) to 1 (one-hot
+            rows), read without gradient. The scale slows the first moves of the mask (a column
+            gains weight as ``sqrt`` of its rows); phased, the distractors fade at the
+            unscaled speed and the heavy columns are scaled once the rows have chosen.
     """
 
     def __init__(
@@ -231,7 +236,8 @@ class TransMask(BaseFeaturesExtractor):
 
         ``M`` itself under ``row_scale="none"``; ``M`` with its rows at unit L2 norm under
         ``"l2"``; then, under ``column_scale="count"``, each column of more than one row's
-        weight divided by the square root of that weight. The read-out (:meth:`importance`)
+        weight divided by the square root of that weight (under ``"phased-count"`` by that
+        weight to the power ``0.5 * settledness``). The read-out (:meth:`importance`)
         uses :meth:`mask`; applying the mask outside this class
         (:class:`~transmask_gym.rl.MaskObservation`) uses this.
         """
@@ -242,10 +248,16 @@ class TransMask(BaseFeaturesExtractor):
         scaled = mask
         if self.row_scale == "l2":
             scaled = mask / torch.linalg.vector_norm(mask, dim=1, keepdim=True).clamp_min(1e-12)
-        if self.column_scale == "count":
+        if self.column_scale != "none":
             # Only columns with more than one row's weight: a faint column is not amplified.
-            scaled = scaled / mask.sum(dim=0, keepdim=True).clamp_min(1.0).sqrt()
+            exponent = 0.5 if self.column_scale == "count" else 0.5 * self._settledness(mask)
+            scaled = scaled / mask.sum(dim=0, keepdim=True).clamp_min(1.0).pow(exponent)
         return scaled
+
+    def _settledness(self, mask: torch.Tensor) -> torch.Tensor:
+        """How far the rows have left the uniform start: 0 uniform, 1 one-hot (no gradient)."""
+        mean_row_max = mask.detach().amax(dim=1).mean()
+        return ((mean_row_max - 1.0 / self.n) / (1.0 - 1.0 / self.n)).clamp(0.0, 1.0)
 
     def _can_fuse(self) -> bool:
         # Without autograd, with unclipped and unchanging statistics, z = M ((s - mu) / sigma)

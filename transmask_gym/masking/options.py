@@ -34,7 +34,8 @@ class TransMaskOptions:
         logit_scale: Learning-rate multiplier of the direct logits under Adam.
         init_std: Initial logit noise of the direct logits.
         init_diagonal: Initial logit of each row's own element over the others' 0.
-        column_scale: ``"none"`` or ``"count"`` (see :class:`~transmask_gym.masking.TransMask`).
+        column_scale: ``"none"``, ``"count"`` or ``"phased-count"`` (see
+            :class:`~transmask_gym.masking.TransMask`).
     """
 
     rows_per_element: int | None = None

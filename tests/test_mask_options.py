@@ -128,10 +128,10 @@ def test_the_registry_writes_the_rows_out_and_old_checkpoints_load_square(tmp_pa
 
 def test_the_registry_writes_the_column_scale_out_and_a_saved_policy_keeps_it(tmp_path) -> None:
     # Written out, so a policy keeps its columns' scale if TransMask's default changes.
-    assert TransMask(_box(4)).column_scale == "none"
-    assert get_method("transmask").extractor_kwargs["column_scale"] == "none"
+    assert TransMask(_box(4)).column_scale == "phased-count"
+    assert get_method("transmask").extractor_kwargs["column_scale"] == "phased-count"
     assert get_method("transmask-softmax").extractor_kwargs["column_scale"] == "none"
-    method = get_method("transmask")
+    method = get_method("transmask-sparsemax-l2")
     policy = build_policy(
         method, "mlp", _box(6), _box(2), STATS, method_kwargs={"column_scale": "count"}
     )
@@ -151,3 +151,21 @@ def test_the_registry_writes_the_column_scale_out_and_a_saved_policy_keeps_it(tm
     assert not np.array_equal(
         unscaled.predict(obs, deterministic=True)[0], policy.predict(obs, deterministic=True)[0]
     )
+
+
+def test_a_policy_saves_its_mask_keywords_even_where_it_was_built_without_them(tmp_path) -> None:
+    method = get_method("transmask")
+    policy = build_policy(method, "mlp", _box(6), _box(2), STATS)
+    # As a user's own policy would be: the extractor's keywords name only the state's scale.
+    policy.features_extractor_kwargs = {
+        key: policy.features_extractor_kwargs[key] for key in ("input_mean", "input_std")
+    }
+    path = tmp_path / "policy.pt"
+    policy.save(str(path))
+    saved = torch.load(path, weights_only=False)["data"]["features_extractor_kwargs"]
+    assert saved["column_scale"] == "phased-count" and saved["rows_per_element"] == 3
+    # A checkpoint from before columns could be scaled (no column_scale) loads unscaled.
+    old = torch.load(path, weights_only=False)
+    del old["data"]["features_extractor_kwargs"]["column_scale"]
+    torch.save(old, path)
+    assert type(policy).load(str(path)).features_extractor.column_scale == "none"

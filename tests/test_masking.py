@@ -305,21 +305,23 @@ def flatten_shifted_mse(confusion_task):
 
 
 @pytest.mark.parametrize(
-    ("normalization", "row_scale", "rows_per_element"),
+    ("normalization", "row_scale", "rows_per_element", "column_scale"),
     [
-        ("sparsemax", "l2", 3),  # the default
-        ("sparsemax", "l2", 1),
-        ("sparsemax", "none", 1),
-        ("softmax", "none", 1),  # the paper's
+        ("sparsemax", "l2", 3, "phased-count"),  # the default
+        ("sparsemax", "l2", 3, "none"),
+        ("sparsemax", "l2", 1, "none"),
+        ("sparsemax", "none", 1, "none"),
+        ("softmax", "none", 1, "none"),  # the paper's
     ],
 )
 def test_bc_with_transmask_ignores_confounders_and_survives_the_shift(
-    normalization, row_scale, rows_per_element, confusion_task, flatten_shifted_mse
+    normalization, row_scale, rows_per_element, column_scale, confusion_task, flatten_shifted_mse
 ):
     kwargs = {
         "normalization": normalization,
         "row_scale": row_scale,
         "rows_per_element": rows_per_element,
+        "column_scale": column_scale,
     }
     mse, extractor = _bc_shifted_mse(TransMask, kwargs, confusion_task)
     importance = extractor.importance()

@@ -112,7 +112,8 @@ class TransMask(BaseFeaturesExtractor):
             ``1/n`` at the uniform start), so the head must read tiny input variations with
             large weights, which then blow up under extrapolation; ``"l2"`` keeps ``z`` at the
             scale of ``s`` (a one-hot row is unchanged). The read-out uses ``M`` itself.
-        column_scale: ``"none"`` (default) or ``"count"``: with ``"count"`` each column of the
+        column_scale: ``"phased-count"`` (default), ``"count"`` or ``"none"``: with ``"count"``
+            each column of the
             (row-scaled) matrix whose weight in ``M`` (its column sum, the rows it takes) is
             above one is divided by the square root of that weight, so an element read by
             ``k`` one-hot rows reaches the head with the weight of one (``k`` rows of
@@ -148,7 +149,7 @@ class TransMask(BaseFeaturesExtractor):
         state_layout: Mapping[str, Any] | None = None,
         row_scale: str = "l2",
         rows_per_element: int = DEFAULT_ROWS_PER_ELEMENT,
-        column_scale: str = "none",
+        column_scale: str = "phased-count",
     ) -> None:
         n, default_names = flat_layout_of_space(observation_space)
         check_positive_int("rows_per_element", rows_per_element, " (1: the paper's square mask)")
@@ -342,6 +343,24 @@ class TransMask(BaseFeaturesExtractor):
         self._mask_parameters = list(self.mask_logits.buffers())
         self._mask_cache = None
         self._affine_cache = None
+
+    def mask_keywords(self) -> dict[str, Any]:
+        """The constructor keywords that fix how ``z`` is computed from the logits.
+
+        Saved policies name them (:class:`~transmask_gym.policies.checkpoint.HeadCheckpointMixin`),
+        so a policy trained under one default loads the same under another.
+
+        >>> import gymnasium as gym
+        >>> TransMask(gym.spaces.Box(-1, 1, (4,))).mask_keywords()["rows_per_element"]
+        3
+        """
+        return {
+            "normalization": self.normalization,
+            "temperature": self.temperature,
+            "row_scale": self.row_scale,
+            "rows_per_element": self.rows_per_element,
+            "column_scale": self.column_scale,
+        }
 
     # --- persistence of the mask alone --------------------------------------------------------
 

@@ -5,7 +5,8 @@
 - :func:`read_checkpoint`: reads a checkpoint and checks its head.
 
 Checkpoints written before heads were named (SB3's plain ``policy.save``) count as ``mlp``;
-TransMask extractors saved before masks could have more rows than elements load square.
+TransMask extractors saved before masks could have more rows than elements load square, and
+those saved before columns could be scaled load unscaled.
 """
 
 from __future__ import annotations
@@ -50,11 +51,16 @@ class HeadCheckpointMixin:
     head_name: ClassVar[str] = "mlp"
 
     def save(self, path: str) -> None:
-        """Saves SB3's ``state_dict`` and constructor data plus ``"head"`` to ``path``."""
+        """Saves SB3's ``state_dict`` and constructor data plus ``"head"`` to ``path``.
+
+        A TransMask extractor's mask keywords (:meth:`~transmask_gym.TransMask.mask_keywords`)
+        are written into the constructor data even where the policy was built without naming
+        them, so the policy loads with the mask it was trained with whatever the defaults become.
+        """
         torch.save(
             {
                 "state_dict": self.state_dict(),  # type: ignore[attr-defined]
-                "data": self._get_constructor_parameters(),  # type: ignore[attr-defined]
+                "data": _with_mask_keywords_named(self),
                 "head": self.head_name,
             },
             path,
@@ -65,21 +71,38 @@ class HeadCheckpointMixin:
         """Loads what :meth:`save` wrote; a checkpoint of another head raises ``ValueError``."""
         device = get_device(device)
         saved = read_checkpoint(path, cls.head_name, device)
-        model = cls(**_with_square_masks_of_old_checkpoints(saved["data"]))
+        model = cls(**_with_masks_of_old_checkpoints(saved["data"]))
         model.load_state_dict(saved["state_dict"])  # type: ignore[attr-defined]
         model.to(device)  # type: ignore[attr-defined]
         return model
 
 
-def _with_square_masks_of_old_checkpoints(data: dict[str, Any]) -> dict[str, Any]:
-    # TransMask's default became 3 rows per element; a checkpoint that does not name
-    # rows_per_element was written when every mask was square.
+def _with_mask_keywords_named(model: Any) -> dict[str, Any]:
+    from transmask_gym.masking import TransMask
+
+    data: dict[str, Any] = model._get_constructor_parameters()
+    extractor = getattr(model, "features_extractor", None)
+    if isinstance(extractor, TransMask):
+        kwargs = data.get("features_extractor_kwargs") or {}
+        data["features_extractor_kwargs"] = {**kwargs, **extractor.mask_keywords()}
+    return data
+
+
+# What a TransMask keyword meant before it existed, for checkpoints that do not name it: every
+# mask was square before rows_per_element, and unscaled before column_scale.
+_MASK_KEYWORDS_BEFORE_THEY_EXISTED: dict[str, Any] = {"rows_per_element": 1, "column_scale": "none"}
+
+
+def _with_masks_of_old_checkpoints(data: dict[str, Any]) -> dict[str, Any]:
     from transmask_gym.masking import TransMask
 
     extractor_class = data.get("features_extractor_class")
     kwargs = data.get("features_extractor_kwargs")
     if not (isinstance(extractor_class, type) and issubclass(extractor_class, TransMask)):
         return data
-    if not isinstance(kwargs, dict) or "rows_per_element" in kwargs:
+    if not isinstance(kwargs, dict):
         return data
-    return {**data, "features_extractor_kwargs": {**kwargs, "rows_per_element": 1}}
+    return {
+        **data,
+        "features_extractor_kwargs": {**_MASK_KEYWORDS_BEFORE_THEY_EXISTED, **kwargs},
+    }

@@ -239,6 +239,7 @@ def _transmask(
     row_scale: str = "none",
     pixels: bool = False,
     rows_per_element: int = 1,
+    column_scale: str = "none",
 ) -> MethodSpec:
     # All written out, so a saved policy keeps its mask whatever TransMask's defaults become.
     kwargs = {
@@ -246,11 +247,13 @@ def _transmask(
         "standardize": "fixed",
         "row_scale": row_scale,
         "rows_per_element": rows_per_element,
-        "column_scale": "none",
+        "column_scale": column_scale,
     }
     scaled = "" if row_scale == "none" else f", rows scaled to unit {row_scale}"
     if rows_per_element > 1:
         scaled += f", {rows_per_element} rows per element"
+    if column_scale != "none":
+        scaled += f", columns scaled ({column_scale})"
     encoder = " over a trainable ResNet-18 per camera (obs_mode=pixels)" if pixels else ""
     return MethodSpec(
         name=name,
@@ -272,15 +275,18 @@ METHODS: dict[str, MethodSpec] = {
         extractor="transmask_gym.masking:NormalizedFlattenExtractor",
         description="plain BC: the standardised state goes straight to the head",
     ),
-    # The default: 3 sparsemax rows per element at unit L2 norm (issue 11: over seeds and factor
-    # splits, at the paper's fixed budget, it matched BC under extrapolation without distractors,
-    # where the square mask and softmax lost to it, and kept the distractor gain; under BC's
-    # validation search it still loses there on pick-place and Lift). column_scale="count" is an
-    # option: under the search it matches BC there, but it costs the distractor scenes'
-    # ood-target gain and fades distractors too slowly at the default lr (README, "Choosing the
-    # default mask"). The other variants keep the square mask they were measured with.
+    # The default: 3 sparsemax rows per element at unit L2 norm, the heavy columns scaled as the
+    # rows settle (issue 11: over seeds and factor splits, each method given the same validation
+    # search, unscaled columns lost to BC under extrapolation without distractors on pick-place
+    # and Lift; the plain "count" scale fixed that but faded distractors too slowly at the
+    # default lr; phased, it keeps the unscaled start; README, "Choosing the default mask"). The
+    # other variants keep the square, unscaled mask they were measured with.
     "transmask": _transmask(
-        "transmask", "sparsemax", row_scale="l2", rows_per_element=DEFAULT_ROWS_PER_ELEMENT
+        "transmask",
+        "sparsemax",
+        row_scale="l2",
+        rows_per_element=DEFAULT_ROWS_PER_ELEMENT,
+        column_scale="phased-count",
     ),
     "transmask-softmax": _transmask("transmask-softmax", "softmax"),  # the paper's mask
     "transmask-sparsemax": _transmask("transmask-sparsemax", "sparsemax"),

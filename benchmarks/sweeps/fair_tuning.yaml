@@ -21,6 +21,9 @@
 # {rows_per_element: 3, column_scale: count}}') the 4 tasks average 0.93 / 0.92 / 0.56 against
 # bc's 0.87 / 0.75 / 0.52 (12 cells, 6661 s summed, 56 min with 2 workers), and without
 # distractors 0.74 against bc's 0.71 on ood-target (README, "Choosing the default mask").
+# The transmask numbers above are from before its columns were phased-count scaled (the
+# default since): with column_scale: phased-count the 4 tasks average 0.96 / 0.97 / 0.67, and
+# 0.66 on ood-target without distractors on pick-place and Lift (bc 0.73).
 name: fair_tuning
 grid:
   scenes:

@@ -103,3 +103,13 @@ def test_phased_column_scale_starts_unscaled_and_reaches_the_count_scale_as_rows
     rows = fixed / fixed.norm(dim=1, keepdim=True)
     (rows / fixed.sum(dim=0, keepdim=True).clamp_min(1.0) ** 0.25).sum().backward()
     torch.testing.assert_close(through_phase.grad, fixed.grad)
+
+
+def test_phased_column_scale_of_a_single_element_is_the_count_scale() -> None:
+    # One element: every row is one-hot from the start (the phase's 1/n -> 1 range is empty).
+    space = gym.spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+    phased = TransMask(space, column_scale="phased-count", standardize="none")
+    counted = TransMask(space, column_scale="count", standardize="none")
+    with torch.no_grad():
+        torch.testing.assert_close(phased.weights(), counted.weights())
+        assert bool(torch.isfinite(phased(torch.full((2, 1), 0.5))).all())

@@ -113,14 +113,13 @@ class TransMask(BaseFeaturesExtractor):
             large weights, which then blow up under extrapolation; ``"l2"`` keeps ``z`` at the
             scale of ``s`` (a one-hot row is unchanged). The read-out uses ``M`` itself.
         column_scale: ``"phased-count"`` (default), ``"count"`` or ``"none"``: with ``"count"``
-            each column of the
-            (row-scaled) matrix whose weight in ``M`` (its column sum, the rows it takes) is
-            above one is divided by the square root of that weight, so an element read by
-            ``k`` one-hot rows reaches the head with the weight of one (``k`` rows of
-            ``s_j / sqrt(k)``); a column with less than one row's weight is left as it is, so
-            a fading column is not amplified. Without it the rows pile onto a few elements
-            (the hand's height and a block's tilt took 9-15 of 42 rows on Meta-World
-            pick-place), and the head then leans on them where they extrapolate (README,
+            each column of the (row-scaled) matrix whose weight in ``M`` (its column sum, the
+            rows it takes) is above one is divided by the square root of that weight, so an
+            element read by ``k`` one-hot rows reaches the head with the weight of one
+            (``k`` rows of ``s_j / sqrt(k)``); a column with less than one row's weight is
+            left as it is, so a fading column is not amplified. Without it the rows pile onto
+            a few elements (the hand's height and a block's tilt took 9-15 of 42 rows on
+            Meta-World pick-place), and the head then leans on them where they extrapolate (README,
             "Choosing the default mask"). ``"phased-count"`` brings the same scale in as the
             rows settle: the exponent is ``0.5 * settledness``, where settledness is how far
             the mean row maximum of ``M`` has moved from ``1/n`` (uniform rows) to 1 (one-hot
@@ -256,8 +255,13 @@ class TransMask(BaseFeaturesExtractor):
         return scaled
 
     def _settledness(self, mask: torch.Tensor) -> torch.Tensor:
-        """How far the rows have left the uniform start: 0 uniform, 1 one-hot (no gradient)."""
+        """How far the rows have left the uniform start: 0 uniform, 1 one-hot (no gradient).
+
+        With one element every row is one-hot from the start.
+        """
         mean_row_max = mask.detach().amax(dim=1).mean()
+        if self.n == 1:
+            return torch.ones_like(mean_row_max)
         return ((mean_row_max - 1.0 / self.n) / (1.0 - 1.0 / self.n)).clamp(0.0, 1.0)
 
     def _can_fuse(self) -> bool:

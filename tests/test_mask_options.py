@@ -108,6 +108,24 @@ def test_a_saved_mask_loads_only_under_the_scales_it_was_trained_with(tmp_path) 
         TransMask(_box(4)).load_mask(tmp_path / "old.pt")  # the default: row_scale="l2"
 
 
+def test_a_saved_mask_loads_only_under_the_normaliser_and_temperature_it_was_trained_with(
+    tmp_path,
+) -> None:
+    TransMask(_box(4), temperature=0.5).save_mask(tmp_path / "mask.pt")
+    with pytest.raises(
+        ValueError, match=r"normalization='sparsemax'.* build it with normalization='sparsemax'"
+    ):
+        TransMask(_box(4), normalization="softmax", temperature=0.5).load_mask(tmp_path / "mask.pt")
+    with pytest.raises(ValueError, match=r"trained with temperature=0.5"):
+        TransMask(_box(4)).load_mask(tmp_path / "mask.pt")
+    TransMask(_box(4), temperature=0.5).load_mask(tmp_path / "mask.pt")
+    # A file from before they were saved does not say, so it loads under either.
+    saved = torch.load(tmp_path / "mask.pt", weights_only=True)
+    del saved["normalization"], saved["temperature"]
+    torch.save(saved, tmp_path / "old.pt")
+    TransMask(_box(4), normalization="softmax").load_mask(tmp_path / "old.pt")
+
+
 def test_the_registry_writes_the_rows_out_and_old_checkpoints_load_square(tmp_path) -> None:
     assert get_method("transmask").extractor_kwargs["rows_per_element"] == 3
     assert get_method("transmask-softmax").extractor_kwargs["rows_per_element"] == 1

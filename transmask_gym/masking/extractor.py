@@ -54,6 +54,8 @@ ROW_SCALES = ("none", "l2")
 COLUMN_SCALES = ("none", "count", "phased-count")
 DEFAULT_ROWS_PER_ELEMENT = 3
 """Rows of ``M`` per state element in the default mask (1 is the paper's square mask)."""
+_SCALES_BEFORE_THEY_WERE_SAVED = {"row_scale": "none", "column_scale": "none"}
+"""What a ``save_mask`` file without these keys was trained with: they did not exist yet."""
 
 
 class TransMask(BaseFeaturesExtractor):
@@ -375,7 +377,8 @@ class TransMask(BaseFeaturesExtractor):
         (:class:`~transmask_gym.rl.MaskObservation`): the row-normalised ``mask`` itself, the
         ``weights`` that multiply the standardised state (:meth:`weights`: ``M`` with the
         ``row_scale`` applied), the standardisation as ``scale`` and ``shift`` (standardised
-        ``= s * scale + shift``, then clipped to ``clip`` if set) and the ``state_layout``.
+        ``= s * scale + shift``, then clipped to ``clip`` if set) and the ``state_layout``,
+        and the :meth:`mask_keywords` that :meth:`load_mask` checks.
         """
         with torch.no_grad():
             mask = self.mask().detach().clone()
@@ -391,8 +394,7 @@ class TransMask(BaseFeaturesExtractor):
                     "state_dict": self.mask_logits.state_dict(),
                     "mask": mask,
                     "weights": weights,
-                    "row_scale": self.row_scale,
-                    "column_scale": self.column_scale,
+                    **self.mask_keywords(),
                     "scale": scale,
                     "shift": shift,
                     "standardize": standardizer.mode,
@@ -421,9 +423,13 @@ class TransMask(BaseFeaturesExtractor):
                 f"The mask in {path} uses parameterization={saved['parameterization']!r}, this "
                 f"extractor {self.parameterization!r}."
             )
-        # Files from before a scale was saved were written when it did not exist ("none").
-        for name in ("row_scale", "column_scale"):
-            trained_with, this = saved.get(name, "none"), getattr(self, name)
+        for name, this in self.mask_keywords().items():
+            if name in saved:
+                trained_with = saved[name]
+            elif name in _SCALES_BEFORE_THEY_WERE_SAVED:
+                trained_with = _SCALES_BEFORE_THEY_WERE_SAVED[name]
+            else:  # normalization and temperature: files from before them did not say
+                continue
             if trained_with != this:
                 raise ValueError(
                     f"The mask in {path} was trained with {name}={trained_with!r}, but this "

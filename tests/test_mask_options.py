@@ -10,6 +10,7 @@ from gymnasium import spaces
 from transmask_gym.masking import TransMask
 from transmask_gym.masking.normalizers import row_normalize
 from transmask_gym.masking.parameterization import DirectMaskLogits
+from transmask_gym.policies.checkpoint import saved_rows_per_element
 from transmask_gym.training import ExperimentConfig, TrainConfig
 from transmask_gym.training.methods import extractor_kwargs, get_method
 from transmask_gym.training.policy import build_policy
@@ -126,22 +127,33 @@ def test_a_saved_mask_loads_only_under_the_normaliser_and_temperature_it_was_tra
     TransMask(_box(4), normalization="softmax").load_mask(tmp_path / "old.pt")
 
 
-def test_the_registry_writes_the_rows_out_and_old_checkpoints_load_square(tmp_path) -> None:
+@pytest.mark.parametrize(("method", "rows"), [("transmask-sparsemax-l2", 6), ("transmask", 18)])
+def test_the_registry_writes_the_rows_out_and_checkpoints_without_them_load_the_saved_rows(
+    tmp_path, method: str, rows: int
+) -> None:
     assert get_method("transmask").extractor_kwargs["rows_per_element"] == 3
     assert get_method("transmask-softmax").extractor_kwargs["rows_per_element"] == 1
-    policy = build_policy(get_method("transmask-sparsemax-l2"), "mlp", _box(6), _box(2), STATS)
+    policy = build_policy(get_method(method), "mlp", _box(6), _box(2), STATS)
     path = tmp_path / "policy.pt"
     policy.save(str(path))
-    # A checkpoint from before masks had rows: its extractor keywords do not name them.
+    # A checkpoint whose extractor keywords do not name the rows: one from before masks had
+    # rows (square), or one built with TransMask's defaults before save wrote them (3 per element).
     saved = torch.load(path, weights_only=False)
     del saved["data"]["features_extractor_kwargs"]["rows_per_element"]
     torch.save(saved, path)
     loaded = type(policy).load(str(path))
-    assert loaded.features_extractor.mask().shape == (6, 6)
-    obs = np.zeros((1, 6), dtype=np.float32)
+    assert loaded.features_extractor.mask().shape == (rows, 6)
+    obs = np.linspace(-1.0, 1.0, 6, dtype=np.float32)[None]
     np.testing.assert_array_equal(
         loaded.predict(obs, deterministic=True)[0], policy.predict(obs, deterministic=True)[0]
     )
+
+
+def test_the_row_count_of_a_checkpoint_without_mask_logits_is_refused() -> None:
+    with pytest.raises(ValueError, match=r"no TransMask mask logits of a multiple of 4\^2"):
+        saved_rows_per_element({"mlp_extractor.policy_net.0.weight": torch.zeros(8, 4)}, 4)
+    with pytest.raises(ValueError, match=r"found sizes \[10\]"):
+        saved_rows_per_element({"features_extractor.mask_logits.weight": torch.zeros(5, 2)}, 4)
 
 
 def test_the_registry_writes_the_column_scale_out_and_a_saved_policy_keeps_it(tmp_path) -> None:

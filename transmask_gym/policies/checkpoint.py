@@ -5,19 +5,21 @@
 - :func:`read_checkpoint`: reads a checkpoint and checks its head.
 
 Checkpoints written before heads were named (SB3's plain ``policy.save``) count as ``mlp``;
-TransMask extractors saved before masks could have more rows than elements load square, and
+TransMask extractors saved without their row count load with the rows their saved mask has, and
 those saved before columns could be scaled load unscaled.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
+import gymnasium
 import torch
 from stable_baselines3.common.utils import get_device
 
-__all__ = ["HeadCheckpointMixin", "read_checkpoint"]
+__all__ = ["HeadCheckpointMixin", "read_checkpoint", "saved_rows_per_element"]
 
 _Model = TypeVar("_Model", bound="HeadCheckpointMixin")
 
@@ -71,7 +73,7 @@ class HeadCheckpointMixin:
         """Loads what :meth:`save` wrote; a checkpoint of another head raises ``ValueError``."""
         device = get_device(device)
         saved = read_checkpoint(path, cls.head_name, device)
-        model = cls(**_with_masks_of_old_checkpoints(saved["data"]))
+        model = cls(**_with_masks_of_old_checkpoints(saved["data"], saved["state_dict"]))
         model.load_state_dict(saved["state_dict"])  # type: ignore[attr-defined]
         model.to(device)  # type: ignore[attr-defined]
         return model
@@ -89,11 +91,40 @@ def _with_mask_keywords_named(model: Any) -> dict[str, Any]:
 
 
 # What a TransMask keyword meant before it existed, for checkpoints that do not name it: every
-# mask was square before rows_per_element, and unscaled before column_scale.
-_MASK_KEYWORDS_BEFORE_THEY_EXISTED: dict[str, Any] = {"rows_per_element": 1, "column_scale": "none"}
+# mask was unscaled before column_scale. The row count is read off the saved mask instead, since
+# a mask built with TransMask's defaults (3 rows per element since rows_per_element exists) and
+# saved before policy.save wrote the mask's keywords names no row count either.
+_MASK_KEYWORDS_BEFORE_THEY_EXISTED: dict[str, Any] = {"column_scale": "none"}
+_MASK_LOGITS = "features_extractor.mask_logits."
 
 
-def _with_masks_of_old_checkpoints(data: dict[str, Any]) -> dict[str, Any]:
+def saved_rows_per_element(state_dict: Mapping[str, torch.Tensor], n: int) -> int:
+    """``m / n`` of the TransMask mask in a policy's ``state_dict``, for a state of ``n`` elements.
+
+    The last tensor of the extractor's mask logits holds ``m * n`` numbers: the direct logits'
+    ``(m, n)`` weight, or the bias of the paper's MLP's output layer; ``m`` is a multiple of ``n``.
+
+    Raises:
+        ValueError: If ``state_dict`` holds no mask logits, or their size is not a multiple of
+            ``n * n``.
+
+    Example:
+        >>> saved_rows_per_element({"features_extractor.mask_logits.weight": torch.zeros(6, 2)}, 2)
+        3
+    """
+    sizes = [value.numel() for key, value in state_dict.items() if _MASK_LOGITS in key]
+    if not sizes or sizes[-1] % (n * n):
+        raise ValueError(
+            f"The checkpoint holds no TransMask mask logits of a multiple of {n}^2 numbers (found "
+            f"sizes {sizes}); it was not saved from a policy with a TransMask extractor over "
+            f"{n} elements."
+        )
+    return sizes[-1] // (n * n)
+
+
+def _with_masks_of_old_checkpoints(
+    data: dict[str, Any], state_dict: Mapping[str, torch.Tensor]
+) -> dict[str, Any]:
     from transmask_gym.masking import TransMask
 
     extractor_class = data.get("features_extractor_class")
@@ -102,7 +133,8 @@ def _with_masks_of_old_checkpoints(data: dict[str, Any]) -> dict[str, Any]:
         return data
     if not isinstance(kwargs, dict):
         return data
-    return {
-        **data,
-        "features_extractor_kwargs": {**_MASK_KEYWORDS_BEFORE_THEY_EXISTED, **kwargs},
-    }
+    filled = {**_MASK_KEYWORDS_BEFORE_THEY_EXISTED, **kwargs}
+    if "rows_per_element" not in filled:
+        n = gymnasium.spaces.flatdim(data["observation_space"])
+        filled["rows_per_element"] = saved_rows_per_element(state_dict, n)
+    return {**data, "features_extractor_kwargs": filled}

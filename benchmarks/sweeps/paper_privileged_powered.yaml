@@ -12,16 +12,15 @@
 #
 #   transmask-gym sweep benchmarks/sweeps/paper_privileged_powered.yaml --out results/powered
 #   transmask-gym report results/powered
-# Duration (estimate, not run): 6 scenes x 3 methods x 4 seeds = 72 cells. Per cell, from the
-# paper-size cell measured on this machine when idle (DESIGN.md section 5: 300 epochs ~70 s of
-# training, 100 rollouts on 2 splits ~60-90 s): 200 epochs ~47 s, 6 splits ~225 s, so ~270 s;
-# plus 24 demonstration sets at ~10 s. About 5.5 h on one worker, 2.8 h with 2 workers on an
-# idle 2-core machine; paper_privileged.yaml (54 cells, 2 splits) is about 1.9 h / 1 h. Those
-# figures are for the fixed 200 epochs; the validation search below adds three runs of 300
-# epochs on 80 of the 100 demos (one per learning rate, scored at 100 and 300 on the way):
-# 225-335 s per cell when it trained all six points from scratch (that rate, and
-# fair_tuning.yaml's measured cells), three quarters of that now, so about 9-10.5 h on one
-# worker, 4.5-5.3 h with 2 (estimate).
+# Duration, measured on 2 CPU cores with 2 workers (the cells ran two at a time, each cell's own
+# wall time): Meta-World cells 429-871 s (mean 625 s, 26 cells of seeds 0-2); robosuite Lift
+# cells 3927-4033 s (seed 0, bc and transmask-softmax, the cores partly shared with a test run).
+# Evaluation dominates robosuite: 6 splits x 100 episodes plus the expert's, 30-50 ms a step, and
+# a failing episode runs the whole horizon (Lift 200 steps, Push and Stack 300) where the
+# demonstrations take 32 (Lift) to 77 (Push) steps. One seed (18 cells) is then roughly 0.8 h of Meta-World and 5+ h of
+# robosuite on such a machine; all 72 cells a day or more. Run it on more cores (--backend ray
+# spreads the cells over a cluster) or by seed and scene (--set 'grid.seeds=[0]'
+# 'grid.scenes=[...]'; cells are resumable).
 # benchmarks/cell_phases.py measures the per-unit costs on the machine at hand and prints its
 # own estimate of paper_privileged.yaml.
 # Training budget: every method gets the same validation search (lr x epochs, scored on 20 % of

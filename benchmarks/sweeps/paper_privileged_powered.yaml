@@ -14,7 +14,7 @@
 #   transmask-gym report results/powered
 # Duration, measured on 2 CPU cores with 2 workers (the cells ran two at a time, each cell's own
 # wall time): Meta-World cells 429-871 s (mean 625 s, 26 cells of seeds 0-2); robosuite Lift
-# cells 3927-4033 s (seed 0, bc and transmask-softmax, the cores partly shared with a test run).
+# cells 2541-4033 s (seed 0, the 3 methods; the cores partly shared with a test run).
 # Evaluation dominates robosuite: 6 splits x 100 episodes plus the expert's, 30-50 ms a step, and
 # a failing episode runs the whole horizon (Lift 200 steps, Push and Stack 300) where the
 # demonstrations take 32 (Lift) to 77 (Push) steps. One seed (18 cells) is then roughly 0.8 h of Meta-World and 5+ h of

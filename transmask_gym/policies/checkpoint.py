@@ -15,7 +15,6 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
-import gymnasium
 import torch
 from stable_baselines3.common.utils import get_device
 
@@ -126,6 +125,7 @@ def _with_masks_of_old_checkpoints(
     data: dict[str, Any], state_dict: Mapping[str, torch.Tensor]
 ) -> dict[str, Any]:
     from transmask_gym.masking import TransMask
+    from transmask_gym.masking.spaces import flat_layout_of_space
 
     extractor_class = data.get("features_extractor_class")
     kwargs = data.get("features_extractor_kwargs")
@@ -135,6 +135,6 @@ def _with_masks_of_old_checkpoints(
         return data
     filled = {**_MASK_KEYWORDS_BEFORE_THEY_EXISTED, **kwargs}
     if "rows_per_element" not in filled:
-        n = gymnasium.spaces.flatdim(data["observation_space"])
+        n, _ = flat_layout_of_space(data["observation_space"])
         filled["rows_per_element"] = saved_rows_per_element(state_dict, n)
     return {**data, "features_extractor_kwargs": filled}

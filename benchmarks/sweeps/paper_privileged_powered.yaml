@@ -17,10 +17,10 @@
 # cells 2541-4033 s (seed 0, the 3 methods; the cores partly shared with a test run).
 # Evaluation dominates robosuite: 6 splits x 100 episodes plus the expert's, 30-50 ms a step, and
 # a failing episode runs the whole horizon (Lift 200 steps, Push and Stack 300) where the
-# demonstrations take 32 (Lift) to 77 (Push) steps. One seed (18 cells) is then roughly 0.8 h of Meta-World and 5+ h of
-# robosuite on such a machine; all 72 cells a day or more. Run it on more cores (--backend ray
-# spreads the cells over a cluster) or by seed and scene (--set 'grid.seeds=[0]'
-# 'grid.scenes=[...]'; cells are resumable).
+# demonstrations take 32 (Lift) to 77 (Push) steps. One seed (18 cells) is then roughly 0.8 h of
+# Meta-World and 4.5 h or more of robosuite on such a machine; all 72 cells a day or more. Run it
+# on more cores (--backend ray spreads the cells over a cluster) or by seed and scene
+# (--set 'grid.seeds=[0]' 'grid.scenes=[...]'; cells are resumable).
 # benchmarks/cell_phases.py measures the per-unit costs on the machine at hand and prints its
 # own estimate of paper_privileged.yaml.
 # Training budget: every method gets the same validation search (lr x epochs, scored on 20 % of

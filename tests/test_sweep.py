@@ -409,7 +409,9 @@ def test_sweep_and_report_subcommands(resumed, capsys: pytest.CaptureFixture[str
 
     out = str(resumed["out"])
     cache = f"settings.experiment.cache_dir={resumed['spec'].settings.experiment['cache_dir']}"
-    assert main(["sweep", str(TINY), "--out", out, "--no-progress", "--set", cache]) == 0
+    store = str(resumed["out"] / "store")
+    argv = ["sweep", str(TINY), "--out", out, "--store", store, "--no-progress", "--set", cache]
+    assert main(argv) == 0  # the finished cells' records are adopted into the new store
     assert "2 cells: 2 already done, 0 finished now" in capsys.readouterr().out
     assert main(["report", out]) == 0
     assert "report.md" in capsys.readouterr().out

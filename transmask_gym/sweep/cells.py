@@ -6,7 +6,7 @@
 - :func:`scene_config_fields`: scene keywords -> the scene config's own fields and the extras.
 - :func:`expand_cells`: a :class:`~transmask_gym.sweep.spec.SweepSpec` -> its cells, in a fixed
   order.
-- :class:`CellState` / :class:`CellStatus`: done, failed, corrupt or pending, and why.
+- :class:`CellState` / :class:`CellStatus`: done, stale, failed, corrupt or pending, and why.
 - :func:`cell_status`: reads a cell's directory and says which.
 - :func:`read_json`: reads a JSON file with an error naming it.
 - :data:`RESULT_FILE`, :data:`ERROR_FILE`, :data:`CELLS_DIR`.
@@ -319,6 +319,7 @@ class CellState(str, enum.Enum):
     """Where a cell stands on disk."""
 
     DONE = "done"
+    STALE = "stale"
     FAILED = "failed"
     CORRUPT = "corrupt"
     PENDING = "pending"

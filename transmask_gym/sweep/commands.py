@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 __all__ = [
     "ReportArgs",
     "SweepArgs",
+    "parse_duration",
     "report_main",
     "run_report_args",
     "run_sweep_args",
@@ -31,7 +32,11 @@ class SweepArgs:
 
     Attributes:
         file: The YAML sweep file.
-        out: The sweep directory (default ``results/<sweep name>``).
+        out: The sweep directory (default ``results/<sweep name>``): policies, results, logs.
+        store: The tracked results store (default ``benchmarks/results/<sweep name>``;
+            ``none``: none, the sweep directory alone says what is done).
+        budget: Start no cell after this long (``2h``, ``90m``, ``600s``); whole (task, seed)
+            subjects run first.
         workers: Cells run at once by the local backend (1: in this process).
         backend: ``local`` or ``ray``.
         address: Ray cluster address for ``ray.init(address=...)``.
@@ -48,6 +53,17 @@ class SweepArgs:
     out: str | None = field(
         default=None,
         metadata={"help": "The sweep directory: cells/, sweep.json, report/ (results/<name>)."},
+    )
+    store: str | None = field(
+        default=None,
+        metadata={
+            "help": "The results store that says what is done and keeps each finished cell's "
+            "record (benchmarks/results/<name>; none: no store)."
+        },
+    )
+    budget: str | None = field(
+        default=None,
+        metadata={"help": "Start no cell after this long, e.g. 2h, 90m, 600s (running cells end)."},
     )
     workers: int = field(default=1, metadata={"help": "Cells run at once by the local backend."})
     backend: str = field(default="local", metadata={"help": "Where cells run: local or ray."})
@@ -74,13 +90,16 @@ class ReportArgs:
     """Options of ``transmask-gym report``.
 
     Attributes:
-        directory: A sweep directory.
+        directory: A results store or a sweep directory.
         out: Where to write the report (default ``DIR/report``).
     """
 
     directory: str = field(
         default="",
-        metadata={"help": "A sweep directory (--out of transmask-gym sweep).", "positional": True},
+        metadata={
+            "help": "A results store (benchmarks/results/<name>) or a sweep directory (--out).",
+            "positional": True,
+        },
     )
     out: str | None = field(default=None, metadata={"help": "Where to write (DIR/report)."})
 
@@ -96,10 +115,13 @@ def run_sweep_args(args: SweepArgs) -> int:
 
     spec = load_sweep(args.file, args.set)
     out = args.out if args.out is not None else f"results/{spec.name}"
+    store = args.store if args.store is not None else f"benchmarks/results/{spec.name}"
     try:
         summary = run_sweep(
             spec,
             out,
+            store=None if store.lower() == "none" else store,
+            budget_s=None if args.budget is None else parse_duration(args.budget),
             workers=args.workers,
             backend=args.backend,
             address=args.address,
@@ -108,10 +130,35 @@ def run_sweep_args(args: SweepArgs) -> int:
         )
     except ImportError as error:
         raise ValueError(str(error)) from error
-    print(f"{summary.describe()} -> {out}")
+    print(f"{summary.describe()} -> {out}" + ("" if store.lower() == "none" else f", {store}"))
     if args.report:
-        run_report_args(ReportArgs(directory=out))
+        run_report_args(ReportArgs(directory=out if store.lower() == "none" else store))
     return 1 if summary.failed else 0
+
+
+def parse_duration(text: str) -> float:
+    """Seconds in a duration such as ``2h``, ``90m``, ``45s``, ``1.5h`` or ``600``.
+
+    Raises:
+        ValueError: For anything else, with the accepted forms.
+
+    Example:
+        >>> parse_duration("2h"), parse_duration("90m"), parse_duration("600")
+        (7200.0, 5400.0, 600.0)
+    """
+    units = {"h": 3600.0, "m": 60.0, "s": 1.0}
+    value = text.strip().lower()
+    scale = units.get(value[-1:], None) if value else None
+    number = value[:-1] if scale is not None else value
+    try:
+        seconds = float(number) * (scale or 1.0)
+    except ValueError:
+        seconds = -1.0
+    if not seconds > 0:
+        raise ValueError(
+            f"--budget {text!r}: expected a positive duration such as 2h, 90m, 600s or 600."
+        )
+    return seconds
 
 
 def run_report_args(args: ReportArgs) -> int:

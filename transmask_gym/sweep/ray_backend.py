@@ -60,7 +60,9 @@ def _cell_files(directory: Path) -> dict[str, bytes]:
 
 
 def _run_cell_task(
-    cell: SweepCell, inputs: Mapping[str, Mapping[str, bytes]] | None = None
+    cell: SweepCell,
+    inputs: Mapping[str, Mapping[str, bytes]] | None = None,
+    sweep_version: int = 1,
 ) -> tuple[CellOutcome, dict[str, bytes]]:
     """Runs on a Ray worker: the cell in a temporary directory, then its files as bytes.
 
@@ -72,7 +74,7 @@ def _run_cell_task(
                 target = Path(scratch) / cell_id / name
                 target.parent.mkdir(parents=True, exist_ok=True)
                 target.write_bytes(data)
-        outcome = execute_cell(cell, scratch)
+        outcome = execute_cell(cell, scratch, sweep_version)
         files = _cell_files(Path(scratch) / cell.cell_id)
     return outcome, files
 
@@ -91,6 +93,7 @@ def run_ray(
     address: str | None = None,
     init_options: Mapping[str, Any] | None = None,
     num_cpus_per_cell: float = 1.0,
+    sweep_version: int = 1,
 ) -> Iterator[CellOutcome]:
     """Runs cells as Ray tasks; yields each outcome when its task ends.
 
@@ -104,6 +107,7 @@ def run_ray(
         address: The Ray cluster address.
         init_options: Further ``ray.init`` keywords (e.g. ``num_cpus=1`` for a small local Ray).
         num_cpus_per_cell: CPUs Ray reserves per task (torch uses as many threads).
+        sweep_version: The sweep file's declared ``version``, written into each record.
 
     Yields:
         One outcome per cell, in the order they finish.
@@ -134,7 +138,7 @@ def run_ray(
                 yield record_failure(cell, cells_dir, broken[cell.demo_key])
             else:
                 inputs = {i: _cell_files(cells_dir / i) for i in cell.inputs}
-                in_flight[task.remote(cell, inputs)] = cell
+                in_flight[task.remote(cell, inputs, sweep_version)] = cell
         while in_flight:
             ready, _ = ray.wait(list(in_flight), num_returns=1)
             cell = in_flight.pop(ready[0])

@@ -1,8 +1,10 @@
 """A sweep directory's results as tables (pandas), for the report.
 
 - :class:`SweepResults`: the spec, every cell's status, and the finished cells' results.
-- :func:`load_results`: reads ``sweep.json`` and ``cells/*/result.json`` of a sweep directory.
+- :func:`load_results`: reads a results store (``store.json`` and ``cells/*.json``) or a sweep
+  directory (``sweep.json`` and ``cells/*/result.json``).
 - :func:`success_frame`: one row per finished cell x split (success rate, AUROC, wall time, ...).
+- :func:`identical_splits`: the splits not evaluated because they repeat another by construction.
 - :func:`importance_frame`: one row per finished cell x state group (the mask's importance).
 - :func:`task_name`: ``"TransMask/metaworld-pick-place-v0"`` -> ``"metaworld-pick-place"``.
 """
@@ -20,8 +22,16 @@ from transmask_gym.sweep.cells import CELLS_DIR, RESULT_FILE, Cell, CellState, C
 from transmask_gym.sweep.rl_cells import RLCell
 from transmask_gym.sweep.runner import SPEC_FILE, plan_sweep
 from transmask_gym.sweep.spec import SweepSpec, SweepSpecError, parse_sweep
+from transmask_gym.sweep.store import is_store, read_store_spec, record_path
 
-__all__ = ["SweepResults", "importance_frame", "load_results", "success_frame", "task_name"]
+__all__ = [
+    "SweepResults",
+    "identical_splits",
+    "importance_frame",
+    "load_results",
+    "success_frame",
+    "task_name",
+]
 
 CELL_COLUMNS = ("cell_id", "scene", "task", "method", "head", "state_type", "n_demos", "seed")
 
@@ -72,32 +82,47 @@ class SweepResults:
 
 
 def load_results(directory: str | Path) -> SweepResults:
-    """Reads a sweep directory written by :func:`~transmask_gym.sweep.runner.run_sweep`.
+    """Reads a results store or a sweep directory written by :func:`~.runner.run_sweep`.
+
+    In a store (``store.json``, see :mod:`~transmask_gym.sweep.store`) a cell counts as done
+    only when its record is current; stale records are listed as stale and left out of every
+    table.
 
     Args:
-        directory: The sweep directory (``--out`` of ``transmask-gym sweep``).
+        directory: A results store (``--store`` of ``transmask-gym sweep``, e.g.
+            ``benchmarks/results/<sweep>``) or a sweep directory (its ``--out``).
 
     Returns:
         The spec, statuses and results.
 
     Raises:
-        FileNotFoundError: When ``directory`` holds no ``sweep.json`` (no sweep ran there).
-        SweepSpecError: When ``sweep.json`` does not validate.
+        FileNotFoundError: When ``directory`` is neither.
+        SweepSpecError: When its sweep does not validate.
     """
     directory = Path(directory)
+    store = is_store(directory)
     spec_path = directory / SPEC_FILE
-    if not spec_path.exists():
+    if not store and not spec_path.exists():
         raise FileNotFoundError(
-            f"{directory} is not a sweep directory: {SPEC_FILE} is missing. Run "
-            f"`transmask-gym sweep FILE --out {directory}` first."
+            f"{directory} is neither a results store nor a sweep directory: {SPEC_FILE} is "
+            f"missing. Run `transmask-gym sweep FILE --out {directory}` first."
         )
     try:
-        spec = parse_sweep(read_json(spec_path), source=str(spec_path))
+        data = read_store_spec(directory) if store else read_json(spec_path)
+        spec = parse_sweep(data, source=str(directory if store else spec_path))
     except ValueError as error:
         raise SweepSpecError(str(error)) from error
-    statuses = tuple(plan_sweep(spec, directory))
+    statuses = tuple(plan_sweep(spec, directory, directory if store else None))
+
+    def path(cell_id: str) -> Path:
+        return (
+            record_path(directory, cell_id)
+            if store
+            else directory / CELLS_DIR / cell_id / RESULT_FILE
+        )
+
     results = {
-        s.cell.cell_id: read_json(directory / CELLS_DIR / s.cell.cell_id / RESULT_FILE)
+        s.cell.cell_id: read_json(path(s.cell.cell_id))
         for s in statuses
         if s.state is CellState.DONE
     }
@@ -143,6 +168,8 @@ def success_frame(results: SweepResults) -> pd.DataFrame:
         result = results.results[cell.cell_id]
         for split in cell.splits:
             scores = result["splits"][split]
+            if scores.get("same_as"):
+                continue  # not evaluated: see identical_splits
             rows.append(
                 {
                     **_cell_row(cell),
@@ -160,6 +187,20 @@ def success_frame(results: SweepResults) -> pd.DataFrame:
             )
     columns = [*CELL_COLUMNS, "split", "success_rate", "successes", "episodes"]
     return pd.DataFrame(rows, columns=None if rows else columns)
+
+
+def identical_splits(results: SweepResults) -> dict[tuple[str, str], str]:
+    """``(state_type, split)`` to the split it repeats by construction, over the finished cells.
+
+    Such splits are not evaluated (``ood-texture`` on the privileged state is ``id``); the report
+    prints "same as id by construction" in their column.
+    """
+    found: dict[tuple[str, str], str] = {}
+    for cell in results.done:
+        for split, scores in results.results[cell.cell_id]["splits"].items():
+            if isinstance(scores, Mapping) and scores.get("same_as"):
+                found[(cell.state_type, str(split))] = str(scores["same_as"])
+    return found
 
 
 def _table_mix(result: Mapping[str, Any]) -> str | None:

@@ -215,12 +215,16 @@ class SweepSpec:
         grid: The axes of the grid.
         settings: What every cell shares.
         rl: The RL cells, if the file has an ``rl`` section.
+        version: The sweep's declared benchmark version (``version:``, default 1): raise it when
+            a change alters what the sweep's cells measure; their stored records then read as
+            stale (see :mod:`~transmask_gym.sweep.store`).
     """
 
     name: str
     grid: GridSpec
     settings: SettingsSpec
     rl: RLSpec | None = None
+    version: int = 1
 
     def to_dict(self) -> dict[str, Any]:
         """A YAML/JSON-ready mapping that :func:`parse_sweep` reads back into an equal spec."""
@@ -242,6 +246,8 @@ class SweepSpec:
         }
         if self.rl is not None:
             data["rl"] = plain(self.rl.to_dict())
+        if self.version != 1:
+            data["version"] = self.version
         return data
 
 
@@ -584,7 +590,7 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
         SweepSpecError: With the path of the first bad key (``grid.methods[1]: unknown method
             'vae'; known: [...]``) and what is allowed there.
     """
-    _check_keys(data, source, ("grid", "settings"), ("name", "rl"))
+    _check_keys(data, source, ("grid", "settings"), ("name", "rl", "version"))
     grid = _parse_grid(data["grid"], "grid")
     settings = _parse_settings(data["settings"], "settings", grid.scenes, grid.methods)
     rl = _parse_rl(data["rl"], "rl", grid) if data.get("rl") is not None else None
@@ -601,7 +607,10 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
                 "remove obs_mode here or drop grid.states."
             )
     name = _str(data.get("name", Path(source).stem if source != "<sweep>" else "sweep"), "name")
-    spec = SweepSpec(name=name, grid=grid, settings=settings, rl=rl)
+    version = data.get("version", 1)
+    if isinstance(version, bool) or not isinstance(version, int) or version < 1:
+        raise SweepSpecError(f"version: expected an integer >= 1, got {version!r}.")
+    spec = SweepSpec(name=name, grid=grid, settings=settings, rl=rl, version=version)
     _check_configs(spec)
     return spec
 

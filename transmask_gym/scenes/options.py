@@ -43,6 +43,7 @@ __all__ = [
     "factor_presets",
     "reject_visual_mode",
     "resolve_scene_options",
+    "same_as_by_construction",
 ]
 
 MAX_DISTRACTORS = 8
@@ -52,6 +53,27 @@ VISUAL_OBS_MODES = ("visual", "boxes", "pixels")
 OBS_MODES = ("privileged", "native", *VISUAL_OBS_MODES)
 # The splits :func:`factor_presets` defines: ID, the combined OOD shift, then one factor each.
 FACTOR_SPLITS = ("id", "ood", "ood-texture", "ood-distractors", "ood-target", "ood-lookalike")
+
+
+_TEXTURE_ONLY_SPLITS = ("ood-texture",)
+_TEXTURE_BLIND_STATES = ("privileged", "native")
+
+
+def same_as_by_construction(split: str, obs_mode: str) -> str | None:
+    """The split whose episodes ``split`` repeats for a state by construction, or ``None``.
+
+    ``ood-texture`` changes only the table, which never reaches the privileged (or native)
+    state: evaluated there, it is the ``id`` split on other episodes. Such a split is not
+    evaluated; reports print "same as id by construction" in its column.
+
+    Example:
+        >>> same_as_by_construction("ood-texture", "privileged"), same_as_by_construction(
+        ...     "ood-texture", "visual")
+        ('id', None)
+    """
+    if split in _TEXTURE_ONLY_SPLITS and obs_mode in _TEXTURE_BLIND_STATES:
+        return "id"
+    return None
 
 
 def reject_visual_mode(obs_mode: str) -> None:

@@ -28,6 +28,7 @@ from transmask_gym.sweep.plots import plot_importance_heatmap, plot_success_bars
 from transmask_gym.sweep.power import power_markdown
 from transmask_gym.sweep.results import (
     SweepResults,
+    identical_splits,
     importance_frame,
     load_results,
     success_frame,
@@ -91,8 +92,12 @@ def _summary_table(
     methods: Sequence[str],
     columns: Sequence[tuple[str, Mapping[str, object]]],
     summarize_rows: Callable[[pd.DataFrame], Summary],
+    text_columns: Mapping[str, str] | None = None,
 ) -> str:
     """Method rows; one column per (label, column values its rows have); best mean in bold.
+
+    ``text_columns``: further columns (label to the text every row shows there), e.g. a split
+    that is "same as id by construction".
 
     A method whose cells trained on a mix of tables is labelled ``"<method> (trained on both
     tables: wood+marble)"``.
@@ -121,8 +126,10 @@ def _summary_table(
                 mean_text = f"{summary.mean:.2f}"
                 text = text.replace(mean_text, f"**{mean_text}**", 1)
             row.append(text)
+        row += list((text_columns or {}).values())
         body.append(row)
-    return _markdown_table(["method", *(label for label, _ in columns)], body)
+    header = ["method", *(label for label, _ in columns), *(text_columns or {})]
+    return _markdown_table(header, body)
 
 
 def _table_mix_marks(frame: pd.DataFrame) -> dict[str, str]:
@@ -142,13 +149,20 @@ def _over_seeds(rows: pd.DataFrame) -> Summary:
     return summarize(seed_means(rows, ["method"])["success_rate"].to_numpy())
 
 
-def table1_markdown(frame: pd.DataFrame, methods: Sequence[str], heads: Sequence[str]) -> str:
+def table1_markdown(
+    frame: pd.DataFrame,
+    methods: Sequence[str],
+    heads: Sequence[str],
+    identical: Mapping[tuple[str, str], str] | None = None,
+) -> str:
     """The paper's Table 1 for one demo count: success averaged over the tasks.
 
     Args:
         frame: Success rows of one demo count.
         methods: Row order.
         heads: Column order of the heads.
+        identical: ``(state_type, split)`` to the split it repeats by construction (not
+            evaluated; its column says so).
 
     Returns:
         A Markdown table; cells read ``mean ± std [95 % CI]`` over seeds.
@@ -159,7 +173,13 @@ def table1_markdown(frame: pd.DataFrame, methods: Sequence[str], heads: Sequence
             for split in dict.fromkeys(frame["split"]):
                 where = {"state_type": state_type, "head": head, "split": split}
                 columns.append((_label(state_type, str(head), split), where))
-    return _summary_table(frame, methods, columns, _over_seeds)
+    text = {
+        _label(state, str(head), split): f"same as {twin} by construction"
+        for (state, split), twin in (identical or {}).items()
+        if state in set(frame["state_type"])
+        for head in _ordered(frame["head"], heads)
+    }
+    return _summary_table(frame, methods, columns, _over_seeds, text)
 
 
 def per_task_markdown(frame: pd.DataFrame, methods: Sequence[str]) -> str:
@@ -356,7 +376,7 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
             "mean ± std over seeds of the per-seed task average [95 % CI, t-distribution over "
             "seeds, clipped to [0, 1]]; the best mean per column in bold."
             + (" " + _left_out_sentence(left_out) if left_out else ""),
-            table1_markdown(compared, methods, heads),
+            table1_markdown(compared, methods, heads, identical_splits(results)),
         ]
         for state_type, by_state in by_demos.groupby("state_type", sort=False):
             path = out_dir / f"success__{state_type}__n{n_demos}.png"

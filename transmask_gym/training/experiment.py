@@ -7,7 +7,8 @@
 The result (also returned) is::
 
     {"config": {...ExperimentConfig fields...},
-     "splits": {"id": {"success_rate", "successes", "episodes", "mean_steps", "outcomes"}, ...},
+     "splits": {"id": {"success_rate", "successes", "episodes", "mean_steps", "outcomes"}, ...,
+                "ood-texture": {"same_as": "id", ...the id split's figures...}},  # privileged
      "expert": {"id": {"success_rate", "successes", "episodes", "cache_hit"}, ...} | None,
      "importance": {group: value} | None,   # masked methods only
      "auroc": float | None,                  # importance vs the layout's relevant groups
@@ -45,7 +46,7 @@ from transmask_gym.data.collect import CollectConfig
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig
 from transmask_gym.policies import get_head
-from transmask_gym.scenes.options import VISUAL_OBS_MODES
+from transmask_gym.scenes.options import VISUAL_OBS_MODES, same_as_by_construction
 from transmask_gym.training.bc_train import TrainConfig
 from transmask_gym.training.ceiling import expert_ceiling
 from transmask_gym.training.evaluate import VEC_ENVS, evaluate_splits, pin_visual_weights
@@ -217,6 +218,33 @@ class ExperimentConfig(SceneConfig):
         )
 
 
+def _identical_splits(config: ExperimentConfig) -> dict[str, str]:
+    """Requested splits that repeat another requested split by construction for this state."""
+    same_as = {}
+    for split in config.splits:
+        twin = same_as_by_construction(split, config.obs_mode)
+        if twin is not None and twin in config.splits:
+            same_as[split] = twin
+    return same_as
+
+
+def _with_identical(
+    scores: dict[str, Any], same_as: dict[str, str], order: tuple[str, ...]
+) -> dict[str, Any]:
+    """The evaluated splits plus, for each one not evaluated, its twin's figures and ``same_as``.
+
+    The twin's per-episode outcomes are not repeated; the splits keep the requested order.
+    """
+    out: dict[str, Any] = {}
+    for split in order:
+        if split in same_as:
+            twin = {k: v for k, v in scores[same_as[split]].items() if k != "outcomes"}
+            out[split] = {**twin, "same_as": same_as[split]}
+        elif split in scores:
+            out[split] = scores[split]
+    return out
+
+
 def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, Any]:
     """Runs one cell and writes ``out_dir/result.json`` (atomically); returns the same dict.
 
@@ -238,20 +266,22 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
         )
         train_config = dataclasses.replace(train_config, lr=tuning.lr, epochs=tuning.epochs)
     trained = train_policy(train_config, demos, out / "policy")
+    same_as = _identical_splits(config)
     splits = evaluate_splits(
         trained.policy,
         pin_visual_weights(config.scene_config(), trained.metadata.get("visual")),
-        config.splits,
+        [split for split in config.splits if split not in same_as],
         config.n_rollouts,
         seed=config.seed,
         n_envs=config.n_envs,
         vec_env=config.vec_env,
         progress=config.progress,
     )
+    splits = _with_identical(splits, same_as, config.splits)
     expert = (
         expert_ceiling(
             config.scene_config(),
-            config.splits,
+            [split for split in config.splits if split not in same_as],
             config.n_rollouts,
             seed=config.seed,
             n_envs=config.n_envs,
@@ -260,6 +290,8 @@ def run_experiment(config: ExperimentConfig, out_dir: Path | str) -> dict[str, A
         if config.expert_ceiling
         else None
     )
+    if expert is not None:
+        expert = _with_identical(expert, same_as, config.splits)
     summary = mask_summary(trained.policy, demos.layout, demos.observations().std(axis=0))
     heatmap = write_mask_heatmap(
         trained.policy, demos.layout, out / "mask.png", title=f"{config.method} on {config.scene}"

@@ -1,0 +1,164 @@
+"""Aggregates across tasks with rliable: interquartile mean and probability of improvement.
+
+- :func:`score_matrices`: one split's success rates as a ``runs x tasks`` matrix per method,
+  over the (task, seed) subjects every method has.
+- :func:`iqm_table`: per method and split, the interquartile mean over tasks and seeds with a
+  stratified-bootstrap 95 % interval, and the probability that the method improves on a baseline.
+
+rliable (Agarwal et al., 2021) is the anchor: with few seeds per task, a mean over tasks hides
+how uncertain it is, and a median throws most runs away; the IQM with stratified-bootstrap
+intervals is its recommended aggregate, as ``P(X > Y)`` is for comparing two methods.
+
+Example:
+    >>> import pandas as pd
+    >>> frame = pd.DataFrame({"task": ["a", "a", "b", "b"] * 2, "seed": [0, 1] * 4,
+    ...     "method": ["bc"] * 4 + ["mask"] * 4, "split": "id",
+    ...     "success_rate": [0.2, 0.3, 0.4, 0.5, 0.9, 0.8, 0.7, 0.6]})
+    >>> matrices = score_matrices(frame, "id", ["bc", "mask"])
+    >>> matrices["mask"].shape
+    (2, 2)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["AggregateRow", "iqm_table", "score_matrices"]
+
+
+def score_matrices(
+    frame: pd.DataFrame, split: str, methods: Sequence[str]
+) -> dict[str, np.ndarray]:
+    """Success rates of ``split`` as ``seeds x tasks`` matrices, one per method.
+
+    Only tasks where every method has the same seeds enter, and only those seeds (rliable's
+    matrices are rectangular); a method missing everywhere gives no matrix.
+
+    Args:
+        frame: Rows with ``task``, ``seed``, ``method``, ``split`` and ``success_rate``.
+        split: The split.
+        methods: The methods to compare.
+    """
+    rows = frame[(frame["split"] == split) & (frame["method"].isin(methods))]
+    seeds_per_task: dict[str, set[int]] = {}
+    for task, by_task in rows.groupby("task", sort=True):
+        common = None
+        for method in methods:
+            have = set(by_task.loc[by_task["method"] == method, "seed"])
+            common = have if common is None else common & have
+        if common:
+            seeds_per_task[str(task)] = common
+    if not seeds_per_task:
+        return {}
+    shared = set.intersection(*seeds_per_task.values())
+    tasks = [t for t, s in seeds_per_task.items() if shared <= s] if shared else []
+    if not tasks:
+        return {}
+    seeds = sorted(shared)
+    index = rows.set_index(["method", "seed", "task"])["success_rate"]
+    index = index[~index.index.duplicated()]
+    return {
+        method: np.array([[float(index[(method, seed, task)]) for task in tasks] for seed in seeds])
+        for method in methods
+    }
+
+
+@dataclass(frozen=True)
+class AggregateRow:
+    """One method on one split, across tasks.
+
+    Attributes:
+        method: The method.
+        split: The split.
+        iqm: Interquartile mean of the success rate over every (seed, task) run.
+        low: Lower end of its stratified-bootstrap 95 % interval.
+        high: Upper end.
+        improves: ``P(method > baseline)`` (rliable's probability of improvement), ``None`` for
+            the baseline itself.
+        improves_low: Lower end of its interval.
+        improves_high: Upper end.
+        tasks: Number of tasks.
+        seeds: Number of seeds.
+    """
+
+    method: str
+    split: str
+    iqm: float
+    low: float
+    high: float
+    improves: float | None
+    improves_low: float | None
+    improves_high: float | None
+    tasks: int
+    seeds: int
+
+
+def iqm_table(
+    frame: pd.DataFrame,
+    splits: Sequence[str],
+    methods: Sequence[str],
+    baseline: str = "bc",
+    reps: int = 2000,
+    seed: int = 0,
+) -> list[AggregateRow]:
+    """The IQM [95 % CI] and ``P(improves on baseline)`` per method and split.
+
+    Args:
+        frame: Rows with ``task``, ``seed``, ``method``, ``split`` and ``success_rate``.
+        splits: The splits, in column order.
+        methods: The methods (the baseline among them for the improvement column).
+        baseline: The method the others are compared with.
+        reps: Bootstrap repetitions.
+        seed: Seed of the bootstrap (the same seed gives the same intervals).
+
+    Returns:
+        The rows; a split where no (task, seed) subject has every method gives none.
+    """
+    from rliable import library as rly
+    from rliable import metrics
+
+    def iqm(scores: np.ndarray) -> np.ndarray:
+        return np.array([metrics.aggregate_iqm(scores)])
+
+    out: list[AggregateRow] = []
+    for split in splits:
+        matrices = score_matrices(frame, split, methods)
+        if not matrices:
+            continue
+        point, interval = rly.get_interval_estimates(
+            matrices, iqm, reps=reps, random_state=np.random.RandomState(seed)
+        )
+        pairs = {m: (matrices[m], matrices[baseline]) for m in methods if m != baseline}
+        improves, improves_ci = (
+            rly.get_interval_estimates(
+                pairs,
+                metrics.probability_of_improvement,
+                reps=reps,
+                random_state=np.random.RandomState(seed),
+            )
+            if baseline in matrices and pairs
+            else ({}, {})
+        )
+        seeds, tasks = next(iter(matrices.values())).shape
+        for method in methods:
+            p = improves.get(method)
+            ci = improves_ci.get(method)
+            out.append(
+                AggregateRow(
+                    method=method,
+                    split=split,
+                    iqm=float(point[method][0]),
+                    low=float(interval[method][0][0]),
+                    high=float(interval[method][1][0]),
+                    improves=None if p is None else float(np.squeeze(p)),
+                    improves_low=None if ci is None else float(np.ravel(ci)[0]),
+                    improves_high=None if ci is None else float(np.ravel(ci)[-1]),
+                    tasks=tasks,
+                    seeds=seeds,
+                )
+            )
+    return out

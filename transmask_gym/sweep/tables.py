@@ -1,0 +1,216 @@
+"""The result tables of the README and the docs, generated from the tracked results store.
+
+- :func:`store_status`: how many cells of a store are done, stale and left.
+- :func:`headline_markdown`: the README's headline table (rliable IQM per method and split over
+  the held-out test tasks) with the store's status.
+- :func:`results_page`: a docs page for one store (status, IQM table, per-task means).
+- :func:`replace_block`: puts generated text between a file's start and end markers.
+- :func:`update_tables`: regenerates (or, with ``check``, compares) every generated block.
+- :data:`HEADLINE_STORE`, :data:`README_MARKERS`.
+
+Nothing here is typed by hand: ``python benchmarks/update_tables.py`` rewrites the blocks, and
+``tests/test_generated_tables.py`` fails when a block differs from what the store gives.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+
+from transmask_gym.atomic import atomic_write_text
+from transmask_gym.sweep.aggregate import iqm_table
+from transmask_gym.sweep.cells import CellState
+from transmask_gym.sweep.results import SweepResults, load_results, success_frame
+from transmask_gym.sweep.store import STORE_FILE
+
+__all__ = [
+    "HEADLINE_STORE",
+    "README_MARKERS",
+    "StoreStatus",
+    "headline_markdown",
+    "replace_block",
+    "results_page",
+    "store_status",
+    "update_tables",
+]
+
+HEADLINE_STORE = Path("benchmarks/results/test_privileged")
+README_MARKERS = ("<!-- results-table:start -->", "<!-- results-table:end -->")
+RESULTS_DOCS = Path("docs/results")
+_BASELINE = "bc"
+
+
+@dataclass(frozen=True)
+class StoreStatus:
+    """Cell counts of a store.
+
+    Attributes:
+        total: Cells in the sweep's grid.
+        done: Cells with a current record.
+        stale: Cells whose record is stale (code or version changed since).
+        cell_hours: Hours of wall time the current records hold.
+    """
+
+    total: int
+    done: int
+    stale: int
+    cell_hours: float
+
+    @property
+    def left(self) -> int:
+        """Cells still to run (stale ones included)."""
+        return self.total - self.done
+
+    def sentence(self) -> str:
+        """One line: ``12 of 192 cells done (3 stale, 180 to run; 2.1 cell-hours)``."""
+        return (
+            f"{self.done} of {self.total} cells done ({self.stale} stale, {self.left} to run; "
+            f"{self.cell_hours:.1f} cell-hours)"
+        )
+
+
+def store_status(results: SweepResults) -> StoreStatus:
+    """The counts of a loaded store."""
+    hours = sum(float(r.get("wall_time_s", 0.0)) for r in results.results.values()) / 3600
+    return StoreStatus(
+        total=len(results.statuses),
+        done=sum(s.state is CellState.DONE for s in results.statuses),
+        stale=sum(s.state is CellState.STALE for s in results.statuses),
+        cell_hours=hours,
+    )
+
+
+def _cell(value: float, low: float, high: float) -> str:
+    return f"{value:.2f} [{low:.2f}, {high:.2f}]"
+
+
+def _iqm_markdown(frame: pd.DataFrame, methods: Sequence[str], splits: Sequence[str]) -> str:
+    rows = iqm_table(frame, splits, methods, baseline=_BASELINE)
+    if not rows:
+        return "No (task, seed) subject has every method yet."
+    by_key = {(r.method, r.split): r for r in rows}
+    shown = [s for s in splits if any((m, s) in by_key for m in methods)]
+    header = ["method", *shown, *(f"P(> {_BASELINE}), {s}" for s in shown)]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for method in methods:
+        cells = [method]
+        for split in shown:
+            row = by_key.get((method, split))
+            cells.append(_cell(row.iqm, row.low, row.high) if row else "–")
+        for split in shown:
+            row = by_key.get((method, split))
+            if row is None or row.improves is None:
+                cells.append("–")
+            else:
+                cells.append(_cell(row.improves, row.improves_low or 0.0, row.improves_high or 0.0))
+        lines.append("| " + " | ".join(cells) + " |")
+    first = rows[0]
+    lines.append("")
+    lines.append(
+        f"rliable interquartile mean of the success rate over {first.tasks} tasks x "
+        f"{first.seeds} seeds with stratified-bootstrap 95 % intervals; P(> {_BASELINE}): "
+        "the probability that the method beats it on a task (0.5: no difference)."
+    )
+    return "\n".join(lines)
+
+
+def headline_markdown(store: str | Path) -> str:
+    """The README's headline block from ``store`` (the held-out test tasks)."""
+    store = Path(store)
+    if not (store / STORE_FILE).is_file():
+        return f"No results store at `{store.as_posix()}` yet: its sweep has not started."
+    results = load_results(store)
+    status = store_status(results)
+    spec = results.spec
+    frame = success_frame(results)
+    lines = [
+        f"Held-out test tasks (`{store.as_posix()}`, `benchmarks/sweeps/{spec.name}.yaml`): "
+        f"{status.sentence()}.",
+        "",
+        _iqm_markdown(frame, spec.grid.methods, spec.settings.splits)
+        if not frame.empty
+        else "No cell has finished yet.",
+    ]
+    return "\n".join(lines)
+
+
+def results_page(store: str | Path) -> str:
+    """A Markdown page for ``store``: status, IQM table, per-task mean success per method."""
+    store = Path(store)
+    results = load_results(store)
+    spec = results.spec
+    status = store_status(results)
+    frame = success_frame(results)
+    lines = [
+        f"# Results: {spec.name}",
+        "",
+        f"Generated from `{store.as_posix()}` by `python benchmarks/update_tables.py`; do not "
+        "edit. Sweep file: "
+        f"`benchmarks/sweeps/{spec.name}.yaml`. {status.sentence()}.",
+        "",
+    ]
+    if frame.empty:
+        return "\n".join([*lines, "No cell has finished yet.", ""])
+    lines += ["## Across tasks", "", _iqm_markdown(frame, spec.grid.methods, spec.settings.splits)]
+    means = frame.pivot_table(
+        index=["task", "split"], columns="method", values="success_rate", aggfunc="mean"
+    )
+    seeds = frame.groupby(["task", "method"])["seed"].nunique().groupby("task").min()
+    methods = [m for m in spec.grid.methods if m in means.columns]
+    lines += [
+        "",
+        "## Per task (mean success over the seeds done)",
+        "",
+        "| task | seeds | split | " + " | ".join(methods) + " |",
+        "|---|---|---|" + "---|" * len(methods),
+    ]
+    for (task, split), row in means.iterrows():
+        values = " | ".join("–" if pd.isna(row[m]) else f"{row[m]:.2f}" for m in methods)
+        lines.append(f"| {task} | {int(seeds[task])} | {split} | {values} |")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def replace_block(text: str, content: str, markers: tuple[str, str] = README_MARKERS) -> str:
+    """``text`` with everything between the two markers replaced by ``content``.
+
+    Raises:
+        ValueError: When a marker is missing or they are out of order.
+    """
+    start, end = markers
+    head, found, rest = text.partition(start)
+    body_end = rest.find(end)
+    if not found or body_end < 0:
+        raise ValueError(f"the markers {start!r} and {end!r} are missing or out of order.")
+    return f"{head}{start}\n{content.strip()}\n{rest[body_end:]}"
+
+
+def update_tables(root: str | Path, check: bool = False) -> list[Path]:
+    """Regenerates the README's headline block and one docs page per store under ``root``.
+
+    Args:
+        root: The repository root (``README.md``, ``benchmarks/results/``, ``docs/``).
+        check: Compare only; write nothing.
+
+    Returns:
+        The files whose generated text differs (with ``check``) or that were rewritten.
+    """
+    root = Path(root)
+    changed: list[Path] = []
+
+    def put(path: Path, text: str) -> None:
+        old = path.read_text() if path.exists() else None
+        if old != text:
+            changed.append(path)
+            if not check:
+                atomic_write_text(path, text)
+
+    readme = root / "README.md"
+    put(readme, replace_block(readme.read_text(), headline_markdown(root / HEADLINE_STORE)))
+    for store_file in sorted((root / "benchmarks" / "results").glob(f"*/{STORE_FILE}")):
+        page = root / RESULTS_DOCS / f"{store_file.parent.name}.md"
+        put(page, results_page(store_file.parent))
+    return changed

@@ -1,0 +1,43 @@
+"""The dev/test split of the covered scenes, and the test sweeps that use it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from transmask_gym.scenes import scene_specs
+from transmask_gym.scenes.benchmark_split import DEV_SCENES, TEST_SCENES, scene_role
+from transmask_gym.scenes.metaworld.mt50 import task_family
+from transmask_gym.sweep.spec import load_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+COVERAGE = ROOT / "transmask_gym" / "scenes" / "metaworld" / "coverage.json"
+
+
+def test_every_covered_scene_is_dev_or_test_and_never_both() -> None:
+    assert not set(DEV_SCENES) & set(TEST_SCENES)
+    assert set(DEV_SCENES) | set(TEST_SCENES) == set(scene_specs())
+
+
+def test_the_test_tasks_span_families_and_the_robosuite_roles_are_fixed() -> None:
+    covered = {t for t, v in json.loads(COVERAGE.read_text())["tasks"].items() if v["covered"]}
+    metaworld = [s for s in TEST_SCENES if "metaworld" in s]
+    names = [s.removeprefix("TransMask/metaworld-").removesuffix("-v0") + "-v3" for s in metaworld]
+    assert len(names) >= 12 and set(names) <= covered
+    assert len({task_family(n) for n in names}) == len(names)  # one task per family
+    assert scene_role("TransMask/robosuite-lift-v0") == "dev"
+    assert {scene_role(f"TransMask/robosuite-{t}-v0") for t in ("stack", "push")} == {"test"}
+    for tuned in ("pick-place", "push", "dial-turn", "push-back"):
+        assert scene_role(f"TransMask/metaworld-{tuned}-v0") == "dev"
+    with pytest.raises(ValueError, match="neither a dev nor a test scene"):
+        scene_role("MyLab/my-scene-v0")
+
+
+@pytest.mark.parametrize("name", ["test_privileged", "test_privileged_0d"])
+def test_the_test_sweeps_name_only_test_scenes_and_search_nothing(name: str) -> None:
+    spec = load_sweep(ROOT / "benchmarks" / "sweeps" / f"{name}.yaml")
+    assert {scene_role(s) for s in spec.grid.scenes} == {"test"}
+    assert not any(key.startswith("tune_") for key in spec.settings.experiment)
+    assert "bc" in spec.grid.methods and "transmask" in spec.grid.methods

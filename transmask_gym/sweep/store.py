@@ -371,7 +371,7 @@ def compact_json(data: Any, indent: int = 1) -> str:
     """JSON with objects indented and lists of plain values on one line (small, diffable).
 
     Example:
-        >>> print(compact_json({"a": [1, 2], "b": {"c": None}}))
+        >>> print(compact_json({"a": [1, 2], "b": {"c": None}}), end="")
         {
          "a": [1, 2],
          "b": {

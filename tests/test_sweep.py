@@ -431,3 +431,12 @@ def test_subcommands_report_user_errors_in_one_line(
     with pytest.raises(SystemExit):
         main(["report", str(tmp_path)])
     assert "sweep.json is missing" in capsys.readouterr().err
+
+
+def test_every_keyword_a_scene_takes_is_accepted_in_a_sweep(demo_cache: Path) -> None:
+    keywords = "settings.scene_kwargs={distractor_range: [1, 3], light_intensity: [0.5, 1.5]}"
+    spec = tiny_spec(demo_cache, keywords)
+    assert spec.settings.scene_kwargs["distractor_range"] == [1, 3]
+    robosuite_only = "settings.scene_overrides={TransMask/metaworld-pick-place-v0: {hard_reset: 1}}"
+    with pytest.raises(SweepSpecError, match="unknown key 'hard_reset'"):
+        tiny_spec(demo_cache, robosuite_only)

@@ -65,6 +65,7 @@ Example:
 from __future__ import annotations
 
 import dataclasses
+import functools
 import inspect
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
@@ -278,18 +279,41 @@ def _known_heads() -> list[str]:
     return sorted(HEADS)
 
 
-def _allowed_scene_kwargs() -> list[str]:
+@functools.cache
+def _constructor_keywords(scene: str) -> frozenset[str]:
+    """The keywords a scene's class takes (its ``__init__``), less the ones its id fixes."""
+    import importlib
+
+    from transmask_gym.scenes import scene_specs
+
+    spec = scene_specs()[scene]
+    # The factory's entry point builds ``kwargs["scene_class"]``; its constructor is the schema.
+    module, _, name = str(spec.kwargs.get("scene_class", spec.entry_point)).partition(":")
+    init = getattr(importlib.import_module(module), name).__init__
+    kinds = (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    return frozenset(
+        p.name
+        for p in inspect.signature(init).parameters.values()
+        if p.kind in kinds and p.name != "self" and p.name not in spec.kwargs
+    )
+
+
+def _allowed_scene_kwargs(scenes: Sequence[str] = ()) -> list[str]:
+    """Scene keywords every scene of ``scenes`` accepts: its constructor's, plus the shared ones.
+
+    The shared ones are :func:`~transmask_gym.scenes.options.resolve_scene_options`' keywords,
+    the visual states' keywords and ``max_episode_steps`` (gymnasium's time limit). The scene
+    classes are the schema, so whatever ``gymnasium.make`` accepts for a scene is accepted here.
+    """
     from transmask_gym.scenes.factory import VISUAL_KEYWORDS
     from transmask_gym.scenes.options import resolve_scene_options
 
     params = inspect.signature(resolve_scene_options).parameters.values()
-    names = [
-        p.name
-        for p in params
-        if p.kind is inspect.Parameter.KEYWORD_ONLY and p.name not in _RESERVED_SCENE_KWARGS
-    ]
-    # max_episode_steps: gymnasium.make's time limit, for a shorter evaluation horizon.
-    return sorted({*names, *VISUAL_KEYWORDS, "max_episode_steps"})
+    shared = {p.name for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY}
+    shared |= {*VISUAL_KEYWORDS, "max_episode_steps"}
+    own = [_constructor_keywords(scene) for scene in scenes]
+    common = frozenset.intersection(*own) if own else frozenset()
+    return sorted((shared | common) - set(_RESERVED_SCENE_KWARGS))
 
 
 def _known_states() -> list[str]:
@@ -377,10 +401,10 @@ def _name_in(known: Callable[[], list[str]], what: str) -> Callable[[Any, str], 
     return check
 
 
-def _scene_kwargs(value: Any, path: str) -> dict[str, Any]:
+def _scene_kwargs(value: Any, path: str, scenes: Sequence[str]) -> dict[str, Any]:
     from transmask_gym.scenes.options import OBS_MODES
 
-    allowed = _allowed_scene_kwargs()
+    allowed = _allowed_scene_kwargs(scenes)
     _check_keys(value, path, (), allowed)
     kwargs = dict(value)
     if "obs_mode" in kwargs and kwargs["obs_mode"] not in OBS_MODES:
@@ -416,11 +440,11 @@ def _parse_settings(
     splits: tuple[str, ...] = ("id", "ood")
     if "splits" in data:
         splits = _list(data["splits"], f"{path}.splits", _name_in(_known_splits, "split"))
-    scene_kwargs = _scene_kwargs(data.get("scene_kwargs", {}), f"{path}.scene_kwargs")
+    scene_kwargs = _scene_kwargs(data.get("scene_kwargs", {}), f"{path}.scene_kwargs", scenes)
     overrides_data = data.get("scene_overrides", {})
     _check_keys(overrides_data, f"{path}.scene_overrides", (), scenes)
     overrides = {
-        scene: _scene_kwargs(kwargs, f"{path}.scene_overrides.{scene}")
+        scene: _scene_kwargs(kwargs, f"{path}.scene_overrides.{scene}", (scene,))
         for scene, kwargs in overrides_data.items()
     }
     experiment_data = data.get("experiment", {})

@@ -150,7 +150,9 @@ def expert_ceiling(
         cache_dir: Cache root (default :func:`~transmask_gym.data.cache.default_cache_dir`).
 
     Returns:
-        Split name to ``{"success_rate", "successes", "episodes", "cache_hit"}``.
+        Split name to ``{"success_rate", "successes", "episodes", "outcomes", "cache_hit"}``
+        (``outcomes``: per episode ``{"seed", "success", "steps"}``; absent from entries cached
+        before it was kept).
     """
     root = Path(cache_dir) if cache_dir else default_cache_dir()
     scene = _privileged_scene(scene)  # one ceiling for every observation mode of a scene
@@ -164,7 +166,7 @@ def expert_ceiling(
             except (json.JSONDecodeError, OSError):
                 pass  # a damaged entry is measured again and replaced
         scores = evaluate_expert_success(scene, split, n_rollouts, seed=seed, n_envs=n_envs)
-        entry = {key: scores[key] for key in ("success_rate", "successes", "episodes")}
+        entry = {key: scores[key] for key in ("success_rate", "successes", "episodes", "outcomes")}
         path.parent.mkdir(parents=True, exist_ok=True)
         atomic_write_json(path, entry)
         ceiling[split] = {**entry, "cache_hit": False}

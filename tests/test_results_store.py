@@ -78,6 +78,16 @@ def test_a_sweep_resumes_from_the_store_alone(stored, tmp_path: Path) -> None:
     assert again.skipped == 2 and not again.outcomes
 
 
+def test_a_narrower_run_keeps_the_stores_wider_grid(stored, tmp_path: Path) -> None:
+    store = tmp_path / "narrowed"
+    shutil.copytree(stored["store"], store)
+    narrow = tiny_spec(
+        stored["root"] / "unused", "settings.splits=[id, ood-texture]", "grid.methods=[bc]"
+    )
+    assert run_sweep(narrow, tmp_path / "work", store=store, progress=False).skipped == 1
+    assert len(load_results(store).statuses) == 2  # the grid of both methods is kept
+
+
 def test_the_report_is_rebuilt_from_the_store_alone(stored, tmp_path: Path) -> None:
     store = tmp_path / "copied-store"
     shutil.copytree(stored["store"], store)

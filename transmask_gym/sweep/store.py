@@ -42,8 +42,15 @@ from pathlib import Path
 from typing import Any
 
 from transmask_gym.atomic import atomic_write_text
-from transmask_gym.sweep.cells import CellState, CellStatus, SweepCell, read_json, validate_result
-from transmask_gym.sweep.spec import SweepSpec
+from transmask_gym.sweep.cells import (
+    CellState,
+    CellStatus,
+    SweepCell,
+    expand_cells,
+    read_json,
+    validate_result,
+)
+from transmask_gym.sweep.spec import SweepSpec, parse_sweep
 
 __all__ = [
     "BENCHMARK_VERSION",
@@ -102,11 +109,21 @@ def is_store(directory: str | Path) -> bool:
 def init_store(directory: str | Path, spec: SweepSpec) -> Path:
     """Creates (or updates) the store of ``spec`` in ``directory``; returns its records folder.
 
-    ``store.json`` is rewritten with the current sweep (a grid may grow between invocations;
-    records are matched to cells by id and config, so existing records stay valid).
+    ``store.json`` names the sweep whose grid the tables are built over. It is written when
+    missing, and replaced when ``spec``'s grid holds every cell of the stored one (a grid that
+    grew); a run on a narrower grid (``--set 'grid.seeds=[0]'``) keeps the wider one.
     """
     directory = Path(directory)
     (directory / RECORDS_DIR).mkdir(parents=True, exist_ok=True)
+    if is_store(directory):
+        try:
+            stored = parse_sweep(read_store_spec(directory), source=str(directory))
+        except ValueError:
+            stored = None
+        if stored is not None:
+            old = {cell.cell_id for cell in expand_cells(stored)}
+            if not old <= {cell.cell_id for cell in expand_cells(spec)}:
+                return directory / RECORDS_DIR
     atomic_write_text(
         directory / STORE_FILE,
         compact_json({"format": RECORD_FORMAT, "sweep": spec.to_dict()}),

@@ -1,0 +1,7 @@
+# The order in which the tracked results store is filled (issue 26, item 4), one entry per
+# sweep: its file and optional --set overrides. `python benchmarks/run_queue.py --budget 2h` runs
+# them in this order, each resuming from its store, until the budget is spent; commit
+# benchmarks/results/ at every stop.
+- file: benchmarks/sweeps/test_privileged.yaml
+- file: benchmarks/sweeps/test_privileged_0d.yaml
+- file: benchmarks/sweeps/paper_privileged_powered.yaml

@@ -41,6 +41,7 @@ from transmask_gym.data import (
     load_demoset,
     load_or_collect,
 )
+from transmask_gym.noise import route_warnings_to_logging, show_library_noise
 from transmask_gym.rl import RLConfig
 from transmask_gym.rl.commands import RLOutput, run_rl_command
 from transmask_gym.sweep.commands import ReportArgs, SweepArgs, run_report_args, run_sweep_args
@@ -358,6 +359,12 @@ def build_parser() -> argparse.ArgumentParser:
         description="TransMASK on Meta-World and robosuite: demonstrations, BC, evaluation.",
     )
     parser.add_argument("--debug", action="store_true", help="Show tracebacks of errors.")
+    parser.add_argument(
+        "--verbose",
+        action="store_true",
+        help="Also show the simulators' known noise (robosuite's import warnings, Meta-World's "
+        "saturation warnings), which is filtered otherwise.",
+    )
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, command in COMMANDS.items():
         subparser = subparsers.add_parser(
@@ -377,6 +384,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Runs ``transmask-gym``; returns the exit status (2 for a user error, after one line)."""
     parser = build_parser()
     namespace = parser.parse_args(argv)
+    if namespace.verbose:
+        show_library_noise()
+    route_warnings_to_logging()
     command = COMMANDS[namespace.command]
     try:
         configs = configs_from_namespace(command.configs, namespace)

@@ -30,6 +30,7 @@ import gymnasium
 import numpy as np
 
 from transmask_gym.layout import StateLayout
+from transmask_gym.noise import quiet_metaworld_policies
 from transmask_gym.scenes.metaworld.state import (
     NATIVE_GOAL,
     NATIVE_GRIPPER,
@@ -119,6 +120,7 @@ def make_metaworld_expert(env: gymnasium.Env) -> MetaWorldExpert:
         raise TypeError(
             f"make_metaworld_expert needs a Meta-World TransMask scene, got {env!r}."
         ) from error
+    quiet_metaworld_policies()  # its policies warn on every saturated action
     import metaworld.policies
 
     policy_class: Any = (

@@ -6,3 +6,8 @@
 - :mod:`.tasks`: robosuite's Lift and Stack, and a Push task, with distractors and textures.
 - :mod:`.scene`: :class:`~transmask_gym.scenes.robosuite.scene.RobosuiteScene`, the gymnasium env.
 """
+
+from transmask_gym.noise import quiet_robosuite
+
+# Before any module of this package imports robosuite: its five import-time warnings are noise.
+quiet_robosuite()

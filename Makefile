@@ -6,7 +6,7 @@
 
 UV := $(shell command -v uv 2>/dev/null || echo "python3 -m uv")
 
-.PHONY: demo test test-slow lint bootstrap osmesa
+.PHONY: demo test test-slow lint docs bootstrap osmesa
 
 bootstrap:
 	@$(UV) --version >/dev/null 2>&1 || python3 -m pip install -q uv || python3 -m pip install -q --user --break-system-packages uv
@@ -29,3 +29,7 @@ test-slow: bootstrap osmesa
 
 lint: bootstrap
 	$(UV) run ruff check . && $(UV) run ruff format --check . && $(UV) run mypy
+
+# The docs site (Sphinx + furo + myst-parser) into docs/_build/html, warnings as errors.
+docs: bootstrap
+	$(UV) run sphinx-build -W --keep-going -b html docs docs/_build/html

@@ -7,7 +7,8 @@ separates the layout's relevant elements from the irrelevant ones: AUROC), write
 
 Run it with ``uv run python examples/mask_readout.py [OUT_DIR]`` (default ``results/mask_readout``);
 ``TRANSMASK_TINY=1`` runs it at a tiny size (what ``tests/test_examples.py`` does). The region
-between the ``readme-mask-observation`` markers is the README's third snippet.
+between the ``readme-mask-observation`` markers is the README's third snippet (without the
+lines marked ``tiny``, which point it at this script's output directory).
 """
 
 # ruff: noqa: E402  (the README snippet below imports what it uses, after the training part)
@@ -42,9 +43,15 @@ print("element AUROC (relevant vs not):", summary["auroc"])
 print("heat map:", write_mask_heatmap(trained.policy, layout, out / "mask.png"))
 
 # region: readme-mask-observation
+import gymnasium as gym
+
 from transmask_gym.rl import MaskObservation
 
-env = MaskObservation(gym.make(scene), out / "train", mode="select", threshold=0.1)
+run_dir = "results/mask_readout/train"  # any BC or RL run directory (`transmask-gym train --out`)
+# region: tiny
+run_dir = str(out / "train")  # where this script trained (an argument may move it)
+# endregion: tiny
+env = MaskObservation(gym.make("TransMask/metaworld-pick-place-v0"), run_dir, mode="select")
 obs, info = env.reset(seed=0)  # only the elements the mask reads, with their layout:
 print(env.get_wrapper_attr("state_layout").names)  # or mode="soft": z = M s, the features
 # endregion: readme-mask-observation

@@ -59,31 +59,33 @@ _SCALES_BEFORE_THEY_WERE_SAVED = {"row_scale": "none", "column_scale": "none"}
 
 
 class TransMask(BaseFeaturesExtractor):
-    """A learned static mask in front of any SB3 policy head.
+    """A learned static mask in front of any SB3 policy head: ``z = M s``.
 
-    Use it as ``policy_kwargs=dict(features_extractor_class=TransMask)`` with imitation's
-    ``bc.BC`` or any SB3 algorithm. ``M`` has ``m = rows_per_element * n`` rows for the
-    flattened state's ``n`` elements, and ``features_dim`` is ``m``.
-
-    The observation is flattened (a ``Dict`` in its key order), standardised (see
-    :class:`~transmask_gym.masking.standardize.Standardizer`; the default running z-score keeps a
-    softmax mask from collapsing onto the element of largest scale), and multiplied by ``M``.
+    An SB3 features extractor: use it as ``features_extractor_class=TransMask`` (with
+    ``features_extractor_kwargs``) in an ``ActorCriticPolicy`` for imitation's ``bc.BC``, or in
+    ``policy_kwargs`` of any SB3 algorithm. The observation is flattened (a ``Dict`` key by key,
+    in the space's key order), standardised, and multiplied by ``M``, an ``m x n`` matrix whose
+    rows are distributions over the ``n`` state elements (``m = rows_per_element * n``;
+    ``features_dim`` is ``m``). ``M`` is trained by the policy's loss alone; its column sums
+    (:meth:`importance`) say which elements the policy reads. Every keyword is plain data, so
+    the policy saves and loads with it. The defaults are 3 sparsemax rows per element at unit L2
+    norm with ``column_scale="phased-count"``; the paper's mask is ``normalization="softmax",
+    row_scale="none", rows_per_element=1, column_scale="none"``. How the defaults were chosen is
+    in the docs' design notes (``docs/design/choosing-the-default.md``).
 
     Args:
         observation_space: A flat ``Box`` of floats, or a ``Dict`` of such ``Box`` es.
-        normalization: Row normaliser: ``"sparsemax"`` (default), ``"softmax"`` (the paper's)
-            or ``"entmax15"``. The defaults (sparsemax, ``row_scale="l2"``) were chosen from
-            factor-wise splits over seeds: the paper's softmax mask cost success when the
-            target's region widens (dense rows shrink the head's input), sparsemax with unit-L2
-            rows matched plain BC there and kept the gain when distractors move (README,
-            "Choosing the default mask").
-        parameterization: ``"direct"`` (an ``n x n`` parameter, the default: cheap at any ``n``)
-            or ``"mlp"`` (the paper's MLP from a ones-vector of size ``k``).
+        normalization: Row normaliser: ``"sparsemax"`` (default; unused columns become exactly
+            zero), ``"softmax"`` (the paper's) or ``"entmax15"``.
+        parameterization: ``"direct"`` (an ``m x n`` logit parameter, the default: cheap at any
+            ``n``) or ``"mlp"`` (the paper's MLP from a ones-vector of size ``k``).
         temperature: Divides the logits before normalisation.
         standardize: ``"running"`` (default; statistics from the batches seen in training),
-            ``"fixed"`` (``input_mean`` / ``input_std``, e.g. from the demonstrations) or
-            ``"none"``. Passing ``input_mean`` and ``input_std`` with ``"running"`` starts the
-            running estimate there.
+            ``"fixed"`` (``input_mean`` / ``input_std``, e.g. from
+            :func:`~transmask_gym.masking.standardize.fit_standardization` on the
+            demonstrations) or ``"none"``. Passing ``input_mean`` and ``input_std`` with
+            ``"running"`` starts the running estimate there. Without standardisation a softmax
+            mask collapses onto the element of largest scale.
         input_mean: Per-element means (plain floats, so the policy saves and loads).
         input_std: Per-element standard deviations.
         clip: If given, standardised values are clipped to ``[-clip, clip]`` (default: no clip).
@@ -100,34 +102,26 @@ class TransMask(BaseFeaturesExtractor):
         state_layout: Optional ``StateLayout.to_dict()`` naming groups of the flattened state;
             used by :meth:`element_names` and :meth:`importance_by_group`.
         rows_per_element: ``m / n``, the rows of ``M`` per state element (default 3; 1 is the
-            paper's square mask). Each row is a distribution over the elements, so with
-            ``m = n`` the rows compete: an element the head needs only weakly in the training
-            region (the hand's x where the reach starts at one place) loses every row to
-            stronger ones, and the policy then fails where that element matters (the target's
-            region widens). More rows than elements leave room for every relevant element;
-            irrelevant ones still lose every row. Chosen on factor-wise splits over seeds
-            (README, "Choosing the default mask").
-        row_scale: ``"l2"`` (default) or ``"none"`` (``z = M s``): with ``"l2"`` each row of
-            ``M`` is divided by its L2 norm before it multiplies ``s``,
-            ``z_i = M_i s / ||M_i||``. A dense softmax row
-            averages many unit-variance elements into one of variance ``||M_i||^2`` (about
-            ``1/n`` at the uniform start), so the head must read tiny input variations with
-            large weights, which then blow up under extrapolation; ``"l2"`` keeps ``z`` at the
-            scale of ``s`` (a one-hot row is unchanged). The read-out uses ``M`` itself.
-        column_scale: ``"phased-count"`` (default), ``"count"`` or ``"none"``: with ``"count"``
-            each column of the (row-scaled) matrix whose weight in ``M`` (its column sum, the
-            rows it takes) is above one is divided by the square root of that weight, so an
-            element read by ``k`` one-hot rows reaches the head with the weight of one
-            (``k`` rows of ``s_j / sqrt(k)``); a column with less than one row's weight is
-            left as it is, so a fading column is not amplified. Without it the rows pile onto
-            a few elements (the hand's height and a block's tilt took 9-15 of 42 rows on
-            Meta-World pick-place), and the head then leans on them where they extrapolate (README,
-            "Choosing the default mask"). ``"phased-count"`` brings the same scale in as the
-            rows settle: the exponent is ``0.5 * settledness``, where settledness is how far
-            the mean row maximum of ``M`` has moved from ``1/n`` (uniform rows) to 1 (one-hot
-            rows), read without gradient. The scale slows the first moves of the mask (a column
-            gains weight as ``sqrt`` of its rows); phased, the distractors fade at the
-            unscaled speed and the heavy columns are scaled once the rows have chosen.
+            paper's square mask, whose rows compete, so a weakly needed element can lose all
+            of them).
+        row_scale: ``"l2"`` (default): each row of ``M`` is divided by its L2 norm before it
+            multiplies ``s`` (``z_i = M_i s / ||M_i||``), so a dense row does not shrink ``z``;
+            ``"none"``: ``z = M s``. The read-out uses ``M`` itself.
+        column_scale: ``"phased-count"`` (default), ``"count"`` or ``"none"``. ``"count"``
+            divides each column of the (row-scaled) matrix whose weight in ``M`` is above one
+            row's by the square root of that weight, so an element read by ``k`` rows reaches
+            the head with the weight of one; ``"phased-count"`` brings that scale in as the
+            rows settle (exponent ``0.5 *`` how far the mean row maximum has moved from ``1/n``
+            to 1), so the mask first moves at the unscaled speed.
+
+    Example:
+        >>> import gymnasium, torch
+        >>> space = gymnasium.spaces.Box(-1.0, 1.0, shape=(4,))
+        >>> extractor = TransMask(space, standardize="none")
+        >>> extractor.features_dim, tuple(extractor.mask().shape)
+        (12, (12, 4))
+        >>> extractor(torch.zeros(2, 4)).shape, extractor.importance().shape
+        (torch.Size([2, 12]), (4,))
     """
 
     def __init__(

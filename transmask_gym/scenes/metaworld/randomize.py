@@ -17,7 +17,7 @@ from transmask_gym.scenes.model_randomizer import ModelRandomizer
 __all__ = ["PARKED_X", "MetaWorldRandomizer", "parked_xy"]
 
 PARKED_X = 0.65
-"""|x| (m) of the parking slots: on the table, beyond the hand's reach."""
+"""``|x|`` (m) of the parking slots: on the table, beyond the hand's reach."""
 
 _PARKED_Y = (0.45, 0.6, 0.75, 0.9)
 

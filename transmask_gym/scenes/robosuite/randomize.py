@@ -22,7 +22,7 @@ from transmask_gym.scenes.randomization import RandomizationDraw
 __all__ = ["PARKED_Y", "RobosuiteRandomizer", "parked_xyz"]
 
 PARKED_Y = 0.7
-"""|y| (m) of the parking slots: on the floor beside the table."""
+"""``|y|`` (m) of the parking slots: on the floor beside the table."""
 
 _PARKED_X = (-0.2, 0.0, 0.2, 0.4)
 

@@ -442,7 +442,10 @@ class RobosuiteScene(gymnasium.Env[np.ndarray, np.ndarray]):
 
     @property
     def robosuite_env(self) -> Any:
-        """The underlying robosuite environment (a :mod:`.tasks` task instance)."""
+        """The underlying robosuite environment.
+
+        A task of :mod:`transmask_gym.scenes.robosuite.tasks`.
+        """
         return self._env
 
     def close(self) -> None:

@@ -29,7 +29,9 @@ ROOMS = {
     "rl": "Reinforcement learning",
     "sweep": "Sweeps and reports",
 }
-"""Sub-package (``""``: the top level) -> the title of its reference page, in the site's order."""
+"""Sub-package (``""``: the top level) -> the title of its reference page, in the site's order.
+
+A sub-package not listed here gets a page of its own after these, titled by its name."""
 
 
 def _section(module: str, members: bool) -> list[str]:
@@ -58,7 +60,11 @@ def write_reference_pages() -> None:
     REFERENCE.mkdir(exist_ok=True)
     for stale in REFERENCE.glob("*.md"):
         stale.unlink()
-    for number, (room, title) in enumerate(ROOMS.items(), start=1):
+    rooms = dict(ROOMS)
+    for path in sorted((ROOT / "transmask_gym").iterdir()):
+        if (path / "__init__.py").exists() and not path.name.startswith("_"):
+            rooms.setdefault(path.name, f"transmask_gym.{path.name}")
+    for number, (room, title) in enumerate(rooms.items(), start=1):
         dotted = "transmask_gym" + (f".{room}" if room else "")
         package = ROOT / dotted.replace(".", "/")
         lines = [f"# {title}", "", "```{eval-rst}", f".. automodule:: {dotted}", "   :no-members:"]

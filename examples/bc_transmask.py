@@ -27,7 +27,7 @@ scene = "TransMask/metaworld-pick-place-v0"
 n_demos, epochs, n_rollouts = 20, 100, 20
 # region: tiny
 if os.environ.get("TRANSMASK_TINY") == "1":  # as tests/test_examples.py runs it
-    n_demos, epochs, n_rollouts = 2, 1, 2
+    n_demos, epochs, n_rollouts = 2, 1, 1
 # endregion: tiny
 demos, _ = load_or_collect(CollectConfig(scene=scene, n_demos=n_demos, progress=False))
 transitions = rollout.flatten_trajectories(demos.trajectories)

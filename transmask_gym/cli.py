@@ -386,11 +386,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     namespace = parser.parse_args(argv)
     if namespace.verbose:
         show_library_noise()
-    route_warnings_to_logging()
     command = COMMANDS[namespace.command]
     try:
         configs = configs_from_namespace(command.configs, namespace)
-        return int(command.run(*configs))
+        with route_warnings_to_logging():
+            return int(command.run(*configs))
     except UserError as error:
         if namespace.debug:
             raise

@@ -9,8 +9,8 @@
 - :func:`quiet_metaworld_policies`: a ``warnings`` filter for exactly that message.
 - :func:`show_library_noise` / :func:`library_noise_shown`: turn the filtering off (what
   ``transmask-gym --verbose`` does), also in the worker processes this one starts.
-- :func:`route_warnings_to_logging`: every other warning goes to :mod:`logging` (logger
-  ``py.warnings``), as the command line does.
+- :func:`route_warnings_to_logging`: a context in which every other warning goes to
+  :mod:`logging` (logger ``py.warnings``); the command line runs its commands in it.
 
 The filters are installed by the modules that import the simulators
 (:mod:`transmask_gym.scenes.robosuite`, :mod:`transmask_gym.experts.metaworld`); nothing else is
@@ -28,9 +28,11 @@ Example:
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import warnings
+from collections.abc import Iterator
 from typing import Any, cast
 
 __all__ = [
@@ -121,17 +123,22 @@ def _is_metaworld_filter(entry: tuple[object, ...]) -> bool:
     return entry[0] == "ignore" and getattr(message, "pattern", None) == METAWORLD_POLICY_NOISE
 
 
-def route_warnings_to_logging() -> None:
-    """Sends every warning that is not filtered to :mod:`logging` (logger ``py.warnings``).
+@contextlib.contextmanager
+def route_warnings_to_logging() -> Iterator[None]:
+    """Within the block, every warning that is not filtered goes to :mod:`logging`.
 
-    The logger gets one handler to standard error (unless it has one), so the warnings still
-    show where a library has configured logging without one for them; configure the
-    ``py.warnings`` logger to send them elsewhere.
+    The logger ``py.warnings`` gets one handler to standard error (unless it has one), so the
+    warnings still show where a library has configured logging without one for them; configure
+    that logger to send them elsewhere. Python's own warning display is restored at the end.
     """
-    logging.captureWarnings(True)
     logger = logging.getLogger("py.warnings")
     if not logger.handlers:
         handler = logging.StreamHandler()
         handler.setFormatter(logging.Formatter("%(message)s"))
         logger.addHandler(handler)
         logger.propagate = False
+    logging.captureWarnings(True)
+    try:
+        yield
+    finally:
+        logging.captureWarnings(False)

@@ -6,7 +6,7 @@
 - :func:`results_page`: a docs page for one store (status, IQM table, per-task means).
 - :func:`replace_block`: puts generated text between a file's start and end markers.
 - :func:`update_tables`: regenerates (or, with ``check``, compares) every generated block.
-- :data:`HEADLINE_STORE`, :data:`README_MARKERS`.
+- :data:`HEADLINE_STORES`, :data:`README_MARKERS`.
 
 Nothing here is typed by hand: ``python benchmarks/update_tables.py`` rewrites the blocks, and
 ``tests/test_generated_tables.py`` fails when a block differs from what the store gives.
@@ -27,7 +27,7 @@ from transmask_gym.sweep.results import SweepResults, load_results, success_fram
 from transmask_gym.sweep.store import STORE_FILE
 
 __all__ = [
-    "HEADLINE_STORE",
+    "HEADLINE_STORES",
     "README_MARKERS",
     "StoreStatus",
     "headline_markdown",
@@ -37,7 +37,13 @@ __all__ = [
     "update_tables",
 ]
 
-HEADLINE_STORE = Path("benchmarks/results/test_privileged")
+HEADLINE_STORES = (
+    (Path("benchmarks/results/test_privileged"), "Held-out test tasks"),
+    (
+        Path("benchmarks/results/paper_privileged_powered"),
+        "Dev tasks, where the default was chosen",
+    ),
+)
 README_MARKERS = ("<!-- results-table:start -->", "<!-- results-table:end -->")
 RESULTS_DOCS = Path("docs/results")
 _BASELINE = "bc"
@@ -117,17 +123,30 @@ def _iqm_markdown(frame: pd.DataFrame, methods: Sequence[str], splits: Sequence[
     return "\n".join(lines)
 
 
-def headline_markdown(store: str | Path) -> str:
-    """The README's headline block from ``store`` (the held-out test tasks)."""
+def _shown(store: Path) -> str:
+    """The store's path as the README shows it: from ``benchmarks/`` on."""
+    parts = store.parts
+    return (
+        Path(*parts[parts.index("benchmarks") :]).as_posix()
+        if "benchmarks" in parts
+        else (store.as_posix())
+    )
+
+
+def headline_markdown(store: str | Path, title: str) -> str:
+    """One headline table of the README from ``store``, under ``title``."""
     store = Path(store)
     if not (store / STORE_FILE).is_file():
-        return f"No results store at `{store.as_posix()}` yet: its sweep has not started."
+        return (
+            f"**{title}** (`benchmarks/sweeps/{store.name}.yaml`): no cell has finished yet; "
+            f"its records will accumulate in `{_shown(store)}`."
+        )
     results = load_results(store)
     status = store_status(results)
     spec = results.spec
     frame = success_frame(results)
     lines = [
-        f"Held-out test tasks (`{store.as_posix()}`, `benchmarks/sweeps/{spec.name}.yaml`): "
+        f"**{title}** (`benchmarks/sweeps/{spec.name}.yaml`, records in `{_shown(store)}`): "
         f"{status.sentence()}.",
         "",
         _iqm_markdown(frame, spec.grid.methods, spec.settings.splits)
@@ -147,7 +166,7 @@ def results_page(store: str | Path) -> str:
     lines = [
         f"# Results: {spec.name}",
         "",
-        f"Generated from `{store.as_posix()}` by `python benchmarks/update_tables.py`; do not "
+        f"Generated from `{_shown(store)}` by `python benchmarks/update_tables.py`; do not "
         "edit. Sweep file: "
         f"`benchmarks/sweeps/{spec.name}.yaml`. {status.sentence()}.",
         "",
@@ -209,7 +228,8 @@ def update_tables(root: str | Path, check: bool = False) -> list[Path]:
                 atomic_write_text(path, text)
 
     readme = root / "README.md"
-    put(readme, replace_block(readme.read_text(), headline_markdown(root / HEADLINE_STORE)))
+    block = "\n\n".join(headline_markdown(root / store, title) for store, title in HEADLINE_STORES)
+    put(readme, replace_block(readme.read_text(), block))
     for store_file in sorted((root / "benchmarks" / "results").glob(f"*/{STORE_FILE}")):
         page = root / RESULTS_DOCS / f"{store_file.parent.name}.md"
         put(page, results_page(store_file.parent))

@@ -4,6 +4,8 @@
 - :class:`StateLayout` / :class:`StateGroup`: named groups of a state vector and their relevance.
 - :func:`make_expert`: the scripted expert of a scene.
 - :func:`make_scene` / :func:`scene_specs`: the registered ``TransMask/...`` gymnasium scenes.
+- :func:`load_policy`: a trained run directory as a controller with ``reset()`` / ``act(obs)``
+  (imported on first use, so that ``import transmask_gym`` stays light).
 
 Importing the package registers the scenes with gymnasium; the simulators themselves are imported
 only when a scene is made. It also picks a headless OpenGL back end that loads (or switches
@@ -27,12 +29,23 @@ register_scenes()
 
 __version__ = "0.1.0"
 
+
+def __getattr__(name: str) -> object:
+    # PEP 562: the training stack (imitation, SB3) loads only when load_policy is asked for.
+    if name == "load_policy":
+        from transmask_gym.training.deploy import load_policy
+
+        return load_policy
+    raise AttributeError(f"module 'transmask_gym' has no attribute {name!r}")
+
+
 __all__ = [
     "Expert",
     "StateGroup",
     "StateLayout",
     "TransMask",
     "__version__",
+    "load_policy",
     "make_expert",
     "make_scene",
     "scene_specs",

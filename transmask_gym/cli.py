@@ -1,9 +1,9 @@
 """The ``transmask-gym`` command: subcommands generated from config dataclasses.
 
 - :class:`Command`: one subcommand: its config dataclasses, the function it runs, a help line.
-- :data:`COMMANDS`: subcommand name to :class:`Command` (``collect``, ``train``, ``evaluate``,
-  ``demo``, ``rl``, ``sweep``, ``report``); add an entry (or call :func:`register_command`) for
-  a new subcommand.
+- :data:`COMMANDS`: subcommand name to :class:`Command` (``collect``, ``export``, ``train``,
+  ``evaluate``, ``demo``, ``rl``, ``sweep``, ``report``); add an entry (or call
+  :func:`register_command`) for a new subcommand.
 - :func:`add_dataclass_arguments` / :func:`configs_from_namespace`: a dataclass's fields as
   options (``n_demos`` -> ``--n-demos``; help from ``field(metadata={"help": ...})``).
 - :func:`build_parser`, :func:`main`.
@@ -41,6 +41,8 @@ from transmask_gym.data import (
     load_demoset,
     load_or_collect,
 )
+from transmask_gym.lerobot import LeRobotSource
+from transmask_gym.lerobot.commands import ExportTarget, episode_length_needed, run_export
 from transmask_gym.rl import RLConfig
 from transmask_gym.rl.commands import RLOutput, run_rl_command
 from transmask_gym.sweep.commands import ReportArgs, SweepArgs, run_report_args, run_sweep_args
@@ -240,11 +242,18 @@ def _run_collect(config: CollectConfig) -> int:
     return 0
 
 
-def _run_train(collect: CollectConfig, train: TrainConfig, output: TrainOutput) -> int:
+def _run_train(
+    collect: CollectConfig, train: TrainConfig, output: TrainOutput, source: LeRobotSource
+) -> int:
     default_mix = get_method(train.method).table_mix
     if collect.table_mix is None and default_mix:  # VINN / CLASS: the ID and the OOD table
         collect = dataclasses.replace(collect, table_mix=tuple(default_mix))
-    demos = load_demoset(output.demos) if output.demos else load_or_collect(collect)[0]
+    if source.dataset and output.demos:
+        raise ValueError("Give either --dataset (a LeRobot dataset) or --demos, not both.")
+    if source.dataset:
+        demos = source.load(episode_length_needed(train.head, train.head_kwargs))
+    else:
+        demos = load_demoset(output.demos) if output.demos else load_or_collect(collect)[0]
     trained = train_policy(train, demos, output.out)
     print(
         f"trained {train.method} ({train.head} head) for {train.epochs} epochs on "
@@ -310,10 +319,15 @@ COMMANDS: dict[str, Command] = {
     "collect": Command(
         (CollectConfig,), _run_collect, "Collect (or load from the cache) expert demonstrations."
     ),
+    "export": Command(
+        (CollectConfig, ExportTarget),
+        run_export,
+        "Write (cached) demonstrations as a LeRobotDataset v3.0 directory (--format lerobot).",
+    ),
     "train": Command(
-        (CollectConfig, TrainConfig, TrainOutput),
+        (CollectConfig, TrainConfig, TrainOutput, LeRobotSource),
         _run_train,
-        "Train a policy with behaviour cloning on (cached) demonstrations.",
+        "Train a policy on (cached) demonstrations or a LeRobot dataset (--dataset DIR).",
         epilog=lambda: f"methods (--method; options: --method-kwargs JSON):\n{methods_help()}",
     ),
     "evaluate": Command(

@@ -1,0 +1,174 @@
+"""Can LeRobot itself read our export? LeRobot 0.4.4's ``LeRobotDataset`` on an exported set.
+
+Usage:
+    uv run python benchmarks/lerobot_compat.py [--dataset DIR] [--demos 5] [--lerobot 0.4.4]
+        [--timeout 1800]
+
+Not part of the test suite: it installs LeRobot. LeRobot 0.4.4 (the newest for Python 3.11 here)
+pins ``diffusers<0.36``, which conflicts with this project's, so it runs in an environment of
+its own: ``uv run --isolated --no-project --with lerobot==0.4.4 python CHECKER DATASET``, with
+``HF_HUB_OFFLINE=1`` (the dataset is read from disk; nothing is asked of the hub).
+
+1. Without ``--dataset``: collect ``--demos`` Meta-World pick-place demonstrations into a
+   temporary cache and ``transmask-gym export --format lerobot`` them.
+2. In the isolated environment, ``LeRobotDataset(repo_id, root=DATASET)`` is opened; the checker
+   prints its number of frames and episodes, fps, features, every episode's
+   ``dataset_from_index`` / ``dataset_to_index``, and ``observation.state`` / ``action`` /
+   ``episode_index`` / ``frame_index`` of each episode's first and last frame (``dataset[i]``).
+3. Here, the same is read with this library's ``load_lerobot``; the two must agree exactly.
+
+Result: ``benchmarks/out/lerobot_compat.json`` (``ok``, what differed, or why LeRobot could not
+be installed, e.g. no network).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import textwrap
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks._timing import write_results
+from transmask_gym.cli import main as cli
+from transmask_gym.lerobot import load_lerobot
+
+OUT = Path(__file__).parent / "out" / "lerobot_compat.json"
+
+CHECKER = textwrap.dedent(
+    """
+    import json, sys
+    from lerobot.datasets.lerobot_dataset import LeRobotDataset
+
+    root = sys.argv[1]
+    dataset = LeRobotDataset("local/transmask_gym_export", root=root)
+    episodes = dataset.meta.episodes
+    report = {
+        "lerobot_frames": len(dataset),
+        "num_episodes": dataset.num_episodes,
+        "fps": dataset.fps,
+        "features": sorted(dataset.features),
+        "bounds": [
+            [int(episodes[i]["dataset_from_index"]), int(episodes[i]["dataset_to_index"])]
+            for i in range(dataset.num_episodes)
+        ],
+        "frames": {},
+    }
+    for start, stop in report["bounds"]:
+        for index in (start, stop - 1):
+            item = dataset[index]
+            report["frames"][str(index)] = {
+                "state": item["observation.state"].tolist(),
+                "action": item["action"].tolist(),
+                "episode_index": int(item["episode_index"]),
+                "frame_index": int(item["frame_index"]),
+                "task": item["task"],
+            }
+    print("REPORT " + json.dumps(report))
+    """
+)
+
+
+def _lerobot_report(dataset: Path, version: str, timeout: float) -> dict[str, Any]:
+    with tempfile.TemporaryDirectory() as folder:
+        checker = Path(folder) / "check_lerobot.py"
+        checker.write_text(CHECKER)
+        python = f"{sys.version_info.major}.{sys.version_info.minor}"
+        command = ["uv", "run", "--isolated", "--no-project", "--python", python]
+        command += ["--with", f"lerobot=={version}", "python", str(checker), str(dataset)]
+        env = {**os.environ, "HF_HUB_OFFLINE": "1"}
+        env.pop("VIRTUAL_ENV", None)
+        try:
+            done = subprocess.run(
+                command, capture_output=True, text=True, timeout=timeout, env=env, check=False
+            )
+        except subprocess.TimeoutExpired:
+            return {"error": f"`{' '.join(command)}` ran past {timeout} s"}
+    lines = [line for line in done.stdout.splitlines() if line.startswith("REPORT ")]
+    if done.returncode != 0 or not lines:
+        return {"error": f"exit {done.returncode}", "stderr_tail": done.stderr[-3000:]}
+    return json.loads(lines[-1][len("REPORT ") :])
+
+
+def _compare(dataset: Path, report: dict[str, Any]) -> list[str]:
+    """What LeRobot's reading and ours disagree on (empty: nothing)."""
+    demos = load_lerobot(dataset)
+    lengths = [len(t) for t in demos.trajectories]
+    ends = np.cumsum(lengths)
+    bounds = [[int(end - n), int(end)] for n, end in zip(lengths, ends, strict=True)]
+    states = demos.observations()
+    actions = np.concatenate([t.acts for t in demos.trajectories])
+    problems = []
+    if report["lerobot_frames"] != demos.n_transitions:
+        problems.append(f"frames: LeRobot {report['lerobot_frames']}, ours {demos.n_transitions}")
+    if report["bounds"] != bounds:
+        problems.append(
+            f"episode bounds differ: LeRobot {report['bounds'][:3]}..., ours {bounds[:3]}..."
+        )
+    for index, frame in report["frames"].items():
+        row = int(index)
+        episode = int(np.searchsorted(ends, row, side="right"))
+        expected_frame = row - (int(ends[episode - 1]) if episode else 0)
+        if not np.array_equal(np.float32(frame["state"]), states[row]):
+            problems.append(f"observation.state of frame {row} differs")
+        if not np.array_equal(np.float32(frame["action"]), actions[row]):
+            problems.append(f"action of frame {row} differs")
+        if (frame["episode_index"], frame["frame_index"]) != (episode, expected_frame):
+            problems.append(
+                f"frame {row}: LeRobot says episode {frame['episode_index']} frame "
+                f"{frame['frame_index']}, ours episode {episode} frame {expected_frame}"
+            )
+    return problems
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dataset", default=None, help="An exported dataset (default: export).")
+    parser.add_argument("--demos", type=int, default=5)
+    parser.add_argument("--lerobot", default="0.4.4")
+    parser.add_argument("--timeout", type=float, default=1800.0)
+    args = parser.parse_args()
+    work = Path(tempfile.mkdtemp(prefix="lerobot_compat_"))
+    dataset = Path(args.dataset) if args.dataset else work / "dataset"
+    if args.dataset is None:
+        argv = [
+            "export",
+            "--format",
+            "lerobot",
+            "--out",
+            str(dataset),
+            "--n-demos",
+            str(args.demos),
+        ]
+        assert cli([*argv, "--cache-dir", str(work / "cache"), "--no-progress"]) == 0
+    report = _lerobot_report(dataset, args.lerobot, args.timeout)
+    payload: dict[str, Any] = {
+        "command": f"uv run python benchmarks/lerobot_compat.py --demos {args.demos} "
+        f"--lerobot {args.lerobot}",
+        "lerobot": args.lerobot,
+    }
+    if "error" in report:
+        payload |= {"ok": False, "lerobot_could_not_read": report}
+    else:
+        problems = _compare(dataset, report)
+        payload |= {
+            "ok": not problems,
+            "problems": problems,
+            "frames": report["lerobot_frames"],
+            "episodes": report["num_episodes"],
+            "fps": report["fps"],
+            "features": report["features"],
+            "frames_checked": len(report["frames"]),
+        }
+    write_results(OUT, "lerobot_compat", payload)
+    print(json.dumps(payload, indent=2))
+
+
+if __name__ == "__main__":
+    main()

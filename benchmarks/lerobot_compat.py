@@ -1,8 +1,8 @@
 """Can LeRobot itself read our export? LeRobot 0.4.4's ``LeRobotDataset`` on an exported set.
 
 Usage:
-    uv run python benchmarks/lerobot_compat.py [--dataset DIR] [--demos 5] [--lerobot 0.4.4]
-        [--timeout 1800]
+    uv run python benchmarks/lerobot_compat.py [--dataset DIR] [--demos 5] [--visual]
+        [--lerobot 0.4.4] [--timeout 1800]
 
 Not part of the test suite: it installs LeRobot. LeRobot 0.4.4 (the newest for Python 3.11 here)
 pins ``diffusers<0.36``, which conflicts with this project's, so it runs in an environment of
@@ -10,12 +10,15 @@ its own: ``uv run --isolated --no-project --with lerobot==0.4.4 python CHECKER D
 ``HF_HUB_OFFLINE=1`` (the dataset is read from disk; nothing is asked of the hub).
 
 1. Without ``--dataset``: collect ``--demos`` Meta-World pick-place demonstrations into a
-   temporary cache and ``transmask-gym export --format lerobot`` them.
+   temporary cache and ``transmask-gym export --format lerobot`` them (``--visual``: a
+   ``boxes``-mode set with its camera frames stored, exported with one video per camera).
 2. In the isolated environment, ``LeRobotDataset(repo_id, root=DATASET)`` is opened; the checker
    prints its number of frames and episodes, fps, features, every episode's
    ``dataset_from_index`` / ``dataset_to_index``, and ``observation.state`` / ``action`` /
-   ``episode_index`` / ``frame_index`` of each episode's first and last frame (``dataset[i]``).
-3. Here, the same is read with this library's ``load_lerobot``; the two must agree exactly.
+   ``episode_index`` / ``frame_index`` of each episode's first and last frame (``dataset[i]``),
+   and the shape and mean of each camera's decoded video frame there.
+3. Here, the same is read with this library's ``load_lerobot``; the two must agree exactly
+   (video frames: the same shape, and the mean within 2e-3 of OpenCV's decoding of the frame).
 
 Result: ``benchmarks/out/lerobot_compat.json`` (``ok``, what differed, or why LeRobot could not
 be installed, e.g. no network).
@@ -54,6 +57,7 @@ CHECKER = textwrap.dedent(
         "num_episodes": dataset.num_episodes,
         "fps": dataset.fps,
         "features": sorted(dataset.features),
+        "video_keys": list(dataset.meta.video_keys),
         "bounds": [
             [int(episodes[i]["dataset_from_index"]), int(episodes[i]["dataset_to_index"])]
             for i in range(dataset.num_episodes)
@@ -69,6 +73,10 @@ CHECKER = textwrap.dedent(
                 "episode_index": int(item["episode_index"]),
                 "frame_index": int(item["frame_index"]),
                 "task": item["task"],
+                "videos": {
+                    key: {"shape": list(item[key].shape), "mean": float(item[key].mean())}
+                    for key in dataset.meta.video_keys
+                },
             }
     print("REPORT " + json.dumps(report))
     """
@@ -124,13 +132,35 @@ def _compare(dataset: Path, report: dict[str, Any]) -> list[str]:
                 f"frame {row}: LeRobot says episode {frame['episode_index']} frame "
                 f"{frame['frame_index']}, ours episode {episode} frame {expected_frame}"
             )
+        for key, seen in frame.get("videos", {}).items():
+            ours = _video_frame(dataset, key, row)
+            if seen["shape"] != [3, *ours.shape[:2]]:
+                problems.append(f"{key} frame {row}: LeRobot shape {seen['shape']}")
+            elif abs(seen["mean"] - float(ours.mean()) / 255.0) > 2e-3:
+                problems.append(f"{key} frame {row}: mean {seen['mean']:.4f} vs ours")
     return problems
+
+
+def _video_frame(dataset: Path, key: str, row: int) -> np.ndarray:
+    """Frame ``row`` of the video of ``key``, decoded here with OpenCV (RGB, H x W x 3)."""
+    import cv2
+
+    capture = cv2.VideoCapture(str(dataset / f"videos/{key}/chunk-000/file-000.mp4"))
+    capture.set(cv2.CAP_PROP_POS_FRAMES, row)
+    ok, frame = capture.read()
+    capture.release()
+    if not ok:
+        raise RuntimeError(f"OpenCV cannot read frame {row} of {key}.")
+    return np.asarray(cv2.cvtColor(frame, cv2.COLOR_BGR2RGB))
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--dataset", default=None, help="An exported dataset (default: export).")
     parser.add_argument("--demos", type=int, default=5)
+    parser.add_argument(
+        "--visual", action="store_true", help="Export a boxes-mode set with camera videos."
+    )
     parser.add_argument("--lerobot", default="0.4.4")
     parser.add_argument("--timeout", type=float, default=1800.0)
     args = parser.parse_args()
@@ -148,9 +178,10 @@ def main() -> None:
         ]
         assert cli([*argv, "--cache-dir", str(work / "cache"), "--no-progress"]) == 0
     report = _lerobot_report(dataset, args.lerobot, args.timeout)
+    given = f"--dataset {args.dataset}" if args.dataset else f"--demos {args.demos}"
     payload: dict[str, Any] = {
-        "command": f"uv run python benchmarks/lerobot_compat.py --demos {args.demos} "
-        f"--lerobot {args.lerobot}",
+        "command": f"uv run python benchmarks/lerobot_compat.py {given} --lerobot {args.lerobot}"
+        + (" --visual" if args.visual else ""),
         "lerobot": args.lerobot,
     }
     if "error" in report:
@@ -164,9 +195,10 @@ def main() -> None:
             "episodes": report["num_episodes"],
             "fps": report["fps"],
             "features": report["features"],
+            "video_keys": report["video_keys"],
             "frames_checked": len(report["frames"]),
         }
-    write_results(OUT, "lerobot_compat", payload)
+    write_results(OUT, "visual" if args.visual else "privileged", payload)
     print(json.dumps(payload, indent=2))
 
 

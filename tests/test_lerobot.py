@@ -250,3 +250,32 @@ def test_short_episodes_are_refused_for_the_dp_head(
         main([*argv, "--head-kwargs", json.dumps({"pred_horizon": 64, "action_horizon": 8})])
     message = capsys.readouterr().err
     assert "episode 0 has" in message and "fewer than 64" in message and "pred_horizon" in message
+
+
+def test_stored_camera_frames_become_one_video_per_camera(cache: Path, tmp_path: Path) -> None:
+    import cv2
+
+    visual = CollectConfig(
+        n_demos=1,
+        obs_mode="boxes",
+        scene_kwargs={"image_size": 32, "box_source": "projected"},
+        store_images=True,
+        cache_dir=str(cache),
+        progress=False,
+    )
+    demos = load_or_collect(visual)[0]
+    summary = export_lerobot(demos, tmp_path / "visual")
+    info = json.loads((summary.path / "meta/info.json").read_text())
+    episodes = pq.read_table(summary.path / "meta/episodes/chunk-000/file-000.parquet")
+    for role in demos.manifest["images"]["roles"]:
+        key = f"observation.images.{role}"
+        assert info["features"][key]["dtype"] == "video"
+        assert info["features"][key]["shape"] == [32, 32, 3]
+        video = summary.path / info["video_path"].format(video_key=key, chunk_index=0, file_index=0)
+        capture = cv2.VideoCapture(str(video))
+        assert capture.get(cv2.CAP_PROP_FRAME_COUNT) == demos.n_transitions
+        capture.release()
+        assert episodes.column(f"videos/{key}/from_timestamp").to_pylist() == [0.0]
+    assert load_lerobot(summary.path).n_transitions == demos.n_transitions
+    with pytest.raises(ValueError, match="stores no camera frames"):
+        export_lerobot(load_lerobot(summary.path), tmp_path / "again", images=True, fps=80)

@@ -346,6 +346,7 @@ def _manifest(
 ) -> dict[str, Any]:
     """The set's manifest: the export's own, else one that names the dataset as the scene."""
     ours = dict(info.get(EXTRA_KEY, {}).get("manifest", {}))
+    ours.pop("images", None)  # the camera frames stay in the dataset's videos, unread
     low, high = actions.min(axis=0), actions.max(axis=0)
     flat = high <= low  # a constant action element: give it room so that scaling is defined
     low, high = np.where(flat, low - 1.0, low), np.where(flat, high + 1.0, high)

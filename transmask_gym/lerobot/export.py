@@ -15,8 +15,8 @@ table: each episode's reset seed, whether it ended in a terminal state, and its 
 observation after the last action, which has no action and so no frame). With these the import
 (:func:`~transmask_gym.lerobot.load_lerobot`) gives back the very set that was exported.
 
-Camera images (a set collected with ``store_images=True``) are not exported yet: the export
-refuses such a set only if ``images=True`` is asked for.
+Camera images, where the set stores them (``store_images=True``), become one mp4 video per
+camera, ``observation.images.<role>`` (:mod:`transmask_gym.lerobot.videos`).
 
 The directory is written as a temporary sibling and renamed into place, so a crash never leaves
 a half-written dataset under the final name.
@@ -47,8 +47,10 @@ from transmask_gym.lerobot.format import (
     STATE_KEY,
     STATS_PATH,
     TASKS_PATH,
+    VIDEO_PATH,
     require_pyarrow,
 )
+from transmask_gym.lerobot.videos import write_videos
 
 __all__ = ["ExportSummary", "export_lerobot", "scene_fps"]
 
@@ -148,7 +150,11 @@ def _frames(demos: DemoSet, fps: int) -> dict[str, np.ndarray]:
 
 
 def _info(
-    demos: DemoSet, fps: int, frames: Mapping[str, np.ndarray], n_episodes: int
+    demos: DemoSet,
+    fps: int,
+    frames: Mapping[str, np.ndarray],
+    n_episodes: int,
+    videos: Mapping[str, dict[str, Any]],
 ) -> dict[str, Any]:
     n, m = frames[STATE_KEY].shape[1], frames[ACTION_KEY].shape[1]
     manifest = {key: value for key, value in demos.manifest.items() if key != "data_file"}
@@ -165,7 +171,7 @@ def _info(
         "fps": int(fps),
         "splits": {"train": f"0:{n_episodes}"},
         "data_path": DATA_PATH,
-        "video_path": None,
+        "video_path": VIDEO_PATH if videos else None,
         "features": {
             STATE_KEY: _feature("float32", n, demos.layout.element_names()),
             ACTION_KEY: _feature("float32", m, [f"action[{i}]" for i in range(m)]),
@@ -176,12 +182,15 @@ def _info(
             "task_index": {"dtype": "int64", **scalar},
             "next.done": {"dtype": "bool", **scalar},
             "next.success": {"dtype": "bool", **scalar},
+            **videos,
         },
         EXTRA_KEY: {"format": EXTRA_FORMAT, "manifest": manifest},
     }
 
 
-def _episodes_table(pa: Any, demos: DemoSet, task: str) -> Any:
+def _episodes_table(
+    pa: Any, demos: DemoSet, task: str, video_columns: Mapping[str, list[Any]]
+) -> Any:
     lengths = np.array([len(t) for t in demos.trajectories], np.int64)
     ends = np.cumsum(lengths)
     count = len(lengths)
@@ -202,6 +211,7 @@ def _episodes_table(pa: Any, demos: DemoSet, task: str) -> Any:
             SEED_COLUMN: pa.array(np.asarray(seeds, np.int64)),
             TERMINAL_COLUMN: pa.array([bool(t.terminal) for t in demos.trajectories]),
             FINAL_STATE_COLUMN: _vectors(pa, finals),
+            **{name: pa.array(values) for name, values in video_columns.items()},
         }
     )
 
@@ -212,7 +222,7 @@ def export_lerobot(
     *,
     fps: int | None = None,
     task: str | None = None,
-    images: bool = False,
+    images: bool | None = None,
 ) -> ExportSummary:
     """Writes ``demos`` as a LeRobotDataset v3.0 in the directory ``out`` (replacing it).
 
@@ -221,13 +231,13 @@ def export_lerobot(
         out: The dataset directory; an existing one is replaced as a whole.
         fps: Frames per second (default: the scene's control rate, :func:`scene_fps`).
         task: The task string of every episode (default: the scene id).
-        images: Also write the stored camera frames as videos (not supported yet: raises).
+        images: Write the stored camera frames as videos (default: where the set has them).
 
     Returns:
         What was written.
 
     Raises:
-        ValueError: For an empty set, a bad ``fps``, or ``images=True``.
+        ValueError: For an empty set, a bad ``fps``, or ``images=True`` on a set without.
         ImportError: Without pyarrow (``pip install 'transmask-gym[lerobot]'``).
 
     Example:
@@ -246,11 +256,13 @@ def export_lerobot(
     """
     if not demos.trajectories:
         raise ValueError("Refusing to export an empty demonstration set.")
-    if images:
+    has_images = "images" in demos.manifest
+    if images and not has_images:
         raise ValueError(
-            "Exporting camera frames as videos is not supported yet; export the states "
-            "(images=False, the default) and keep the images beside the set."
+            "images=True, but the set stores no camera frames; collect it with "
+            "store_images=True (--store-images, visual or boxes modes) or export without."
         )
+    images = has_images if images is None else images
     if fps is None:
         fps = scene_fps(str(demos.manifest["scene"]), demos.manifest.get("keywords"))
     if isinstance(fps, bool) or not isinstance(fps, int) or fps < 1:
@@ -267,18 +279,19 @@ def export_lerobot(
             key: _vectors(pa, value) if value.ndim == 2 else pa.array(value)
             for key, value in frames.items()
         }
+        videos, video_columns = write_videos(demos, staging, fps) if images else ({}, {})
         location = {"chunk_index": 0, "file_index": 0}
         data_file = staging / DATA_PATH.format(**location)
         data_file.parent.mkdir(parents=True)
         pq.write_table(pa.table(columns), data_file)
         episodes_file = staging / EPISODES_PATH.format(**location)
         episodes_file.parent.mkdir(parents=True)
-        pq.write_table(_episodes_table(pa, demos, task), episodes_file)
+        pq.write_table(_episodes_table(pa, demos, task, video_columns), episodes_file)
         # LeRobot reads the tasks with pandas, the task string as the index.
         pd.DataFrame({"task_index": [0]}, index=[task]).to_parquet(staging / TASKS_PATH)
         stats = {key: _stats(value) for key, value in frames.items()}
         atomic_write_json(staging / STATS_PATH, stats)
-        atomic_write_json(staging / INFO_PATH, _info(demos, fps, frames, count))
+        atomic_write_json(staging / INFO_PATH, _info(demos, fps, frames, count, videos))
         files = {
             path.relative_to(staging).as_posix(): path.stat().st_size
             for path in sorted(staging.rglob("*"))

@@ -7,7 +7,9 @@ Usage:
 Not part of the test suite: it installs LeRobot. LeRobot 0.4.4 (the newest for Python 3.11 here)
 pins ``diffusers<0.36``, which conflicts with this project's, so it runs in an environment of
 its own: ``uv run --isolated --no-project --with lerobot==0.4.4 python CHECKER DATASET``, with
-``HF_HUB_OFFLINE=1`` (the dataset is read from disk; nothing is asked of the hub).
+``HF_HUB_OFFLINE=1`` (the dataset is read from disk; nothing is asked of the hub). Videos are
+decoded with LeRobot's ``pyav`` backend (``--video-backend``): its default, torchcodec, needs the
+system's FFmpeg shared libraries, which this machine lacks.
 
 1. Without ``--dataset``: collect ``--demos`` Meta-World pick-place demonstrations into a
    temporary cache and ``transmask-gym export --format lerobot`` them (``--visual``: a
@@ -50,7 +52,7 @@ CHECKER = textwrap.dedent(
     from lerobot.datasets.lerobot_dataset import LeRobotDataset
 
     root = sys.argv[1]
-    dataset = LeRobotDataset("local/transmask_gym_export", root=root)
+    dataset = LeRobotDataset("local/transmask_gym_export", root=root, video_backend=sys.argv[2])
     episodes = dataset.meta.episodes
     report = {
         "lerobot_frames": len(dataset),
@@ -83,13 +85,15 @@ CHECKER = textwrap.dedent(
 )
 
 
-def _lerobot_report(dataset: Path, version: str, timeout: float) -> dict[str, Any]:
+def _lerobot_report(
+    dataset: Path, version: str, timeout: float, backend: str = "pyav"
+) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as folder:
         checker = Path(folder) / "check_lerobot.py"
         checker.write_text(CHECKER)
         python = f"{sys.version_info.major}.{sys.version_info.minor}"
         command = ["uv", "run", "--isolated", "--no-project", "--python", python]
-        command += ["--with", f"lerobot=={version}", "python", str(checker), str(dataset)]
+        command += ["--with", f"lerobot=={version}", "python", str(checker), str(dataset), backend]
         env = {**os.environ, "HF_HUB_OFFLINE": "1"}
         env.pop("VIRTUAL_ENV", None)
         try:
@@ -163,21 +167,22 @@ def main() -> None:
     )
     parser.add_argument("--lerobot", default="0.4.4")
     parser.add_argument("--timeout", type=float, default=1800.0)
+    parser.add_argument(
+        "--video-backend",
+        default="pyav",
+        help="LeRobot's video decoder (torchcodec needs the system's FFmpeg libraries).",
+    )
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp(prefix="lerobot_compat_"))
     dataset = Path(args.dataset) if args.dataset else work / "dataset"
     if args.dataset is None:
-        argv = [
-            "export",
-            "--format",
-            "lerobot",
-            "--out",
-            str(dataset),
-            "--n-demos",
-            str(args.demos),
-        ]
+        argv = ["export", "--format", "lerobot", "--out", str(dataset)]
+        argv += ["--n-demos", str(args.demos)]
+        if args.visual:
+            argv += ["--obs-mode", "boxes", "--store-images", "--distractors", "1"]
+            argv += ["--scene-kwargs", '{"image_size": 64, "box_source": "projected"}']
         assert cli([*argv, "--cache-dir", str(work / "cache"), "--no-progress"]) == 0
-    report = _lerobot_report(dataset, args.lerobot, args.timeout)
+    report = _lerobot_report(dataset, args.lerobot, args.timeout, args.video_backend)
     given = f"--dataset {args.dataset}" if args.dataset else f"--demos {args.demos}"
     payload: dict[str, Any] = {
         "command": f"uv run python benchmarks/lerobot_compat.py {given} --lerobot {args.lerobot}"

@@ -33,7 +33,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 
 from transmask_gym.atomic import atomic_write_json
 from transmask_gym.data.storage import DemoSet
@@ -288,6 +287,8 @@ def export_lerobot(
         episodes_file.parent.mkdir(parents=True)
         pq.write_table(_episodes_table(pa, demos, task, video_columns), episodes_file)
         # LeRobot reads the tasks with pandas, the task string as the index.
+        import pandas as pd  # here: pandas imports pyarrow where it is installed
+
         pd.DataFrame({"task_index": [0]}, index=[task]).to_parquet(staging / TASKS_PATH)
         stats = {key: _stats(value) for key, value in frames.items()}
         atomic_write_json(staging / STATS_PATH, stats)

@@ -4,6 +4,7 @@
   over the (task, seed) subjects every method has.
 - :func:`iqm_table`: per method and split, the interquartile mean over tasks and seeds with a
   stratified-bootstrap 95 % interval, and the probability that the method improves on a baseline.
+- :func:`improvement_interval`: the bootstrap interval of that probability.
 
 rliable (Agarwal et al., 2021) is the anchor: with few seeds per task, a mean over tasks hides
 how uncertain it is, and a median throws most runs away; the IQM with stratified-bootstrap
@@ -27,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-__all__ = ["AggregateRow", "iqm_table", "score_matrices"]
+__all__ = ["AggregateRow", "improvement_interval", "iqm_table", "score_matrices"]
 
 
 def score_matrices(
@@ -102,7 +103,7 @@ def iqm_table(
     splits: Sequence[str],
     methods: Sequence[str],
     baseline: str = "bc",
-    reps: int = 2000,
+    reps: int = 1000,
     seed: int = 0,
 ) -> list[AggregateRow]:
     """The IQM [95 % CI] and ``P(improves on baseline)`` per method and split.
@@ -132,21 +133,16 @@ def iqm_table(
         point, interval = rly.get_interval_estimates(
             matrices, iqm, reps=reps, random_state=np.random.RandomState(seed)
         )
-        pairs = {m: (matrices[m], matrices[baseline]) for m in methods if m != baseline}
-        improves, improves_ci = (
-            rly.get_interval_estimates(
-                pairs,
-                metrics.probability_of_improvement,
-                reps=reps,
-                random_state=np.random.RandomState(seed),
-            )
-            if baseline in matrices and pairs
-            else ({}, {})
-        )
         seeds, tasks = next(iter(matrices.values())).shape
         for method in methods:
-            p = improves.get(method)
-            ci = improves_ci.get(method)
+            improves = low = high = None
+            if method != baseline and baseline in matrices:
+                improves = float(
+                    metrics.probability_of_improvement(matrices[method], matrices[baseline])
+                )
+                low, high = improvement_interval(
+                    matrices[method], matrices[baseline], reps=reps, seed=seed
+                )
             out.append(
                 AggregateRow(
                     method=method,
@@ -154,11 +150,42 @@ def iqm_table(
                     iqm=float(point[method][0]),
                     low=float(interval[method][0][0]),
                     high=float(interval[method][1][0]),
-                    improves=None if p is None else float(np.squeeze(p)),
-                    improves_low=None if ci is None else float(np.ravel(ci)[0]),
-                    improves_high=None if ci is None else float(np.ravel(ci)[-1]),
+                    improves=improves,
+                    improves_low=low,
+                    improves_high=high,
                     tasks=tasks,
                     seeds=seeds,
                 )
             )
     return out
+
+
+def improvement_interval(
+    x: np.ndarray, y: np.ndarray, reps: int = 2000, seed: int = 0
+) -> tuple[float, float]:
+    """Stratified-bootstrap 95 % interval of rliable's probability of improvement ``P(X > Y)``.
+
+    The point estimate is rliable's :func:`rliable.metrics.probability_of_improvement` (per
+    task the Mann-Whitney U statistic over its runs, scaled to [0, 1], averaged over tasks); this
+    resamples the runs within each task, as rliable's stratified bootstrap does, in one
+    vectorised step (rliable's own loop took 7 s per 200 repetitions of one pair of 3 x 16
+    matrices here).
+
+    Args:
+        x: ``runs x tasks`` scores of the method.
+        y: ``runs x tasks`` scores of the baseline.
+        reps: Bootstrap repetitions.
+        seed: Seed of the resampling.
+
+    Returns:
+        The 2.5th and 97.5th percentiles.
+    """
+    rng = np.random.default_rng(seed)
+    (n_x, n_tasks), n_y = x.shape, y.shape[0]
+    xs = np.take_along_axis(x[None], rng.integers(0, n_x, (reps, n_x, n_tasks)), axis=1)
+    ys = np.take_along_axis(y[None], rng.integers(0, n_y, (reps, n_y, n_tasks)), axis=1)
+    wins = (xs[:, :, None, :] > ys[:, None, :, :]).astype(float)
+    wins += 0.5 * (xs[:, :, None, :] == ys[:, None, :, :])
+    samples = wins.mean(axis=(1, 2)).mean(axis=1)
+    low, high = np.percentile(samples, [2.5, 97.5])
+    return float(low), float(high)

@@ -1,6 +1,7 @@
 """transmask_gym: TransMASK, a learned static state mask for robust imitation learning.
 
-- :class:`TransMask`: the Stable-Baselines3 features extractor ``z = M s``.
+- :class:`TransMask`: the Stable-Baselines3 features extractor ``z = M s``;
+  :class:`TransMaskConfig`: its options (presets ``paper()`` and ``default()``).
 - :class:`StateLayout` / :class:`StateGroup`: named groups of a state vector and their relevance.
 - :func:`make_expert`: the scripted expert of a scene.
 - :func:`make_scene` / :func:`scene_specs`: the registered ``TransMask/...`` gymnasium scenes.
@@ -20,7 +21,7 @@ configure_default_gl()
 
 from transmask_gym.experts import Expert, make_expert  # noqa: E402
 from transmask_gym.layout import StateGroup, StateLayout  # noqa: E402
-from transmask_gym.masking import TransMask  # noqa: E402
+from transmask_gym.masking import TransMask, TransMaskConfig  # noqa: E402
 from transmask_gym.scenes import make_scene, register_scenes, scene_specs  # noqa: E402
 
 register_scenes()
@@ -32,6 +33,7 @@ __all__ = [
     "StateGroup",
     "StateLayout",
     "TransMask",
+    "TransMaskConfig",
     "__version__",
     "make_expert",
     "make_scene",

@@ -4,6 +4,10 @@
   classes and functions by path, so nothing is imported before it is used).
 - :func:`parse_options`: ``kwargs`` as an instance of an options dataclass; unknown keys and a
   registry entry that takes no options are clear errors naming the entry.
+- :data:`CLASSES`, :func:`register_class`, :func:`class_name`, :func:`registered_class`: the
+  classes a saved policy may name (extractors, policies, activations, optimisers), each by a
+  registered name. A checkpoint's JSON names classes only this way, so loading one imports
+  nothing but the modules registered here: a name that is not registered is refused.
 
 The heads (``head_kwargs``) and the methods (``method_kwargs``) both go through it, so a typo in
 either names the known keys the same way.
@@ -28,7 +32,49 @@ import importlib
 from collections.abc import Mapping
 from typing import Any
 
-__all__ = ["parse_options", "resolve"]
+__all__ = [
+    "CLASSES",
+    "class_name",
+    "parse_options",
+    "register_class",
+    "registered_class",
+    "resolve",
+]
+
+CLASSES: dict[str, str] = {
+    # features extractors of the methods registry
+    "TransMask": "transmask_gym.masking:TransMask",
+    "PixelTransMask": "transmask_gym.masking:PixelTransMask",
+    "NormalizedFlattenExtractor": "transmask_gym.masking:NormalizedFlattenExtractor",
+    "PixelFlattenExtractor": "transmask_gym.masking:PixelFlattenExtractor",
+    "OracleExtractor": "transmask_gym.baselines.oracle:OracleExtractor",
+    "GroupLassoExtractor": "transmask_gym.baselines.group_lasso:GroupLassoExtractor",
+    "StgExtractor": "transmask_gym.baselines.stg:StgExtractor",
+    "VaeExtractor": "transmask_gym.baselines.vae:VaeExtractor",
+    "EncoderExtractor": "transmask_gym.baselines.encoders:EncoderExtractor",
+    "PretrainedEncoderExtractor": "transmask_gym.baselines.encoders:PretrainedEncoderExtractor",
+    # policies of the heads and methods registries
+    "TanhActorCriticPolicy": "transmask_gym.policies.mlp:TanhActorCriticPolicy",
+    "DiffusionPolicy": "transmask_gym.policies.diffusion.policy:DiffusionPolicy",
+    "KNNPolicy": "transmask_gym.baselines.knn:KNNPolicy",
+    # what SB3 policies name in their constructor data
+    "ReLU": "torch.nn:ReLU",
+    "Tanh": "torch.nn:Tanh",
+    "ELU": "torch.nn:ELU",
+    "GELU": "torch.nn:GELU",
+    "LeakyReLU": "torch.nn:LeakyReLU",
+    "SiLU": "torch.nn:SiLU",
+    "Mish": "torch.nn:Mish",
+    "Adam": "torch.optim:Adam",
+    "AdamW": "torch.optim:AdamW",
+    "SGD": "torch.optim:SGD",
+    "RMSprop": "torch.optim:RMSprop",
+}
+"""Registered name to ``"module:Class"``: the classes a saved policy's JSON may name.
+
+:func:`~transmask_gym.training.methods.register_method` and
+:func:`~transmask_gym.policies.registry.register_head` add their extractor and policy classes.
+"""
 
 
 def resolve(path: str) -> Any:
@@ -83,3 +129,77 @@ def parse_options(
         return options_class(**kwargs)
     except TypeError as error:
         raise ValueError(f"Bad {keyword} for {what}: {error}") from error
+
+
+def register_class(path: str, name: str | None = None) -> str:
+    """Registers the class at ``path`` (``"module:Class"``) under ``name`` (default: ``Class``).
+
+    Registering the same path under the same name again does nothing.
+
+    Returns:
+        The registered name.
+
+    Raises:
+        ValueError: For a malformed path, or a name already registered for another path.
+
+    Example:
+        >>> register_class("transmask_gym.masking:TransMask")
+        'TransMask'
+    """
+    module_name, sep, attribute = path.partition(":")
+    if not sep or not module_name or not attribute:
+        raise ValueError(f"Expected a 'module:Class' path, got {path!r}.")
+    name = attribute.rpartition(".")[2] if name is None else name
+    known = CLASSES.get(name)
+    if known is not None and known != path:
+        raise ValueError(
+            f"The class name {name!r} is registered for {known!r} already; register {path!r} "
+            "under another name (register_class(path, name=...))."
+        )
+    CLASSES[name] = path
+    return name
+
+
+def class_name(cls: type) -> str:
+    """The registered name of ``cls`` (what a saved policy's JSON names it by).
+
+    Raises:
+        ValueError: If ``cls`` is not registered; the message says how to register it.
+
+    Example:
+        >>> import torch
+        >>> class_name(torch.nn.ReLU)
+        'ReLU'
+    """
+    for name, path in CLASSES.items():
+        if path.rpartition(":")[2].rpartition(".")[2] != cls.__name__:
+            continue  # resolve only the candidates: nothing else is imported
+        try:
+            if resolve(path) is cls:
+                return name
+        except ImportError:  # pragma: no cover - an optional dependency is missing
+            continue
+    raise ValueError(
+        f"{cls.__module__}.{cls.__qualname__} is not a registered class, so a policy that uses "
+        "it cannot be saved as JSON. Register it: register_method / register_head do it for "
+        "their classes, transmask_gym.registries.register_class for any other."
+    )
+
+
+def registered_class(name: str, base: type | None = None) -> type:
+    """The class registered as ``name`` (checked to subclass ``base``, if given).
+
+    Raises:
+        ValueError: For an unregistered name (the message lists the known ones) or a class
+            that is not a ``base``.
+    """
+    if not isinstance(name, str) or name not in CLASSES:
+        raise ValueError(
+            f"{name!r} is not a registered class name; known: {sorted(CLASSES)}. A saved policy "
+            "names its classes by these names (see transmask_gym.registries.register_class)."
+        )
+    cls = resolve(CLASSES[name])
+    if not isinstance(cls, type) or (base is not None and not issubclass(cls, base)):
+        expected = "a class" if base is None else f"a subclass of {base.__name__}"
+        raise ValueError(f"The class registered as {name!r} is not {expected}.")
+    return cls

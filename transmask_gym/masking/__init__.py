@@ -1,6 +1,7 @@
 """The TransMask extractor and what surrounds it.
 
-- :class:`TransMask`: the SB3 features extractor ``z = M s``.
+- :class:`TransMask`: the SB3 features extractor ``z = M s``; :class:`TransMaskConfig`: all of
+  its mask's options in one frozen, versioned dataclass (:mod:`.config`).
 - :class:`NormalizedFlattenExtractor`: the plain-BC baseline with the same standardisation;
   :class:`StandardizedStateExtractor`: its base, for the baselines' extractors.
 - :class:`PixelTransMask`, :class:`PixelFlattenExtractor`: the same two over a trainable
@@ -13,6 +14,7 @@
   figures: :func:`plot_mask` (in :mod:`.plotting`).
 """
 
+from transmask_gym.masking.config import TransMaskConfig
 from transmask_gym.masking.extractor import TransMask
 from transmask_gym.masking.flatten import NormalizedFlattenExtractor, StandardizedStateExtractor
 from transmask_gym.masking.informative import (
@@ -51,6 +53,7 @@ __all__ = [
     "PixelTransMask",
     "StandardizedStateExtractor",
     "TransMask",
+    "TransMaskConfig",
     "UndefinedAUROCError",
     "auroc_undefined_reason",
     "collapse_diagnostics",

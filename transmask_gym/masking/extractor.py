@@ -35,10 +35,17 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from transmask_gym.atomic import atomic_path
-from transmask_gym.baselines.common import check_positive_int
 from transmask_gym.layout import StateLayout
-from transmask_gym.masking.normalizers import ROW_NORMALIZERS, row_normalize
-from transmask_gym.masking.parameterization import MAX_MASK_PARAMETERS, build_mask_logits
+from transmask_gym.masking.config import (
+    COLUMN_SCALES,
+    DEFAULT_ROWS_PER_ELEMENT,
+    MASK_FIELDS,
+    ROW_SCALES,
+    TransMaskConfig,
+)
+from transmask_gym.masking.legacy import MASK_FILE_FORMAT_VERSION, read_mask_file
+from transmask_gym.masking.normalizers import row_normalize
+from transmask_gym.masking.parameterization import build_mask_logits
 from transmask_gym.masking.readout import (
     CollapseDiagnostics,
     MaskCollapseWarning,
@@ -49,13 +56,6 @@ from transmask_gym.masking.spaces import flat_layout_of_space, flatten_observati
 from transmask_gym.masking.standardize import Standardizer
 
 __all__ = ["COLUMN_SCALES", "DEFAULT_ROWS_PER_ELEMENT", "ROW_SCALES", "TransMask"]
-
-ROW_SCALES = ("none", "l2")
-COLUMN_SCALES = ("none", "count", "phased-count")
-DEFAULT_ROWS_PER_ELEMENT = 3
-"""Rows of ``M`` per state element in the default mask (1 is the paper's square mask)."""
-_SCALES_BEFORE_THEY_WERE_SAVED = {"row_scale": "none", "column_scale": "none"}
-"""What a ``save_mask`` file without these keys was trained with: they did not exist yet."""
 
 
 class TransMask(BaseFeaturesExtractor):
@@ -69,116 +69,63 @@ class TransMask(BaseFeaturesExtractor):
     :class:`~transmask_gym.masking.standardize.Standardizer`; the default running z-score keeps a
     softmax mask from collapsing onto the element of largest scale), and multiplied by ``M``.
 
+    The mask's options are one :class:`~transmask_gym.masking.config.TransMaskConfig` (its
+    attributes say what each does and why the defaults are what they are). Pass it whole,
+    ``TransMask(space, config=TransMaskConfig.paper())``, or as plain keywords,
+    ``TransMask(space, normalization="softmax")``, which is what SB3's
+    ``features_extractor_kwargs`` and a saved policy's constructor data hold; keywords given
+    beside ``config`` replace its fields. ``config`` may also be the dict that
+    :meth:`~transmask_gym.masking.config.TransMaskConfig.to_dict` wrote.
+
     Args:
         observation_space: A flat ``Box`` of floats, or a ``Dict`` of such ``Box`` es.
-        normalization: Row normaliser: ``"sparsemax"`` (default), ``"softmax"`` (the paper's)
-            or ``"entmax15"``. The defaults (sparsemax, ``row_scale="l2"``) were chosen from
-            factor-wise splits over seeds: the paper's softmax mask cost success when the
-            target's region widens (dense rows shrink the head's input), sparsemax with unit-L2
-            rows matched plain BC there and kept the gain when distractors move (README,
-            "Choosing the default mask").
-        parameterization: ``"direct"`` (an ``n x n`` parameter, the default: cheap at any ``n``)
-            or ``"mlp"`` (the paper's MLP from a ones-vector of size ``k``).
-        temperature: Divides the logits before normalisation.
-        standardize: ``"running"`` (default; statistics from the batches seen in training),
-            ``"fixed"`` (``input_mean`` / ``input_std``, e.g. from the demonstrations) or
-            ``"none"``. Passing ``input_mean`` and ``input_std`` with ``"running"`` starts the
-            running estimate there.
-        input_mean: Per-element means (plain floats, so the policy saves and loads).
+        config: The mask's options (default: :meth:`TransMaskConfig.default`).
+        input_mean: Per-element means (plain floats, so the policy saves and loads); with
+            ``standardize="running"`` they start the running estimate.
         input_std: Per-element standard deviations.
-        clip: If given, standardised values are clipped to ``[-clip, clip]`` (default: no clip).
-        nonfinite: ``"raise"`` on NaN / inf observations (default) or ``"zero"`` to replace them.
-        mlp_hidden: Hidden widths of the ``"mlp"`` parameterization (paper: 1024 x 3).
-        mlp_input_size: ``k`` for ``"mlp"``; ``None`` means ``k = n`` as in the paper's code.
-        init_std: Initial logit noise of the ``"direct"`` parameterization.
-        init_diagonal: Initial logit of each row's own element in the ``"direct"``
-            parameterization (0: near-uniform rows; see
-            :class:`~transmask_gym.masking.parameterization.DirectMaskLogits`).
-        logit_scale: Learning-rate multiplier of the ``"direct"`` logits under Adam (see
-            :class:`~transmask_gym.masking.parameterization.DirectMaskLogits`).
-        max_mask_parameters: Configurations with more mask parameters are refused.
         state_layout: Optional ``StateLayout.to_dict()`` naming groups of the flattened state;
             used by :meth:`element_names` and :meth:`importance_by_group`.
-        rows_per_element: ``m / n``, the rows of ``M`` per state element (default 3; 1 is the
-            paper's square mask). Each row is a distribution over the elements, so with
-            ``m = n`` the rows compete: an element the head needs only weakly in the training
-            region (the hand's x where the reach starts at one place) loses every row to
-            stronger ones, and the policy then fails where that element matters (the target's
-            region widens). More rows than elements leave room for every relevant element;
-            irrelevant ones still lose every row. Chosen on factor-wise splits over seeds
-            (README, "Choosing the default mask").
-        row_scale: ``"l2"`` (default) or ``"none"`` (``z = M s``): with ``"l2"`` each row of
-            ``M`` is divided by its L2 norm before it multiplies ``s``,
-            ``z_i = M_i s / ||M_i||``. A dense softmax row
-            averages many unit-variance elements into one of variance ``||M_i||^2`` (about
-            ``1/n`` at the uniform start), so the head must read tiny input variations with
-            large weights, which then blow up under extrapolation; ``"l2"`` keeps ``z`` at the
-            scale of ``s`` (a one-hot row is unchanged). The read-out uses ``M`` itself.
-        column_scale: ``"phased-count"`` (default), ``"count"`` or ``"none"``: with ``"count"``
-            each column of the (row-scaled) matrix whose weight in ``M`` (its column sum, the
-            rows it takes) is above one is divided by the square root of that weight, so an
-            element read by ``k`` one-hot rows reaches the head with the weight of one
-            (``k`` rows of ``s_j / sqrt(k)``); a column with less than one row's weight is
-            left as it is, so a fading column is not amplified. Without it the rows pile onto
-            a few elements (the hand's height and a block's tilt took 9-15 of 42 rows on
-            Meta-World pick-place), and the head then leans on them where they extrapolate (README,
-            "Choosing the default mask"). ``"phased-count"`` brings the same scale in as the
-            rows settle: the exponent is ``0.5 * settledness``, where settledness is how far
-            the mean row maximum of ``M`` has moved from ``1/n`` (uniform rows) to 1 (one-hot
-            rows), read without gradient. The scale slows the first moves of the mask (a column
-            gains weight as ``sqrt`` of its rows); phased, the distractors fade at the
-            unscaled speed and the heavy columns are scaled once the rows have chosen.
+        **options: Fields of :class:`~transmask_gym.masking.config.TransMaskConfig`
+            (``normalization``, ``rows_per_element``, ``column_scale``, ...).
+
+    Raises:
+        ValueError: For an unknown option (the message lists the known ones), a bad value,
+            or a ``state_layout`` of another size.
     """
 
     def __init__(
         self,
         observation_space: spaces.Space,
-        normalization: str = "sparsemax",
-        parameterization: str = "direct",
-        temperature: float = 1.0,
-        standardize: str = "running",
+        config: TransMaskConfig | Mapping[str, Any] | None = None,
+        *,
         input_mean: Sequence[float] | None = None,
         input_std: Sequence[float] | None = None,
-        clip: float | None = None,
-        nonfinite: str = "raise",
-        mlp_hidden: Sequence[int] = (1024, 1024, 1024),
-        mlp_input_size: int | None = None,
-        init_std: float = 0.01,
-        logit_scale: float = 30.0,
-        init_diagonal: float = 0.0,
-        max_mask_parameters: int = MAX_MASK_PARAMETERS,
         state_layout: Mapping[str, Any] | None = None,
-        row_scale: str = "l2",
-        rows_per_element: int = DEFAULT_ROWS_PER_ELEMENT,
-        column_scale: str = "phased-count",
+        **options: Any,
     ) -> None:
+        if isinstance(config, Mapping):
+            config = TransMaskConfig.from_dict(config)
+        elif config is not None and not isinstance(config, TransMaskConfig):
+            raise TypeError(
+                "config must be a TransMaskConfig or its to_dict(), actual type: "
+                f"{type(config).__name__}."
+            )
+        config = TransMaskConfig.from_keywords(config, **options)
         n, default_names = flat_layout_of_space(observation_space)
-        check_positive_int("rows_per_element", rows_per_element, " (1: the paper's square mask)")
-        if row_scale not in ROW_SCALES:
-            raise ValueError(f"Unknown row_scale {row_scale!r}; choose one of {list(ROW_SCALES)}.")
-        if column_scale not in COLUMN_SCALES:
-            raise ValueError(
-                f"Unknown column_scale {column_scale!r}; choose one of {list(COLUMN_SCALES)}."
-            )
-        if normalization not in ROW_NORMALIZERS:
-            raise ValueError(
-                f"Unknown normalization {normalization!r}; choose one of {sorted(ROW_NORMALIZERS)}."
-            )
-        if not np.isfinite(temperature) or temperature <= 0:
-            raise ValueError(f"temperature must be a positive number, got {temperature!r}.")
         layout = None if state_layout is None else StateLayout.from_dict(state_layout)
         if layout is not None and layout.size != n:
             raise ValueError(
                 f"state_layout describes {layout.size} elements but the observation space has {n}."
             )
-        super().__init__(observation_space, features_dim=n * rows_per_element)
+        super().__init__(observation_space, features_dim=n * config.rows_per_element)
+        self.config = config
         self.n = n
-        self.rows_per_element = rows_per_element
-        self.normalization = normalization
-        self.parameterization = parameterization
-        self.temperature = float(temperature)
-        self.row_scale = row_scale
-        self.column_scale = column_scale
+        self.rows_per_element = config.rows_per_element
+        self.normalization = config.normalization
+        self.parameterization = config.parameterization
+        self.temperature = config.temperature
+        self.row_scale = config.row_scale
+        self.column_scale = config.column_scale
         self.layout = layout
         self._default_names = default_names
         self._key_sizes: dict[str, int] = (
@@ -188,21 +135,26 @@ class TransMask(BaseFeaturesExtractor):
         )
         self._keys: tuple[str, ...] = tuple(self._key_sizes)
         self.standardizer = Standardizer(
-            n, mode=standardize, mean=input_mean, std=input_std, clip=clip, nonfinite=nonfinite
+            n,
+            mode=config.standardize,
+            mean=input_mean,
+            std=input_std,
+            clip=config.clip,
+            nonfinite=config.nonfinite,
         )
         self._mask_cache: tuple[tuple[tuple[int, int], ...], torch.Tensor] | None = None
         self._mask_parameters: list[torch.Tensor] = []
         self._affine_cache: tuple[tuple[int, ...], tuple[torch.Tensor, torch.Tensor]] | None = None
         self.mask_logits = build_mask_logits(
-            parameterization,
+            config.parameterization,
             n,
-            mlp_hidden=mlp_hidden,
-            mlp_input_size=mlp_input_size,
-            init_std=init_std,
-            logit_scale=logit_scale,
-            init_diagonal=init_diagonal,
+            mlp_hidden=config.mlp_hidden,
+            mlp_input_size=config.mlp_input_size,
+            init_std=config.init_std,
+            logit_scale=config.logit_scale,
+            init_diagonal=config.init_diagonal,
             rows=self.rows,
-            max_parameters=max_mask_parameters,
+            max_parameters=config.max_mask_parameters,
         )
         self._mask_parameters = list(self.mask_logits.parameters())
 
@@ -351,34 +303,28 @@ class TransMask(BaseFeaturesExtractor):
         self._affine_cache = None
 
     def mask_keywords(self) -> dict[str, Any]:
-        """The constructor keywords that fix how ``z`` is computed from the logits.
+        """The options that fix how ``z`` is computed from the logits (of :attr:`config`).
 
-        Saved policies name them (:class:`~transmask_gym.policies.checkpoint.HeadCheckpointMixin`),
-        so a policy trained under one default loads the same under another.
+        Kept for older callers; saved policies and mask files store the whole
+        :attr:`config` (``TransMaskConfig.to_dict()``).
 
         >>> import gymnasium as gym
         >>> TransMask(gym.spaces.Box(-1, 1, (4,))).mask_keywords()["rows_per_element"]
         3
         """
-        return {
-            "normalization": self.normalization,
-            "temperature": self.temperature,
-            "row_scale": self.row_scale,
-            "rows_per_element": self.rows_per_element,
-            "column_scale": self.column_scale,
-        }
+        return self.config.mask_dict()
 
     # --- persistence of the mask alone --------------------------------------------------------
 
     def save_mask(self, path: str | Path) -> None:
-        """Saves the mask module's weights and ``n`` to ``path`` (atomically).
+        """Saves the mask module's weights, ``n`` and the whole :attr:`config` (atomically).
 
-        The file also holds what a reader without this class needs to apply the mask
-        (:class:`~transmask_gym.rl.MaskObservation`): the row-normalised ``mask`` itself, the
-        ``weights`` that multiply the standardised state (:meth:`weights`: ``M`` with the
-        ``row_scale`` applied), the standardisation as ``scale`` and ``shift`` (standardised
-        ``= s * scale + shift``, then clipped to ``clip`` if set) and the ``state_layout``,
-        and the :meth:`mask_keywords` that :meth:`load_mask` checks.
+        The file (format :data:`~transmask_gym.masking.legacy.MASK_FILE_FORMAT_VERSION`, read
+        with ``torch.load(..., weights_only=True)``) also holds what a reader without this class
+        needs to apply the mask (:class:`~transmask_gym.rl.MaskObservation`): the
+        row-normalised ``mask`` itself, the ``weights`` that multiply the standardised state
+        (:meth:`weights`), the standardisation as ``scale`` and ``shift`` (standardised
+        ``= s * scale + shift``, then clipped to ``clip`` if set) and the ``state_layout``.
         """
         with torch.no_grad():
             mask = self.mask().detach().clone()
@@ -388,13 +334,13 @@ class TransMask(BaseFeaturesExtractor):
         with atomic_path(path) as temporary:
             torch.save(
                 {
+                    "format_version": MASK_FILE_FORMAT_VERSION,
+                    "config": self.config.to_dict(),
                     "n": self.n,
                     "rows": self.rows,
-                    "parameterization": self.parameterization,
                     "state_dict": self.mask_logits.state_dict(),
                     "mask": mask,
                     "weights": weights,
-                    **self.mask_keywords(),
                     "scale": scale,
                     "shift": shift,
                     "standardize": standardizer.mode,
@@ -405,34 +351,30 @@ class TransMask(BaseFeaturesExtractor):
             )
 
     def load_mask(self, path: str | Path) -> None:
-        """Loads weights saved by :meth:`save_mask`; a mask of another size names both sizes."""
-        saved = torch.load(Path(path), map_location="cpu", weights_only=True)
+        """Loads weights saved by :meth:`save_mask` (of any format).
+
+        Files of older formats are converted in :mod:`transmask_gym.masking.legacy`.
+
+        Raises:
+            ValueError: For a mask of another size, one trained with other
+                :data:`~transmask_gym.masking.config.MASK_FIELDS` (the message names the
+                option and the value to build with), or a corrupt or crafted file.
+        """
+        path = Path(path)
+        saved = read_mask_file(path)
         if int(saved["n"]) != self.n:
             raise ValueError(
                 f"The mask in {path} was saved for n={saved['n']} state elements, but this "
                 f"extractor has n={self.n}. Use a scene with the same state layout."
             )
-        rows = int(saved.get("rows", saved["n"]))  # files from before rows were square
-        if rows != self.rows:
-            raise ValueError(
-                f"The mask in {path} has {rows} rows ({rows // self.n} per element), but this "
-                f"extractor has {self.rows}; build it with rows_per_element={rows // self.n}."
-            )
-        if saved["parameterization"] != self.parameterization:
-            raise ValueError(
-                f"The mask in {path} uses parameterization={saved['parameterization']!r}, this "
-                f"extractor {self.parameterization!r}."
-            )
-        for name, this in self.mask_keywords().items():
-            if name in saved:
-                trained_with = saved[name]
-            elif name in _SCALES_BEFORE_THEY_WERE_SAVED:
-                trained_with = _SCALES_BEFORE_THEY_WERE_SAVED[name]
-            else:  # normalization and temperature: files from before them did not say
-                continue
-            if trained_with != this:
+        this = self.config.mask_dict()
+        for name in MASK_FIELDS:
+            if name not in saved["mask_fields"]:
+                continue  # a format-0 file that did not record it
+            trained_with = saved["mask_fields"][name]
+            if trained_with != this[name]:
                 raise ValueError(
                     f"The mask in {path} was trained with {name}={trained_with!r}, but this "
-                    f"extractor has {name}={this!r}; build it with {name}={trained_with!r}."
+                    f"extractor has {name}={this[name]!r}; build it with {name}={trained_with!r}."
                 )
         self.mask_logits.load_state_dict(saved["state_dict"])

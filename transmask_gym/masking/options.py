@@ -2,7 +2,9 @@
 
 - :class:`TransMaskOptions`: ``rows_per_element``, ``temperature``, ``logit_scale``,
   ``init_std``, ``init_diagonal`` and ``column_scale``; a field left at ``None`` keeps the
-  method's own value.
+  method's own value. The values are checked by
+  :class:`~transmask_gym.masking.config.TransMaskConfig`, the one place that validates mask
+  options.
 
 Example:
     >>> TransMaskOptions(init_diagonal=0.5).init_diagonal
@@ -10,16 +12,15 @@ Example:
     >>> TransMaskOptions(temperature=0.0)
     Traceback (most recent call last):
     ...
-    ValueError: temperature must be a positive finite number, got 0.0.
+    ValueError: temperature must be a positive number, got 0.0 (TransMaskConfig.temperature).
 """
 
 from __future__ import annotations
 
-import math
+import dataclasses
 from dataclasses import dataclass
 
-from transmask_gym.baselines.common import check_positive_int
-from transmask_gym.masking.extractor import COLUMN_SCALES
+from transmask_gym.masking.config import TransMaskConfig
 
 __all__ = ["TransMaskOptions"]
 
@@ -35,7 +36,7 @@ class TransMaskOptions:
         init_std: Initial logit noise of the direct logits.
         init_diagonal: Initial logit of each row's own element over the others' 0.
         column_scale: ``"none"``, ``"count"`` or ``"phased-count"`` (see
-            :class:`~transmask_gym.masking.TransMask`).
+            :class:`~transmask_gym.masking.config.TransMaskConfig`).
     """
 
     rows_per_element: int | None = None
@@ -46,25 +47,7 @@ class TransMaskOptions:
     column_scale: str | None = None
 
     def __post_init__(self) -> None:
-        if self.rows_per_element is not None:
-            check_positive_int("rows_per_element", self.rows_per_element)
-        for name in ("temperature", "logit_scale"):
-            value = getattr(self, name)
-            if value is not None and not (_is_number(value) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be a positive finite number, got {value!r}.")
-        if self.init_std is not None and not (
-            _is_number(self.init_std) and math.isfinite(self.init_std) and self.init_std >= 0
-        ):
-            raise ValueError(f"init_std must be a finite number >= 0, got {self.init_std!r}.")
-        if self.init_diagonal is not None and not (
-            _is_number(self.init_diagonal) and math.isfinite(self.init_diagonal)
-        ):
-            raise ValueError(f"init_diagonal must be a finite number, got {self.init_diagonal!r}.")
-        if self.column_scale is not None and self.column_scale not in COLUMN_SCALES:
-            raise ValueError(
-                f"column_scale must be one of {list(COLUMN_SCALES)}, got {self.column_scale!r}."
-            )
-
-
-def _is_number(value: object) -> bool:
-    return isinstance(value, int | float) and not isinstance(value, bool)
+        given = {
+            name: value for name, value in dataclasses.asdict(self).items() if value is not None
+        }
+        TransMaskConfig.from_keywords(**given)  # raises ValueError naming a bad value

@@ -1,49 +1,198 @@
-"""Policy checkpoints that name their head, so loading one with another head fails clearly.
+"""Policy checkpoints that load without running code: safetensors weights plus JSON.
 
-- :class:`HeadCheckpointMixin`: ``save`` / ``load`` for SB3 ``BaseModel`` subclasses that write
-  and check a ``"head"`` entry beside SB3's ``state_dict`` and constructor ``data``.
-- :func:`read_checkpoint`: reads a checkpoint and checks its head.
+- :class:`HeadCheckpointMixin`: ``save(path)`` / ``load(path)`` for the heads' SB3 policies;
+  ``load`` refuses another head's checkpoint.
+- :func:`load_policy_checkpoint`: any registered policy from a checkpoint (its class is read
+  from ``policy.json``).
+- :func:`read_checkpoint`: a checkpoint's ``policy.json`` as data, checked to be of a head.
+- :data:`WEIGHTS_FILE`, :data:`POLICY_JSON`, :data:`CHECKPOINT_FORMAT_VERSION`.
 
-Checkpoints written before heads were named (SB3's plain ``policy.save``) count as ``mlp``;
-TransMask extractors saved without their row count load with the rows their saved mask has, and
-those saved before columns could be scaled load unscaled.
+A checkpoint (format 2) is a directory, LeRobot's pattern:
+
+- ``model.safetensors``: the ``state_dict`` (safetensors holds only tensors);
+- ``policy.json``: ``{"format_version": 2, "head", "policy_class", "data"}``, where ``data`` is
+  the constructor data in the JSON form of :mod:`transmask_gym.policies.serialization`
+  (classes by registered name). A TransMask extractor's keywords hold its whole
+  :class:`~transmask_gym.masking.config.TransMaskConfig` as ``"config"``.
+
+Loading reads JSON and tensors only. Files of the pickled formats 0 and 1 (``policy.pt``) are
+read and converted by :mod:`transmask_gym.policies.legacy`, nowhere else. A corrupt or crafted
+file, an unknown class or an unexpected key is a ``ValueError`` naming the file.
+
+Example:
+    >>> import tempfile, numpy as np
+    >>> from gymnasium import spaces
+    >>> from transmask_gym.masking import TransMask
+    >>> from transmask_gym.policies.mlp import build_mlp_policy
+    >>> box = spaces.Box(-1.0, 1.0, (3,), np.float32)
+    >>> policy = build_mlp_policy(TransMask, {"rows_per_element": 1}, box, box, {})
+    >>> path = tempfile.mkdtemp() + "/policy"
+    >>> policy.save(path)
+    >>> type(load_policy_checkpoint(path).features_extractor).__name__
+    'TransMask'
 """
 
 from __future__ import annotations
 
+import inspect
+import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
+import safetensors
+import safetensors.torch
 import torch
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.utils import get_device
 
-__all__ = ["HeadCheckpointMixin", "read_checkpoint", "saved_rows_per_element"]
+from transmask_gym.atomic import atomic_path, atomic_write_json
+from transmask_gym.masking import TransMask
+from transmask_gym.masking.config import TransMaskConfig
+from transmask_gym.policies.serialization import decode_data, encode_data
+from transmask_gym.registries import class_name, registered_class
+
+__all__ = [
+    "CHECKPOINT_FORMAT_VERSION",
+    "POLICY_JSON",
+    "WEIGHTS_FILE",
+    "HeadCheckpointMixin",
+    "load_policy_checkpoint",
+    "read_checkpoint",
+]
+
+CHECKPOINT_FORMAT_VERSION = 2
+"""The ``format_version`` of ``policy.json`` (0 and 1 were pickled ``policy.pt`` files)."""
+WEIGHTS_FILE = "model.safetensors"
+POLICY_JSON = "policy.json"
+_KEYS = ("format_version", "head", "policy_class", "data")
 
 _Model = TypeVar("_Model", bound="HeadCheckpointMixin")
 
 
-def read_checkpoint(path: str | Path, head: str, device: str | torch.device = "cpu") -> dict:
-    """The saved ``{"state_dict", "data", "head"}`` of ``path``, checked to be of ``head``.
+def read_checkpoint(path: str | Path, head: str | None = None) -> dict[str, Any]:
+    """The ``policy.json`` of the checkpoint directory ``path``, checked (``data`` decoded).
+
+    Args:
+        path: A directory written by :meth:`HeadCheckpointMixin.save`.
+        head: If given, the head the checkpoint must be of.
 
     Raises:
-        FileNotFoundError: If there is no file.
-        ValueError: If the file is not a policy checkpoint, or one of another head.
+        FileNotFoundError: If ``path`` holds no ``policy.json``.
+        ValueError: For a file that is not JSON, of another format, with unexpected keys, an
+            unregistered class or of another head.
+    """
+    file = Path(path) / POLICY_JSON
+    if not file.is_file():
+        raise FileNotFoundError(f"No policy checkpoint at {path}: {POLICY_JSON} is missing.")
+    try:
+        saved = json.loads(file.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{file} is not a JSON file (corrupt?): {error}.") from error
+    if not isinstance(saved, dict):
+        raise ValueError(f"{file} is not a policy checkpoint: expected a JSON object.")
+    if saved.get("format_version") != CHECKPOINT_FORMAT_VERSION:
+        raise ValueError(
+            f"{file} is of checkpoint format {saved.get('format_version')!r}; this transmask_gym "
+            f"writes {CHECKPOINT_FORMAT_VERSION} (older pickled policy.pt files are read by "
+            "transmask_gym.policies.legacy). Upgrade transmask_gym for a newer one."
+        )
+    unexpected = sorted(set(saved) - set(_KEYS))
+    missing = [key for key in _KEYS if key not in saved]
+    if unexpected or missing:
+        raise ValueError(
+            f"{file} has unexpected keys {unexpected} / lacks {missing}; a policy checkpoint "
+            f"holds exactly {list(_KEYS)}."
+        )
+    try:
+        data = decode_data(saved["data"])
+        policy_class = registered_class(saved["policy_class"], BasePolicy)
+    except ValueError as error:
+        raise ValueError(f"Refusing to load {file}: {error}") from error
+    if not isinstance(data, dict):
+        raise ValueError(f"{file}: 'data' must be a JSON object of constructor keywords.")
+    _check_head(file, str(saved["head"]), head)
+    return {"head": saved["head"], "policy_class": policy_class, "data": data}
+
+
+def _check_head(file: Path, found: str, head: str | None) -> None:
+    if head is not None and found != head:
+        raise ValueError(
+            f"{file} is a checkpoint of the {found!r} head, not of the {head!r} head. Load it with "
+            f"the {found!r} head's policy class, or with load_trained_policy(run_directory), "
+            "which picks the head from the run's files."
+        )
+
+
+def load_policy_checkpoint(
+    path: str | Path, head: str | None = None, device: str | torch.device = "cpu"
+) -> BasePolicy:
+    """The policy saved at ``path``, built from its JSON and filled from its safetensors.
+
+    Args:
+        path: A checkpoint directory (:meth:`HeadCheckpointMixin.save`), or a legacy pickled
+            ``policy.pt`` file (read with ``weights_only=True`` and converted).
+        head: If given, the head the checkpoint must be of.
+        device: Where the policy goes.
+
+    Raises:
+        FileNotFoundError: If there is no checkpoint at ``path``.
+        ValueError: For a corrupt or crafted file, an unregistered class, unexpected keys,
+            weights that do not fit, or another head; the message names the file.
     """
     path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"No policy checkpoint at {path}.")
-    saved = torch.load(path, map_location=device, weights_only=False)
-    if not isinstance(saved, dict) or "state_dict" not in saved or "data" not in saved:
-        raise ValueError(f"{path} is not a policy checkpoint (written by policy.save).")
-    found = saved.get("head", "mlp")
-    if found != head:
+    if path.is_file():
+        from transmask_gym.policies.legacy import read_legacy_checkpoint
+
+        saved = read_legacy_checkpoint(path)
+        _check_head(path, saved["head"], head)
+        policy = build_from_data(saved["policy_class"], saved["data"], path)
+        _load_state_dict(policy, saved["state_dict"], path)
+    else:
+        saved = read_checkpoint(path, head)
+        policy = build_from_data(saved["policy_class"], saved["data"], path / POLICY_JSON)
+        weights = path / WEIGHTS_FILE
+        if not weights.is_file():
+            raise FileNotFoundError(f"No weights at {weights} beside {POLICY_JSON}.")
+        try:
+            missing, unexpected = safetensors.torch.load_model(policy, weights, strict=False)
+        except (safetensors.SafetensorError, OSError, RuntimeError) as error:
+            raise ValueError(
+                f"Refusing to load {weights}: not a safetensors file ({error})."
+            ) from error
+        if missing or unexpected:
+            raise ValueError(
+                f"The weights in {weights} do not fit the policy of {POLICY_JSON}: missing "
+                f"{sorted(missing)[:5]}, unexpected {sorted(unexpected)[:5]}."
+            )
+    policy.to(get_device(device))
+    return policy
+
+
+def build_from_data(policy_class: type, data: dict[str, Any], file: Path) -> Any:
+    """``policy_class(**data)``; an unexpected keyword is a ``ValueError`` naming ``file``."""
+    parameters = inspect.signature(policy_class).parameters
+    if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in parameters.values()):
+        unexpected = sorted(set(data) - set(parameters))
+        if unexpected:
+            raise ValueError(
+                f"{file} has unexpected constructor keys {unexpected} for "
+                f"{policy_class.__name__}; known: {sorted(parameters)}."
+            )
+    try:
+        return policy_class(**data)
+    except TypeError as error:
         raise ValueError(
-            f"{path} is a checkpoint of the {found!r} head, not of the {head!r} head. Load it with "
-            f"the {found!r} head's policy class, or with TrainedPolicy.load(run_directory), which "
-            "picks the head from training.json."
-        )
-    return saved
+            f"{file} does not build a {policy_class.__name__}: {error}. Its constructor data "
+            "do not fit this transmask_gym's classes."
+        ) from error
+
+
+def _load_state_dict(policy: Any, state_dict: Any, file: Path) -> None:
+    try:
+        policy.load_state_dict(state_dict)
+    except (RuntimeError, TypeError, AttributeError) as error:
+        raise ValueError(f"The weights in {file} do not fit its policy: {error}") from error
 
 
 class HeadCheckpointMixin:
@@ -51,90 +200,58 @@ class HeadCheckpointMixin:
 
     head_name: ClassVar[str] = "mlp"
 
-    def save(self, path: str) -> None:
-        """Saves SB3's ``state_dict`` and constructor data plus ``"head"`` to ``path``.
+    def save(self, path: str | Path) -> None:
+        """Writes the checkpoint directory ``path``: ``model.safetensors`` and ``policy.json``.
 
-        A TransMask extractor's mask keywords (:meth:`~transmask_gym.TransMask.mask_keywords`)
-        are written into the constructor data even where the policy was built without naming
-        them, so the policy loads with the mask it was trained with whatever the defaults become.
+        Each file is written atomically, the weights first. A TransMask extractor's keywords
+        are saved as its whole config (``"config"``), so the policy loads with the mask it was
+        trained with whatever the defaults become.
+
+        Raises:
+            ValueError: If a class of the policy is not registered
+                (:func:`~transmask_gym.registries.register_class`).
         """
-        torch.save(
-            {
-                "state_dict": self.state_dict(),  # type: ignore[attr-defined]
-                "data": _with_mask_keywords_named(self),
-                "head": self.head_name,
-            },
-            path,
-        )
+        directory = Path(path)
+        document = {
+            "format_version": CHECKPOINT_FORMAT_VERSION,
+            "head": self.head_name,
+            "policy_class": class_name(type(self)),
+            "data": encode_data(_constructor_data(self)),
+        }
+        directory.mkdir(parents=True, exist_ok=True)
+        with atomic_path(directory / WEIGHTS_FILE) as temporary:
+            safetensors.torch.save_model(self, str(temporary), force_contiguous=True)  # type: ignore[arg-type]
+        atomic_write_json(directory / POLICY_JSON, document)
 
     @classmethod
-    def load(cls: type[_Model], path: str, device: str | torch.device = "cpu") -> _Model:
+    def load(cls: type[_Model], path: str | Path, device: str | torch.device = "cpu") -> _Model:
         """Loads what :meth:`save` wrote; a checkpoint of another head raises ``ValueError``."""
-        device = get_device(device)
-        saved = read_checkpoint(path, cls.head_name, device)
-        model = cls(**_with_masks_of_old_checkpoints(saved["data"], saved["state_dict"]))
-        model.load_state_dict(saved["state_dict"])  # type: ignore[attr-defined]
-        model.to(device)  # type: ignore[attr-defined]
-        return model
+        policy = load_policy_checkpoint(path, cls.head_name, device)
+        if not isinstance(policy, cls):
+            raise ValueError(f"{path} holds a {type(policy).__name__}, not a {cls.__name__}.")
+        return policy
 
 
-def _with_mask_keywords_named(model: Any) -> dict[str, Any]:
-    from transmask_gym.masking import TransMask
-
+def _constructor_data(model: Any) -> dict[str, Any]:
     data: dict[str, Any] = model._get_constructor_parameters()
     extractor = getattr(model, "features_extractor", None)
     if isinstance(extractor, TransMask):
         kwargs = data.get("features_extractor_kwargs") or {}
-        data["features_extractor_kwargs"] = {**kwargs, **extractor.mask_keywords()}
+        data["features_extractor_kwargs"] = with_whole_config(
+            type(extractor), kwargs, extractor.config
+        )
     return data
 
 
-# What a TransMask keyword meant before it existed, for checkpoints that do not name it: every
-# mask was unscaled before column_scale. The row count is read off the saved mask instead, since
-# a mask built with TransMask's defaults (3 rows per element since rows_per_element exists) and
-# saved before policy.save wrote the mask's keywords names no row count either.
-_MASK_KEYWORDS_BEFORE_THEY_EXISTED: dict[str, Any] = {"column_scale": "none"}
-_MASK_LOGITS = "features_extractor.mask_logits."
-
-
-def saved_rows_per_element(state_dict: Mapping[str, torch.Tensor], n: int) -> int:
-    """``m / n`` of the TransMask mask in a policy's ``state_dict``, for a state of ``n`` elements.
-
-    The last tensor of the extractor's mask logits holds ``m * n`` numbers: the direct logits'
-    ``(m, n)`` weight, or the bias of the paper's MLP's output layer; ``m`` is a multiple of ``n``.
-
-    Raises:
-        ValueError: If ``state_dict`` holds no mask logits, or their size is not a multiple of
-            ``n * n``.
-
-    Example:
-        >>> saved_rows_per_element({"features_extractor.mask_logits.weight": torch.zeros(6, 2)}, 2)
-        3
-    """
-    sizes = [value.numel() for key, value in state_dict.items() if _MASK_LOGITS in key]
-    if not sizes or sizes[-1] % (n * n):
-        raise ValueError(
-            f"The checkpoint holds no TransMask mask logits of a multiple of {n}^2 numbers (found "
-            f"sizes {sizes}); it was not saved from a policy with a TransMask extractor over "
-            f"{n} elements."
-        )
-    return sizes[-1] // (n * n)
-
-
-def _with_masks_of_old_checkpoints(
-    data: dict[str, Any], state_dict: Mapping[str, torch.Tensor]
+def with_whole_config(
+    extractor_class: type, kwargs: Mapping[str, Any], config: TransMaskConfig
 ) -> dict[str, Any]:
-    from transmask_gym.masking import TransMask
-    from transmask_gym.masking.spaces import flat_layout_of_space
+    """A TransMask extractor's keywords with its options replaced by ``config.to_dict()``.
 
-    extractor_class = data.get("features_extractor_class")
-    kwargs = data.get("features_extractor_kwargs")
-    if not (isinstance(extractor_class, type) and issubclass(extractor_class, TransMask)):
-        return data
-    if not isinstance(kwargs, dict):
-        return data
-    filled = {**_MASK_KEYWORDS_BEFORE_THEY_EXISTED, **kwargs}
-    if "rows_per_element" not in filled:
-        n, _ = flat_layout_of_space(data["observation_space"])
-        filled["rows_per_element"] = saved_rows_per_element(state_dict, n)
-    return {**data, "features_extractor_kwargs": filled}
+    Keywords that the extractor class takes itself (a subclass's own ``standardize``, say)
+    stay; the mask's options go into ``"config"``, so the saved config is whole.
+    """
+    own = set(inspect.signature(extractor_class).parameters) - {"config"}
+    options = (set(TransMaskConfig.field_names()) | {"config"}) - own
+    kept = {key: value for key, value in kwargs.items() if key not in options}
+    return {**kept, "config": config.to_dict()}

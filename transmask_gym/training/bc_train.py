@@ -1,7 +1,8 @@
 """Behaviour cloning with imitation's ``bc.BC``: training, checkpoints, the training curve.
 
 - :class:`TrainConfig`: method, head, epochs and the paper's optimiser defaults.
-- :class:`TrainedPolicy`: a trained policy with its metadata; ``save`` / ``load`` a run directory.
+- :class:`TrainedPolicy`, :func:`load_trained_policy`: a trained policy with its metadata; a run
+  directory (re-exported from :mod:`.run_dir`).
 - :func:`train_bc`: trains the MLP head on a :class:`~transmask_gym.data.DemoSet` (an
   :data:`EpochHook` can look at the policy after each epoch).
 - :func:`training_metadata`: ``training.json`` of a run (shared with the other heads' trainers).
@@ -10,17 +11,12 @@ Defaults follow the paper's code: MSE on the deterministic (tanh-bounded) action
 learning rate 1e-4, batch 64. The observations are standardised with the demonstrations' mean and
 standard deviation, which travel inside the extractor's keywords, so they are saved with the policy.
 
-A run directory holds ``policy.pt`` (``TanhActorCriticPolicy.save``), ``training.json`` (config,
-scene, state layout, demo manifest summary, versions), ``training_curve.csv`` (one row per epoch:
-``epoch, loss, batches, seconds``) and ``checkpoints/epoch_XXXX.pt``.
+What a run directory holds is described in :mod:`transmask_gym.training.run_dir`.
 """
 
 from __future__ import annotations
 
-import csv
 import dataclasses
-import io
-import json
 import tempfile
 import time
 import warnings
@@ -36,11 +32,10 @@ from imitation.data import rollout, types
 from imitation.util import logger as imitation_logger
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
-from transmask_gym.atomic import atomic_path, atomic_write_json, atomic_write_text
+from transmask_gym.atomic import atomic_write_text
 from transmask_gym.baselines.protocol import auxiliary_loss, training_extractor
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.storage import DemoSet
-from transmask_gym.layout import StateLayout
 from transmask_gym.masking import fit_standardization, make_loss_calculator
 from transmask_gym.policies import get_head
 from transmask_gym.progress import bars_enabled, phase_done
@@ -52,6 +47,15 @@ from transmask_gym.training.policy import (
     build_policy,
     prepare_representation,
 )
+from transmask_gym.training.run_dir import (
+    CURVE_FILE,
+    POLICY_FILE,
+    TRAINING_FILE,
+    TrainedPolicy,
+    curve_csv,
+    load_trained_policy,
+    save_policy_checkpoint,
+)
 
 __all__ = [
     "CURVE_FILE",
@@ -60,13 +64,11 @@ __all__ = [
     "EpochHook",
     "TrainConfig",
     "TrainedPolicy",
+    "load_trained_policy",
     "train_bc",
     "training_metadata",
 ]
 
-POLICY_FILE = "policy.pt"
-TRAINING_FILE = "training.json"
-CURVE_FILE = "training_curve.csv"
 LOSSES = ("mse", "nll")
 
 EpochHook = Callable[[int, BasePolicy, float], None]
@@ -158,79 +160,6 @@ class TrainConfig:
         if self.checkpoint_every < 0:
             raise ValueError(f"checkpoint_every must be >= 0, got {self.checkpoint_every}.")
         self.net_arch = tuple(int(width) for width in self.net_arch)
-
-
-@dataclass
-class TrainedPolicy:
-    """A trained policy and what it was trained on.
-
-    Attributes:
-        policy: The SB3 policy of the head (``TanhActorCriticPolicy``, ``DiffusionPolicy``).
-        metadata: ``training.json``: ``config``, ``scene``, ``keywords``, ``state_layout``,
-            ``demos`` (manifest summary), ``final_loss``, ``train_time_s``, ``versions``.
-        curve: One dict per epoch (``epoch``, ``loss``, ``batches``, ``seconds``).
-    """
-
-    policy: BasePolicy
-    metadata: dict[str, Any]
-    curve: list[dict[str, float]] = field(default_factory=list)
-
-    @property
-    def layout(self) -> StateLayout:
-        """The state layout of the scene the policy was trained on."""
-        return StateLayout.from_dict(self.metadata["state_layout"])
-
-    @property
-    def method(self) -> str:
-        """The method name."""
-        return str(self.metadata["config"]["method"])
-
-    def save(self, directory: Path | str) -> Path:
-        """Writes ``policy.pt``, ``training.json`` and ``training_curve.csv`` (each atomically)."""
-        directory = Path(directory)
-        directory.mkdir(parents=True, exist_ok=True)
-        _save_policy(self.policy, directory / POLICY_FILE)
-        atomic_write_json(directory / TRAINING_FILE, self.metadata)
-        atomic_write_text(directory / CURVE_FILE, _curve_csv(self.curve))
-        return directory
-
-    @classmethod
-    def load(cls, directory: Path | str) -> TrainedPolicy:
-        """Reads a run directory written by :meth:`save`.
-
-        Raises:
-            FileNotFoundError: If the directory lacks ``policy.pt`` or ``training.json``.
-        """
-        directory = Path(directory)
-        for name in (POLICY_FILE, TRAINING_FILE):
-            if not (directory / name).is_file():
-                raise FileNotFoundError(
-                    f"{directory} is not a trained-policy directory: {name} is missing. Pass the "
-                    "directory that `transmask-gym train --out DIR` wrote."
-                )
-        metadata = json.loads((directory / TRAINING_FILE).read_text())
-        policy_class = get_method(str(metadata["config"]["method"])).policy_class()
-        if policy_class is None:
-            policy_class = get_head(str(metadata["config"].get("head", "mlp"))).policy_class()
-        policy = policy_class.load(str(directory / POLICY_FILE), device="cpu")
-        curve: list[dict[str, float]] = []
-        if (directory / CURVE_FILE).is_file():
-            rows = csv.DictReader(io.StringIO((directory / CURVE_FILE).read_text()))
-            curve = [{key: float(value) for key, value in row.items()} for row in rows]
-        return cls(policy=policy, metadata=metadata, curve=curve)
-
-
-def _save_policy(policy: BasePolicy, path: Path) -> None:
-    with atomic_path(path) as temporary:
-        policy.save(str(temporary))
-
-
-def _curve_csv(curve: list[dict[str, float]]) -> str:
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, fieldnames=["epoch", "loss", "batches", "seconds"])
-    writer.writeheader()
-    writer.writerows(curve)
-    return buffer.getvalue()
 
 
 class _LossRecorder:
@@ -388,10 +317,10 @@ def train_bc(
                 epoch_hook(epoch, policy, loss)
                 policy.set_training_mode(True)
             if run_dir is not None:
-                atomic_write_text(run_dir / CURVE_FILE, _curve_csv(curve))
+                atomic_write_text(run_dir / CURVE_FILE, curve_csv(curve))
                 if config.checkpoint_every and epoch % config.checkpoint_every == 0:
                     (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
-                    _save_policy(policy, run_dir / "checkpoints" / f"epoch_{epoch:04d}.pt")
+                    save_policy_checkpoint(policy, run_dir / "checkpoints" / f"epoch_{epoch:04d}")
 
         with warnings.catch_warnings():
             # imitation logs batch 0's metrics with float() on a tensor that requires grad.

@@ -14,9 +14,10 @@ EMA weights act and are saved. Seeded: the same config and demonstrations give t
 The method's extractor's ``auxiliary_loss()`` (where it has one) is added to each step's
 diffusion loss, and its ``pretrain`` (where it has one) runs before the first step.
 
-The run directory is the MLP head's (``policy.pt``, ``training.json``, ``training_curve.csv``
-with ``epoch, loss, batches, seconds``, ``checkpoints/epoch_XXXX.pt``, optionally
-``tensorboard/``), so :meth:`~transmask_gym.training.TrainedPolicy.load` reads either head.
+The run directory is the MLP head's (``policy.json`` + ``model.safetensors``, ``training.json``,
+``training_curve.csv`` with ``epoch, loss, batches, seconds``, ``checkpoints/epoch_XXXX/``,
+optionally ``tensorboard/``), so :func:`~transmask_gym.training.load_trained_policy` reads
+either head.
 """
 
 from __future__ import annotations
@@ -41,13 +42,12 @@ from transmask_gym.training.bc_train import (
     CURVE_FILE,
     TrainConfig,
     TrainedPolicy,
-    _curve_csv,
-    _save_policy,
     _tensorboard_writer,
     training_metadata,
 )
 from transmask_gym.training.methods import get_method
 from transmask_gym.training.policy import build_policy, prepare_representation
+from transmask_gym.training.run_dir import curve_csv, save_policy_checkpoint
 
 __all__ = ["DiffusionOptimizer", "minmax_standardization", "train_diffusion"]
 
@@ -229,11 +229,11 @@ def train_diffusion(
                 writer.add_scalar("dp/loss", mean, epoch)
                 writer.add_scalar("dp/lr", optimizer.schedule.get_last_lr()[0], epoch)
             if run_dir is not None:
-                atomic_write_text(run_dir / CURVE_FILE, _curve_csv(curve))
+                atomic_write_text(run_dir / CURVE_FILE, curve_csv(curve))
                 if config.checkpoint_every and epoch % config.checkpoint_every == 0:
                     optimizer.copy_ema_to_policy()
                     (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
-                    _save_policy(policy, run_dir / "checkpoints" / f"epoch_{epoch:04d}.pt")
+                    save_policy_checkpoint(policy, run_dir / "checkpoints" / f"epoch_{epoch:04d}")
     if writer is not None:
         writer.close()
     optimizer.copy_ema_to_policy()

@@ -7,12 +7,12 @@
 
 Both are a method's own ``trainer`` in the methods registry: ``train(config, demos, out_dir)``
 returns a :class:`~transmask_gym.training.TrainedPolicy` whose policy is a
-:class:`~transmask_gym.baselines.knn.KNNPolicy` (saved as ``policy.pt`` and reloaded by
-:meth:`TrainedPolicy.load` through the method's ``policy`` class). The method's options come
-from ``config.method_kwargs``; ``config.head``, ``epochs``, ``lr`` and ``batch_size`` (the
-head's training) do not apply. The training curve holds the pre-training loss, one row per
-BYOL epoch (``batches`` 1) or per block of contrastive steps (``batches``: the steps in it),
-``seconds`` being the run's mean time per row.
+:class:`~transmask_gym.baselines.knn.KNNPolicy` (saved as ``policy.json`` +
+``model.safetensors`` and reloaded by :meth:`TrainedPolicy.load` through its ``policy.json``).
+The method's options come from ``config.method_kwargs``; ``config.head``, ``epochs``, ``lr``
+and ``batch_size`` (the head's training) do not apply. The training curve holds the
+pre-training loss, one row per BYOL epoch (``batches`` 1) or per block of contrastive steps
+(``batches``: the steps in it), ``seconds`` being the run's mean time per row.
 
 VINN's image mode acts on image features of its own BYOL-trained trunk (saved in the run
 directory, or in a temporary directory without one): ``training.json`` records it as the

@@ -42,8 +42,9 @@ def train_policy(
         config: How to train (``head_kwargs`` / ``method_kwargs`` carry the head's and the
             method's own options).
         demos: The demonstrations.
-        out_dir: If given, the run directory (``policy.pt``, ``training.json``, the curve and
-            checkpoints), loadable with :meth:`TrainedPolicy.load` whatever the head.
+        out_dir: If given, the run directory (``policy.json`` + ``model.safetensors``,
+            ``training.json``, the curve and checkpoints), loadable with
+            :func:`~transmask_gym.training.load_trained_policy` whatever the head.
         epoch_hook: Called after each epoch (:data:`~transmask_gym.training.bc_train.EpochHook`).
             Only the trainers the validation search can score take it (a head's or a
             method's ``validation_search``); for the others it is refused.

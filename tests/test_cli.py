@@ -119,7 +119,7 @@ def test_policy_directory_that_is_not_one(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     message = _error(["evaluate", "--policy", str(tmp_path)], capsys)
-    assert "policy.pt is missing" in message
+    assert "policy.json (or a legacy policy.pt) and training.json are missing" in message
 
 
 def test_help_explains_every_option(capsys: pytest.CaptureFixture[str]) -> None:

@@ -164,8 +164,8 @@ def test_traced_inference_gives_the_eager_numbers_and_follows_weight_changes() -
 def test_training_writes_the_run_directory_and_loads_back_exactly(small_run) -> None:
     trained, out, demos = small_run
     assert sorted(p.name for p in (out / "checkpoints").iterdir()) == [
-        "epoch_0001.pt",
-        "epoch_0002.pt",
+        "epoch_0001",
+        "epoch_0002",
     ]
     assert [row["epoch"] for row in trained.curve] == [1, 2]
     loaded = TrainedPolicy.load(out)
@@ -185,12 +185,12 @@ def test_training_writes_the_run_directory_and_loads_back_exactly(small_run) -> 
 def test_checkpoint_of_another_head_is_a_clear_error(small_run, tmp_path: Path) -> None:
     _, out, _ = small_run
     with pytest.raises(ValueError, match="checkpoint of the 'dp' head, not of the 'mlp' head"):
-        TanhActorCriticPolicy.load(str(out / "policy.pt"))
+        TanhActorCriticPolicy.load(out)
     stats = {"input_mean": (0.0,) * 5, "input_std": (1.0,) * 5}
     mlp = build_policy(get_method("bc"), "mlp", _box(5), _box(2, -1.0, 1.0), stats)
-    mlp.save(str(tmp_path / "mlp.pt"))
+    mlp.save(tmp_path / "mlp")
     with pytest.raises(ValueError, match="checkpoint of the 'mlp' head, not of the 'dp' head"):
-        DiffusionPolicy.load(str(tmp_path / "mlp.pt"))
+        DiffusionPolicy.load(tmp_path / "mlp")
 
 
 def test_policy_executes_its_plan_and_forgets_it_per_environment(small_run) -> None:

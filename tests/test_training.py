@@ -81,8 +81,8 @@ def test_training_writes_curve_checkpoints_and_a_loadable_policy(trained, demos)
     assert [int(float(row["epoch"])) for row in rows] == [1, 2, 3, 4, 5, 6]
     assert float(rows[-1]["loss"]) < float(rows[0]["loss"])
     assert sorted(p.name for p in (out / "checkpoints").iterdir()) == [
-        "epoch_0003.pt",
-        "epoch_0006.pt",
+        "epoch_0003",
+        "epoch_0006",
     ]
     loaded = TrainedPolicy.load(out)
     assert isinstance(loaded.policy.features_extractor, TransMask)

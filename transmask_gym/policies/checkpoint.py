@@ -181,7 +181,7 @@ def build_from_data(policy_class: type, data: dict[str, Any], file: Path) -> Any
             )
     try:
         return policy_class(**data)
-    except TypeError as error:
+    except (TypeError, ValueError) as error:
         raise ValueError(
             f"{file} does not build a {policy_class.__name__}: {error}. Its constructor data "
             "do not fit this transmask_gym's classes."

@@ -122,7 +122,8 @@ def load_trained_policy(run_dir: Path | str) -> TrainedPolicy:
     ]
     if missing:
         raise FileNotFoundError(
-            f"{directory} is not a trained-policy directory: {' and '.join(missing)} missing. "
+            f"{directory} is not a trained-policy directory: {' and '.join(missing)} "
+            f"{'is' if len(missing) == 1 else 'are'} missing. "
             "Pass the directory that `transmask-gym train --out DIR` wrote."
         )
     try:

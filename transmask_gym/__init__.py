@@ -5,6 +5,8 @@
 - :class:`StateLayout` / :class:`StateGroup`: named groups of a state vector and their relevance.
 - :func:`make_expert`: the scripted expert of a scene.
 - :func:`make_scene` / :func:`scene_specs`: the registered ``TransMask/...`` gymnasium scenes.
+- :func:`register_method` / :func:`register_head`: plug a method or a head in from your own
+  package (imported on first use, so ``import transmask_gym`` does not load the trainers).
 
 Importing the package registers the scenes with gymnasium; the simulators themselves are imported
 only when a scene is made. It also picks a headless OpenGL back end that loads (or switches
@@ -28,6 +30,21 @@ register_scenes()
 
 __version__ = "0.1.0"
 
+_LAZY = {
+    "register_method": "transmask_gym.training.methods",
+    "register_head": "transmask_gym.policies.registry",
+}
+
+
+def __getattr__(name: str) -> object:
+    """``register_method`` / ``register_head``, imported when first asked for."""
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'transmask_gym' has no attribute {name!r}")
+
+
 __all__ = [
     "Expert",
     "StateGroup",
@@ -37,5 +54,7 @@ __all__ = [
     "__version__",
     "make_expert",
     "make_scene",
+    "register_head",
+    "register_method",
     "scene_specs",
 ]

@@ -196,7 +196,8 @@ def registered_class(name: str, base: type | None = None) -> type:
     if not isinstance(name, str) or name not in CLASSES:
         raise ValueError(
             f"{name!r} is not a registered class name; known: {sorted(CLASSES)}. A saved policy "
-            "names its classes by these names (see transmask_gym.registries.register_class)."
+            "names its classes by these names: import the package that registers a plug-in's "
+            "method or head first (register_method / register_head register their classes)."
         )
     cls = resolve(CLASSES[name])
     if not isinstance(cls, type) or (base is not None and not issubclass(cls, base)):

@@ -4,6 +4,7 @@
 - :data:`HEADS`: ``mlp`` (tanh-bounded MLP, trained by imitation's ``bc.BC``) and ``dp``
   (a diffusion policy over action chunks, with its own training loop).
 - :func:`get_head` / :func:`check_head`: look a name up; an unknown name lists the known ones.
+- :func:`register_head`: adds a head from any package (no edit of this one needed).
 
 A head consumes ``z`` from any features extractor (the method's) and never knows which method
 made it; the pipeline (training, evaluation, the experiment cell, the CLI) asks this registry and
@@ -28,9 +29,9 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from transmask_gym.registries import parse_options, resolve
+from transmask_gym.registries import CLASSES, parse_options, register_class, resolve
 
-__all__ = ["HEADS", "HeadSpec", "check_head", "get_head"]
+__all__ = ["HEADS", "HeadSpec", "check_head", "get_head", "register_head"]
 
 
 @dataclass(frozen=True)
@@ -118,6 +119,42 @@ HEADS: dict[str, HeadSpec] = {
         description="diffusion policy (1-D conditional U-Net over action chunks, DDPM / DDIM)",
     ),
 }
+
+
+def register_head(spec: HeadSpec | str, /, *, replace: bool = False, **fields: Any) -> HeadSpec:
+    """Registers a head, so ``--head NAME``, sweeps and saved policies know it.
+
+    Use it from your own package: ``policy``, ``build``, ``trainer`` and ``options`` are
+    ``"module:attribute"`` paths into it, imported when the head is used. The policy class
+    should mix in :class:`~transmask_gym.policies.checkpoint.HeadCheckpointMixin` (with its
+    ``head_name``) so run directories save and load it without pickle.
+
+    Args:
+        spec: A :class:`HeadSpec`, or the head's name with ``fields`` the other attributes.
+        replace: Replace a head already registered under the name (otherwise an error).
+        **fields: :class:`HeadSpec` attributes when ``spec`` is a name.
+
+    Returns:
+        The registered spec.
+
+    Raises:
+        ValueError: For a name already taken, a malformed path, or fields beside a spec.
+    """
+    if isinstance(spec, str):
+        spec = HeadSpec(name=spec, **fields)
+    elif fields:
+        raise ValueError(f"Pass either a HeadSpec or a name with fields, not both: {fields}.")
+    if not isinstance(spec, HeadSpec):
+        raise TypeError(f"Expected a HeadSpec or a name, actual type: {type(spec).__name__}.")
+    if spec.name in HEADS and not replace and HEADS[spec.name] != spec:
+        raise ValueError(
+            f"A head called {spec.name!r} is registered already; pick another name or pass "
+            "replace=True."
+        )
+    if spec.policy not in CLASSES.values():
+        register_class(spec.policy, name=spec.policy)
+    HEADS[spec.name] = spec
+    return spec
 
 
 def get_head(name: str) -> HeadSpec:

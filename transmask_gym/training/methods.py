@@ -11,6 +11,8 @@
   ``transmask-sparsemax-pixels``: BC and TransMASK over a trainable ResNet-18 per camera, for
   ``obs_mode="pixels"`` (:mod:`transmask_gym.masking.pixels`).
 - :func:`get_method`: looks a name up; an unknown name lists the known ones.
+- :func:`register_method`: adds a method from any package (no edit of this one needed); its
+  classes become loadable from saved policies (:func:`~transmask_gym.registries.register_class`).
 - :func:`extractor_kwargs`: a method's extractor keywords: fixed ones, its options
   (``method_kwargs``), the demonstrations' statistics and, where it uses one, the state layout.
 - :func:`methods_help`: one line per method, for ``--help``.
@@ -43,8 +45,9 @@ The contract (the pipeline asks this registry and never branches on a method's n
   ``method_kwargs`` (``--method-kwargs JSON`` on the command line, ``settings.method_kwargs.
   <method>`` in a sweep file) must fit it, and its ``__post_init__`` rejects bad values.
 
-Adding a method is one module and one entry. For example, a method that scales each
-standardised element by a learned weight with an L1 penalty::
+Adding a method is one module and one :func:`register_method` call (from your own package,
+or an entry here). For example, a method that scales each standardised element by a learned
+weight with an L1 penalty::
 
     # transmask_gym/baselines/scaled.py
     @dataclass(frozen=True)
@@ -68,13 +71,13 @@ standardised element by a learned weight with an L1 penalty::
             w = self.weight.detach().abs().numpy()
             return w / max(w.max(), 1e-12)
 
-    # here, in METHODS
-    "scaled": MethodSpec(
-        name="scaled",
-        extractor="transmask_gym.baselines.scaled:ScaledExtractor",
-        options="transmask_gym.baselines.scaled:ScaledOptions",
+    # in your package (imported before training or loading), or an entry in METHODS here
+    register_method(
+        "scaled",
+        extractor="my_package.scaled:ScaledExtractor",
+        options="my_package.scaled:ScaledOptions",
         description="a learned per-element scale with an L1 penalty",
-    ),
+    )
 
 Example:
     >>> get_method("transmask-sparsemax").extractor_kwargs["normalization"]
@@ -95,7 +98,7 @@ from typing import Any
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from transmask_gym.masking.extractor import DEFAULT_ROWS_PER_ELEMENT
-from transmask_gym.registries import parse_options, resolve
+from transmask_gym.registries import CLASSES, parse_options, register_class, resolve
 
 __all__ = [
     "IMAGE_OBS_MODES",
@@ -104,6 +107,7 @@ __all__ = [
     "extractor_kwargs",
     "get_method",
     "methods_help",
+    "register_method",
 ]
 
 IMAGE_OBS_MODES: tuple[str, ...] = ("visual",)
@@ -367,6 +371,51 @@ METHODS: dict[str, MethodSpec] = {
         description="CLASS's contrastive encoder, frozen, under the MLP head",
     ),
 }
+
+
+def register_method(
+    spec: MethodSpec | str, /, *, replace: bool = False, **fields: Any
+) -> MethodSpec:
+    """Registers a method, so ``--method NAME``, sweeps and saved policies know it.
+
+    Use it from your own package (as gymnasium's ``register``): the paths name your modules,
+    which are imported only when the method is used.
+
+    Args:
+        spec: A :class:`MethodSpec`, or the method's name with ``fields`` the other
+            :class:`MethodSpec` attributes (``extractor="my_pkg.mod:Class"``, ...).
+        replace: Replace a method already registered under the name (otherwise an error).
+        **fields: :class:`MethodSpec` attributes when ``spec`` is a name.
+
+    Returns:
+        The registered spec.
+
+    Raises:
+        ValueError: For a name already taken, a malformed path, or fields beside a spec.
+
+    Example:
+        >>> spec = register_method("bc-again", extractor="transmask_gym.masking:"
+        ...                        "NormalizedFlattenExtractor", description="plain BC, again")
+        >>> get_method("bc-again").description
+        'plain BC, again'
+        >>> _ = METHODS.pop("bc-again")
+    """
+    if isinstance(spec, str):
+        spec = MethodSpec(name=spec, **fields)
+    elif fields:
+        raise ValueError(f"Pass either a MethodSpec or a name with fields, not both: {fields}.")
+    if not isinstance(spec, MethodSpec):
+        raise TypeError(f"Expected a MethodSpec or a name, actual type: {type(spec).__name__}.")
+    if spec.name in METHODS and not replace and METHODS[spec.name] != spec:
+        raise ValueError(
+            f"A method called {spec.name!r} is registered already; pick another name or pass "
+            "replace=True."
+        )
+    for path in (spec.extractor, spec.policy):
+        if path is not None and path not in CLASSES.values():
+            register_class(path, name=path)
+    METHODS[spec.name] = spec
+    return spec
 
 
 def get_method(name: str) -> MethodSpec:

@@ -107,6 +107,12 @@ def test_format_1_policy_pt_converts_to_the_same_policy_and_config(tmp_path: Pat
     loaded = load_trained_policy(run)
     assert loaded.policy.features_extractor.config == policy.features_extractor.config
     np.testing.assert_array_equal(_actions(loaded.policy), _actions(policy))
+    # Saving it again moves the run to the current format.
+    loaded.save(tmp_path / "moved")
+    assert (tmp_path / "moved" / "policy.json").is_file()
+    np.testing.assert_array_equal(
+        _actions(load_trained_policy(tmp_path / "moved").policy), _actions(policy)
+    )
 
 
 @pytest.mark.parametrize(("method", "rows"), [("transmask-sparsemax-l2", 1), ("transmask", 3)])

@@ -90,7 +90,9 @@ def test_to_dict_is_plain_json_with_a_format_version_and_round_trips() -> None:
     assert data["format_version"] == CONFIG_FORMAT_VERSION
     assert data["mlp_hidden"] == [8, 8] and data["clip"] == 5.0
     assert TransMaskConfig.from_dict(data) == config
-    assert set(config.mask_dict()) == set(MASK_FIELDS)
+    assert set(config.mask_dict()) == set(MASK_FIELDS) - {"mlp_hidden", "mlp_input_size"}
+    mlp = dataclasses.replace(config, parameterization="mlp")
+    assert set(mlp.mask_dict()) == set(MASK_FIELDS) - {"logit_scale"}
 
 
 @pytest.mark.parametrize(
@@ -133,3 +135,12 @@ def test_a_mask_file_stores_the_whole_config(tmp_path) -> None:
     with pytest.raises(ValueError, match=r"logit_scale=5.0, but this extractor has logit_scale"):
         TransMask(_box(4), config=TransMaskConfig.paper()).load_mask(tmp_path / "mask.pt")
     TransMask(_box(4), config=config).load_mask(tmp_path / "mask.pt")
+
+
+def test_a_mask_file_ignores_the_options_its_parameterization_does_not_use(tmp_path) -> None:
+    TransMask(_box(4)).save_mask(tmp_path / "direct.pt")
+    TransMask(_box(4), mlp_hidden=(8,)).load_mask(tmp_path / "direct.pt")  # unused by "direct"
+    with pytest.raises(ValueError, match=r"trained with parameterization='direct'"):
+        TransMask(_box(4), parameterization="mlp", mlp_hidden=(8,)).load_mask(
+            tmp_path / "direct.pt"
+        )

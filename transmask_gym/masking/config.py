@@ -68,7 +68,9 @@ MASK_FIELDS = (
     "mlp_hidden",
     "mlp_input_size",
 )
-"""The fields that fix ``z`` given the saved logits: a saved mask needs the same values."""
+"""The fields that fix ``z`` given the saved logits: a saved mask needs the same values
+(of those its parameterization uses: :meth:`TransMaskConfig.mask_dict`)."""
+_UNUSED_BY = {"direct": ("mlp_hidden", "mlp_input_size"), "mlp": ("logit_scale",)}
 
 
 @dataclass(frozen=True)
@@ -257,9 +259,14 @@ class TransMaskConfig:
         return cls(**options)
 
     def mask_dict(self) -> dict[str, Any]:
-        """The :data:`MASK_FIELDS` of :meth:`to_dict` (what a saved mask must agree on)."""
+        """The :data:`MASK_FIELDS` of :meth:`to_dict` that its parameterization uses.
+
+        What a saved mask must agree on: ``logit_scale`` only for ``"direct"`` logits,
+        ``mlp_hidden`` and ``mlp_input_size`` only for the ``"mlp"``.
+        """
         data = self.to_dict()
-        return {name: data[name] for name in MASK_FIELDS}
+        unused = _UNUSED_BY[self.parameterization]
+        return {name: data[name] for name in MASK_FIELDS if name not in unused}
 
 
 def _check_keys(options: Mapping[str, Any], what: str) -> None:

@@ -39,7 +39,6 @@ from transmask_gym.layout import StateLayout
 from transmask_gym.masking.config import (
     COLUMN_SCALES,
     DEFAULT_ROWS_PER_ELEMENT,
-    MASK_FIELDS,
     ROW_SCALES,
     TransMaskConfig,
 )
@@ -368,7 +367,7 @@ class TransMask(BaseFeaturesExtractor):
                 f"extractor has n={self.n}. Use a scene with the same state layout."
             )
         this = self.config.mask_dict()
-        for name in MASK_FIELDS:
+        for name in this:  # parameterization first
             if name not in saved["mask_fields"]:
                 continue  # a format-0 file that did not record it
             trained_with = saved["mask_fields"][name]

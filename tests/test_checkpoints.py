@@ -17,6 +17,7 @@ from transmask_gym.cli import main
 from transmask_gym.masking import TransMask, TransMaskConfig
 from transmask_gym.masking.legacy import rows_per_element_from_state_dict
 from transmask_gym.policies import TanhActorCriticPolicy, load_policy_checkpoint
+from transmask_gym.rl import load_mask_source
 from transmask_gym.training import load_trained_policy
 from transmask_gym.training.methods import get_method
 from transmask_gym.training.policy import build_policy
@@ -177,6 +178,15 @@ def test_format_0_mask_file_without_normaliser_or_rows_loads_square_under_either
     torch.testing.assert_close(loaded.mask_logits.weight, square.mask_logits.weight)
     with pytest.raises(ValueError, match="trained with rows_per_element=1"):
         TransMask(_box(4)).load_mask(tmp_path / "old.pt")
+
+
+def test_format_0_mask_file_without_weights_applies_its_mask(tmp_path: Path) -> None:
+    # Before row_scale, M itself multiplied the state: MaskObservation reads it so.
+    unscaled = TransMask(_box(4), row_scale="none", column_scale="none")
+    _mask_file_format_0(unscaled, tmp_path / "old.pt", ("row_scale", "column_scale", "weights"))
+    source = load_mask_source(tmp_path / "old.pt")
+    np.testing.assert_array_equal(source.weights, source.mask)
+    np.testing.assert_allclose(source.mask, unscaled.mask().detach().numpy())
 
 
 # --- crafted and corrupt files ----------------------------------------------------------------

@@ -15,8 +15,9 @@ defaults may change again, what a file was trained with does not.
 Mask-file formats:
 
 - 0 (no ``format_version``): flat keys. ``row_scale`` / ``column_scale`` absent: the file
-  predates them, so it was unscaled (``"none"``); ``rows`` absent: square (``m = n``);
-  ``normalization`` / ``temperature`` absent: not recorded, so not checked on load.
+  predates them, so it was unscaled (``"none"``), and its ``weights`` (what multiplies the
+  state) are its ``mask``; ``rows`` absent: square (``m = n``); ``normalization`` /
+  ``temperature`` absent: not recorded, so not checked on load.
 - 1: ``format_version`` and the whole ``config`` (``TransMaskConfig.to_dict()``).
 
 Example:
@@ -144,7 +145,10 @@ def _mask_file_from_v0(saved: dict[str, Any]) -> dict[str, Any]:
     for name in ("normalization", "temperature"):  # not recorded by the oldest files
         if name in saved:
             fields[name] = saved[name]
-    return {**saved, "rows": rows, "mask_fields": fields}
+    converted = {**saved, "rows": rows, "mask_fields": fields}
+    if "mask" in saved and "weights" not in saved:  # before row_scale: M multiplied the state
+        converted["weights"] = saved["mask"]
+    return converted
 
 
 def config_from_legacy_keywords(

@@ -47,6 +47,7 @@ from gymnasium import spaces
 
 from transmask_gym.layout import StateLayout
 from transmask_gym.masking import TransMask, column_importance
+from transmask_gym.masking.legacy import read_mask_file
 
 __all__ = [
     "MASK_OBSERVATION_MODES",
@@ -117,7 +118,7 @@ def _from_extractor(extractor: TransMask) -> MaskSource:
 
 
 def _from_file(path: Path) -> MaskSource:
-    saved = torch.load(path, map_location="cpu", weights_only=True)
+    saved = read_mask_file(path)  # older formats are converted there
     if "mask" not in saved:
         raise ValueError(
             f"{path} was written by an older save_mask without the mask matrix; load it into a "
@@ -126,8 +127,7 @@ def _from_file(path: Path) -> MaskSource:
     layout = saved.get("state_layout")
     return MaskSource(
         mask=saved["mask"].numpy().astype(np.float32),
-        # Files from before row_scale held only M, which is what multiplied the state then.
-        weights=saved.get("weights", saved["mask"]).numpy().astype(np.float32),
+        weights=saved["weights"].numpy().astype(np.float32),
         scale=saved["scale"].numpy().astype(np.float32),
         shift=saved["shift"].numpy().astype(np.float32),
         clip=saved.get("clip"),

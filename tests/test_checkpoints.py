@@ -14,6 +14,7 @@ import torch
 from gymnasium import spaces
 
 from transmask_gym.cli import main
+from transmask_gym.layout import StateLayout
 from transmask_gym.masking import TransMask, TransMaskConfig
 from transmask_gym.masking.legacy import rows_per_element_from_state_dict
 from transmask_gym.policies import TanhActorCriticPolicy, load_policy_checkpoint
@@ -96,6 +97,35 @@ def test_a_checkpoint_is_safetensors_and_json_and_loads_the_same_policy(tmp_path
     np.testing.assert_array_equal(_actions(loaded), _actions(policy))
     for name, tensor in policy.state_dict().items():
         torch.testing.assert_close(loaded.state_dict()[name], tensor, rtol=0, atol=0)
+
+
+def test_a_pixel_transmask_keeps_its_own_keywords_beside_the_whole_config(tmp_path: Path) -> None:
+    layout = StateLayout.from_sizes(
+        [("image_env", 3 * 8 * 8, False), ("image_ego", 3 * 8 * 8, False), ("robot", 4, True)]
+    )
+    space = spaces.Box(0.0, 255.0, shape=(layout.size,), dtype=np.float32)
+    torch.manual_seed(0)
+    policy = build_policy(
+        get_method("transmask-pixels"),
+        "mlp",
+        space,
+        _box(2),
+        {"input_mean": [100.0] * layout.size, "input_std": [50.0] * layout.size},
+        state_layout=layout.to_dict(),
+        method_kwargs={"rows_per_element": 2},
+    )
+    policy.save(tmp_path / "pixels")
+    saved = json.loads((tmp_path / "pixels" / "policy.json").read_text())
+    kwargs = saved["data"]["features_extractor_kwargs"]
+    assert kwargs["config"]["rows_per_element"] == 2 and "rows_per_element" not in kwargs
+    assert kwargs["standardize"] == "fixed"  # its own keyword (the non-image groups') stays
+    assert kwargs["config"]["standardize"] == "none"  # the mask sees the encoded state
+    loaded = load_policy_checkpoint(tmp_path / "pixels")
+    assert loaded.features_extractor.config == policy.features_extractor.config
+    pixels = np.random.default_rng(0).uniform(0, 255, (2, layout.size)).astype(np.float32)
+    np.testing.assert_allclose(
+        loaded.predict(pixels, deterministic=True)[0], policy.predict(pixels, deterministic=True)[0]
+    )
 
 
 # --- formats 0 and 1: pickled policy.pt, converted ----------------------------------------------
@@ -281,5 +311,5 @@ def test_weights_of_another_policy_are_refused(tmp_path: Path) -> None:
     _policy("transmask").save(tmp_path / "three")
     _policy("transmask-softmax").save(tmp_path / "square")
     (tmp_path / "square" / "model.safetensors").replace(tmp_path / "three" / "model.safetensors")
-    with pytest.raises(ValueError, match=r"do not fit the policy|Refusing to load"):
+    with pytest.raises(ValueError, match=r"weights in .*model\.safetensors do not fit its policy"):
         load_policy_checkpoint(tmp_path / "three")

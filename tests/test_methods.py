@@ -25,6 +25,7 @@ from transmask_gym.data.arrays import demoset_from_arrays
 from transmask_gym.layout import StateLayout
 from transmask_gym.masking import StandardizedStateExtractor, fit_standardization
 from transmask_gym.masking.spaces import flat_layout_of_space
+from transmask_gym.registries import CLASSES
 from transmask_gym.sweep.spec import SweepSpecError, parse_sweep
 from transmask_gym.training import (
     ExperimentConfig,
@@ -163,6 +164,9 @@ def test_pretrain_runs_before_the_head_and_frozen_keeps_it(monkeypatch) -> None:
 
 
 def test_a_method_with_its_own_trainer_and_policy(monkeypatch, tmp_path: Path) -> None:
+    # A saved policy names its extractor by registered name (register_method does this).
+    path = f"{__name__}:ScaledExtractor"
+    monkeypatch.setitem(CLASSES, path, path)
     monkeypatch.setitem(
         METHODS,
         "scaled",

@@ -152,19 +152,7 @@ def load_policy_checkpoint(
         saved = read_checkpoint(path, head)
         policy = build_from_data(saved["policy_class"], saved["data"], path / POLICY_JSON)
         weights = path / WEIGHTS_FILE
-        if not weights.is_file():
-            raise FileNotFoundError(f"No weights at {weights} beside {POLICY_JSON}.")
-        try:
-            missing, unexpected = safetensors.torch.load_model(policy, weights, strict=False)
-        except (safetensors.SafetensorError, OSError, RuntimeError) as error:
-            raise ValueError(
-                f"Refusing to load {weights}: not a safetensors file ({error})."
-            ) from error
-        if missing or unexpected:
-            raise ValueError(
-                f"The weights in {weights} do not fit the policy of {POLICY_JSON}: missing "
-                f"{sorted(missing)[:5]}, unexpected {sorted(unexpected)[:5]}."
-            )
+        _load_state_dict(policy, read_weights(weights), weights)
     policy.to(get_device(device))
     return policy
 
@@ -195,6 +183,51 @@ def _load_state_dict(policy: Any, state_dict: Any, file: Path) -> None:
         raise ValueError(f"The weights in {file} do not fit its policy: {error}") from error
 
 
+def write_weights(module: torch.nn.Module, path: Path) -> None:
+    """``module.state_dict()`` as safetensors at ``path``, each shared tensor stored once.
+
+    SB3 policies hold one extractor under several names (``features_extractor`` and
+    ``pi_features_extractor``); the file keeps the first name and lists the others in its
+    metadata as ``aliases`` (``{"other name": "kept name"}``).
+    """
+    tensors: dict[str, torch.Tensor] = {}
+    aliases: dict[str, str] = {}
+    seen: dict[tuple[Any, ...], str] = {}
+    for name, tensor in module.state_dict().items():
+        key = (tensor.data_ptr(), tensor.dtype, tuple(tensor.shape), tensor.stride())
+        if tensor.numel() and key in seen:
+            aliases[name] = seen[key]
+            continue
+        seen[key] = name
+        tensors[name] = tensor.detach().cpu().contiguous()
+    safetensors.torch.save_file(tensors, str(path), metadata={"aliases": json.dumps(aliases)})
+
+
+def read_weights(path: Path) -> dict[str, torch.Tensor]:
+    """The ``state_dict`` that :func:`write_weights` wrote (aliases filled in).
+
+    Raises:
+        FileNotFoundError: If there is no file.
+        ValueError: If the file is not safetensors (corrupt, truncated) or its aliases are
+            malformed; the message names the file.
+    """
+    if not path.is_file():
+        raise FileNotFoundError(f"No weights at {path} beside {POLICY_JSON}.")
+    try:
+        with safetensors.safe_open(str(path), "pt") as handle:
+            metadata = handle.metadata() or {}
+            tensors = {name: handle.get_tensor(name) for name in handle.keys()}
+        aliases = json.loads(metadata.get("aliases", "{}"))
+    except (safetensors.SafetensorError, OSError, RuntimeError, json.JSONDecodeError) as error:
+        raise ValueError(f"Refusing to load {path}: not a safetensors file ({error}).") from error
+    if not isinstance(aliases, dict) or not all(
+        isinstance(name, str) and isinstance(kept, str) and kept in tensors
+        for name, kept in aliases.items()
+    ):
+        raise ValueError(f"Refusing to load {path}: its 'aliases' metadata is malformed.")
+    return {**tensors, **{name: tensors[kept] for name, kept in aliases.items()}}
+
+
 class HeadCheckpointMixin:
     """``save`` / ``load`` that record and check the head (put it before SB3's base class)."""
 
@@ -220,7 +253,7 @@ class HeadCheckpointMixin:
         }
         directory.mkdir(parents=True, exist_ok=True)
         with atomic_path(directory / WEIGHTS_FILE) as temporary:
-            safetensors.torch.save_model(self, str(temporary), force_contiguous=True)  # type: ignore[arg-type]
+            write_weights(self, temporary)  # type: ignore[arg-type]
         atomic_write_json(directory / POLICY_JSON, document)
 
     @classmethod

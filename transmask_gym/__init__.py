@@ -1,11 +1,14 @@
 """transmask_gym: TransMASK, a learned static state mask for robust imitation learning.
 
-- :class:`TransMask`: the Stable-Baselines3 features extractor ``z = M s``.
+- :class:`TransMask`: the Stable-Baselines3 features extractor ``z = M s``;
+  :class:`TransMaskConfig`: its options (presets ``paper()`` and ``default()``).
 - :class:`StateLayout` / :class:`StateGroup`: named groups of a state vector and their relevance.
 - :func:`make_expert`: the scripted expert of a scene.
 - :func:`make_scene` / :func:`scene_specs`: the registered ``TransMask/...`` gymnasium scenes.
 - :func:`load_policy`: a trained run directory as a controller with ``reset()`` / ``act(obs)``
   (imported on first use, so that ``import transmask_gym`` stays light).
+- :func:`register_method` / :func:`register_head`: plug a method or a head in from your own
+  package (imported on first use, so ``import transmask_gym`` does not load the trainers).
 
 Importing the package registers the scenes with gymnasium; the simulators themselves are imported
 only when a scene is made. It also picks a headless OpenGL back end that loads (or switches
@@ -22,20 +25,29 @@ configure_default_gl()
 
 from transmask_gym.experts import Expert, make_expert  # noqa: E402
 from transmask_gym.layout import StateGroup, StateLayout  # noqa: E402
-from transmask_gym.masking import TransMask  # noqa: E402
+from transmask_gym.masking import TransMask, TransMaskConfig  # noqa: E402
 from transmask_gym.scenes import make_scene, register_scenes, scene_specs  # noqa: E402
 
 register_scenes()
 
 __version__ = "0.1.0"
 
+_LAZY = {
+    "load_policy": "transmask_gym.training.deploy",
+    "register_method": "transmask_gym.training.methods",
+    "register_head": "transmask_gym.policies.registry",
+}
+
 
 def __getattr__(name: str) -> object:
-    # PEP 562: the training stack (imitation, SB3) loads only when load_policy is asked for.
-    if name == "load_policy":
-        from transmask_gym.training.deploy import load_policy
+    """``load_policy``, ``register_method`` and ``register_head``, imported when first asked for.
 
-        return load_policy
+    PEP 562: the training stack (imitation, SB3) loads only when one of them is used.
+    """
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'transmask_gym' has no attribute {name!r}")
 
 
@@ -44,9 +56,12 @@ __all__ = [
     "StateGroup",
     "StateLayout",
     "TransMask",
+    "TransMaskConfig",
     "__version__",
     "load_policy",
     "make_expert",
     "make_scene",
+    "register_head",
+    "register_method",
     "scene_specs",
 ]

@@ -18,6 +18,11 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from transmask_gym.data.arrays import transitions_from_arrays
 from transmask_gym.masking import MSELossCalculator
 
+#: A sweep override that ends the tiny sweeps' episodes after 100 steps instead of Meta-World's
+#: 500: a policy trained for one epoch fails and so runs the whole horizon, while the scripted
+#: pick-place expert finishes in 43-57 steps (seeds 0-3, two distractors).
+SHORT_EPISODES = "settings.scene_kwargs.max_episode_steps=100"
+
 
 def box(n: int, low: float = -np.inf, high: float = np.inf) -> gym.spaces.Box:
     return gym.spaces.Box(low, high, shape=(n,), dtype=np.float32)

@@ -14,6 +14,9 @@ from transmask_gym.data.storage import DATA_FILE
 
 METAWORLD = "TransMask/metaworld-pick-place-v0"
 ROBOSUITE = "TransMask/robosuite-lift-v0"
+#: Episode limits for the whole loop: a policy trained for one epoch fails and runs the whole
+#: horizon (500 and 200 steps), while the experts finish in 43-57 (pick-place) and ~32 (Lift).
+HORIZONS = {METAWORLD: 100, ROBOSUITE: 60}
 
 
 def _common(scene: str, cache: Path) -> list[str]:
@@ -26,6 +29,8 @@ def _common(scene: str, cache: Path) -> list[str]:
         "0",
         "--cache-dir",
         str(cache),
+        "--scene-kwargs",
+        json.dumps({"max_episode_steps": HORIZONS[scene]}),
         "--no-progress",
     ]
 

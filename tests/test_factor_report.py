@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import SHORT_EPISODES
 from scipy import stats
 
 from transmask_gym.data.scene_config import SceneConfig
@@ -58,7 +59,11 @@ def test_factor_sweep_report(tmp_path: Path) -> None:
     cache = tmp_path / "cache"
     spec = load_sweep(
         TINY,
-        [f"settings.experiment.cache_dir={cache}", f"settings.splits={json.dumps(SPLITS)}"],
+        [
+            f"settings.experiment.cache_dir={cache}",
+            f"settings.splits={json.dumps(SPLITS)}",
+            SHORT_EPISODES,
+        ],
     )
     out = tmp_path / "sweep"
     run_sweep(spec, out, progress=False)

@@ -105,10 +105,21 @@ def test_the_default_backend_falls_back_to_egl_without_osmesa(tmp_path):
     assert lines[-1] == "rendered"
 
 
-@pytest.mark.parametrize("backend", ["osmesa", "egl"])
-@pytest.mark.parametrize("order", ["mujoco-first", "package-first"])
+@pytest.mark.parametrize(
+    ("order", "backend"),
+    [
+        ("mujoco-first", "osmesa"),
+        ("package-first", "egl"),
+        pytest.param("package-first", "osmesa", marks=pytest.mark.slow),
+        pytest.param("mujoco-first", "egl", marks=pytest.mark.slow),
+    ],
+)
 def test_render_then_train_in_one_process(tmp_path, backend, order):
-    """Mesa's LLVM (OSMesa, software EGL) and Triton's crashed together with exit code 139."""
+    """Mesa's LLVM (OSMesa, software EGL) and Triton's crashed together with exit code 139.
+
+    The default run keeps each back end and each import order once (each pair starts its own
+    interpreter, collects and trains); the two crossed pairs run with ``-m slow``.
+    """
     env = {**os.environ, "MUJOCO_GL": backend, "PYOPENGL_PLATFORM": backend}
     env.pop("TRANSMASK_GYM_GL_UNAVAILABLE", None)
     result = _run(RENDER_THEN_TRAIN, order, str(tmp_path / "cache"), env=env)

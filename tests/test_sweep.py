@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import SHORT_EPISODES
 from matplotlib import image
 
 from transmask_gym.sweep.cells import (
@@ -39,7 +40,7 @@ def demo_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def tiny_spec(cache: Path, *overrides: str):
-    return load_sweep(TINY, [f"settings.experiment.cache_dir={cache}", *overrides])
+    return load_sweep(TINY, [f"settings.experiment.cache_dir={cache}", SHORT_EPISODES, *overrides])
 
 
 @pytest.fixture(scope="module")
@@ -409,7 +410,8 @@ def test_sweep_and_report_subcommands(resumed, capsys: pytest.CaptureFixture[str
 
     out = str(resumed["out"])
     cache = f"settings.experiment.cache_dir={resumed['spec'].settings.experiment['cache_dir']}"
-    assert main(["sweep", str(TINY), "--out", out, "--no-progress", "--set", cache]) == 0
+    argv = ["sweep", str(TINY), "--out", out, "--no-progress", "--set", cache, SHORT_EPISODES]
+    assert main(argv) == 0
     assert "2 cells: 2 already done, 0 finished now" in capsys.readouterr().out
     assert main(["report", out]) == 0
     assert "report.md" in capsys.readouterr().out

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import torch
+from conftest import SHORT_EPISODES
 from matplotlib import image
 from stable_baselines3 import SAC
 
@@ -41,6 +42,7 @@ def tiny_rl_spec(cache: Path, *overrides: str):
             "settings.epochs=1",
             "settings.n_rollouts=2",
             "settings.scene_kwargs.distractors=2",
+            SHORT_EPISODES,  # the BC cell's evaluation; RL sets its own time limit
             f"settings.experiment={{n_envs: 1, cache_dir: {cache}}}",
             "rl.evaluation={n_envs: 1}",
             TINY_RL,

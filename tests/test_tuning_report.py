@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from conftest import SHORT_EPISODES
 
 from transmask_gym.sweep.report import write_report
 from transmask_gym.sweep.runner import run_sweep
@@ -50,6 +51,7 @@ def test_report_of_a_tuned_sweep_names_the_search_and_each_cells_choice(tmp_path
     overrides = [
         f"settings.experiment.cache_dir={tmp_path / 'cache'}",
         "grid.n_demos=[5]",
+        SHORT_EPISODES,
         "settings.experiment.tune_lr=[0.001, 0.0001]",
         "settings.experiment.tune_epochs=[1, 2]",
         "settings.experiment.tune_holdout=0.4",
@@ -68,7 +70,7 @@ def test_report_of_a_tuned_sweep_names_the_search_and_each_cells_choice(tmp_path
         line = f"| {method} | {chosen['lr']:g} | {chosen['epochs']} | 1 |"
         assert any(row.startswith(line) for row in text.splitlines()), line
     untuned = tmp_path / "untuned"
-    run_sweep(load_sweep(TINY, overrides[:2]), untuned, progress=False)
+    run_sweep(load_sweep(TINY, overrides[:3]), untuned, progress=False)
     text = write_report(untuned).markdown.read_text()
     assert "Training: 1 epochs; 2 rollouts per split" in text
     assert "## Validation search" not in text

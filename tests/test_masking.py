@@ -308,12 +308,15 @@ def flatten_shifted_mse(confusion_task):
     ("normalization", "row_scale", "rows_per_element", "column_scale"),
     [
         ("sparsemax", "l2", 3, "phased-count"),  # the default
-        ("sparsemax", "l2", 3, "none"),
-        ("sparsemax", "l2", 1, "none"),
-        ("sparsemax", "none", 1, "none"),
+        pytest.param("sparsemax", "l2", 3, "none", marks=pytest.mark.slow),
+        ("sparsemax", "l2", 1, "none"),  # one row per element: sparsemax's exact zeros
+        pytest.param("sparsemax", "none", 1, "none", marks=pytest.mark.slow),
         ("softmax", "none", 1, "none"),  # the paper's
     ],
 )
+# Two ablations are experiments of ~5 CPU-s each and run with -m slow; the scales they switch off
+# keep their tiny default-run tests in test_row_scale.py (row_scale "none" against "l2",
+# column_scale "none" against "phased-count").
 def test_bc_with_transmask_ignores_confounders_and_survives_the_shift(
     normalization, row_scale, rows_per_element, column_scale, confusion_task, flatten_shifted_mse
 ):

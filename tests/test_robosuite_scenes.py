@@ -257,6 +257,13 @@ def test_registered_horizons():
     assert specs == {"Lift": 200, "Stack": 300, "Push": 300}
     env = make("Stack", distractors=0)
     assert env.spec.max_episode_steps == 300 and env.unwrapped.max_episode_steps is None
+    env.close()
+
+
+@pytest.mark.slow
+def test_the_registered_horizon_truncates_the_300th_step():
+    """The whole registered episode (300 steps); the default run checks a 6-step one above."""
+    env = make("Stack", distractors=0)
     env.reset(seed=0)
     truncated = [env.step(np.zeros(7, dtype=np.float32))[3] for _ in range(300)]
     assert truncated.index(True) == 299

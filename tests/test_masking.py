@@ -314,7 +314,7 @@ def flatten_shifted_mse(confusion_task):
         ("softmax", "none", 1, "none"),  # the paper's
     ],
 )
-# Two ablations are experiments of ~5 CPU-s each and run with -m slow; the scales they switch off
+# Two ablations are experiments (3-5 CPU-s each) and run with -m slow; the scales they switch off
 # keep their tiny default-run tests in test_row_scale.py (row_scale "none" against "l2",
 # column_scale "none" against "phased-count").
 def test_bc_with_transmask_ignores_confounders_and_survives_the_shift(

@@ -27,6 +27,9 @@ from transmask_gym.training import (
 )
 
 SCENE = "TransMask/metaworld-pick-place-v0"
+#: The module's demonstrations and experiment end episodes after 100 steps, not Meta-World's 500:
+#: the expert needs fewer, and a policy trained for one epoch fails and would run all 500.
+SHORT = {"max_episode_steps": 100}
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +39,9 @@ def cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def demos(cache: Path):
-    config = CollectConfig(scene=SCENE, n_demos=3, seed=1, cache_dir=str(cache), progress=False)
+    config = CollectConfig(
+        scene=SCENE, n_demos=3, seed=1, scene_kwargs=SHORT, cache_dir=str(cache), progress=False
+    )
     return load_or_collect(config)[0]
 
 
@@ -179,7 +184,7 @@ def test_run_experiment_writes_the_result_contract(cache: Path, tmp_path: Path) 
         batch_size=32,
         n_rollouts=2,
         n_envs=2,
-        scene_kwargs={},
+        scene_kwargs=SHORT,
         cache_dir=str(cache),
         progress=False,
     )

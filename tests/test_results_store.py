@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import SHORT_EPISODES
 
 from transmask_gym.sweep.cells import Cell, CellState, expand_cells
 from transmask_gym.sweep.claims import Heartbeat, try_claim
@@ -38,7 +39,7 @@ def demo_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def tiny_spec(cache: Path, *overrides: str):
-    return load_sweep(TINY, [f"settings.experiment.cache_dir={cache}", *overrides])
+    return load_sweep(TINY, [f"settings.experiment.cache_dir={cache}", SHORT_EPISODES, *overrides])
 
 
 @pytest.fixture(scope="module")

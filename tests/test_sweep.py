@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import SHORT_EPISODES
 from matplotlib import image
 
 from transmask_gym.sweep.cells import (
@@ -39,7 +40,7 @@ def demo_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def tiny_spec(cache: Path, *overrides: str):
-    return load_sweep(TINY, [f"settings.experiment.cache_dir={cache}", *overrides])
+    return load_sweep(TINY, [f"settings.experiment.cache_dir={cache}", SHORT_EPISODES, *overrides])
 
 
 @pytest.fixture(scope="module")
@@ -411,6 +412,7 @@ def test_sweep_and_report_subcommands(resumed, capsys: pytest.CaptureFixture[str
     cache = f"settings.experiment.cache_dir={resumed['spec'].settings.experiment['cache_dir']}"
     store = str(resumed["out"] / "store")
     argv = ["sweep", str(TINY), "--out", out, "--store", store, "--no-progress", "--set", cache]
+    argv.append(SHORT_EPISODES)
     assert main(argv) == 0  # the finished cells' records are adopted into the new store
     assert "2 cells: 2 already done, 0 finished now" in capsys.readouterr().out
     assert main(["report", out]) == 0

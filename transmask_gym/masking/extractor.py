@@ -46,6 +46,7 @@ from transmask_gym.masking.readout import (
     column_importance,
 )
 from transmask_gym.masking.spaces import flat_layout_of_space, flatten_observation
+from transmask_gym.masking.sparsemax import sparsemax_with_threshold
 from transmask_gym.masking.standardize import Standardizer
 
 __all__ = ["COLUMN_SCALES", "DEFAULT_ROWS_PER_ELEMENT", "ROW_SCALES", "TransMask"]
@@ -193,6 +194,9 @@ class TransMask(BaseFeaturesExtractor):
         self._mask_cache: tuple[tuple[tuple[int, int], ...], torch.Tensor] | None = None
         self._mask_parameters: list[torch.Tensor] = []
         self._affine_cache: tuple[tuple[int, ...], tuple[torch.Tensor, torch.Tensor]] | None = None
+        # The rows' sparsemax thresholds of the last mask: Newton's start for the next one (the
+        # logits move little per optimiser step); the mask does not depend on it.
+        self._threshold_hint: torch.Tensor | None = None
         self.mask_logits = build_mask_logits(
             parameterization,
             n,
@@ -214,24 +218,51 @@ class TransMask(BaseFeaturesExtractor):
     def mask(self) -> torch.Tensor:
         """The row-normalised ``(m, n)`` mask ``M`` (differentiable).
 
-        Without autograd (rollouts, evaluation) ``M`` is computed once and reused until the mask
-        parameters change (an optimiser step or a load bumps their version counters).
+        Without autograd (rollouts, evaluation) ``M`` is a constant computed once and reused
+        until the mask parameters change (an optimiser step or a load bumps their version
+        counters) or :meth:`train` is called.
         """
         if torch.is_grad_enabled():
-            return row_normalize(self.mask_logits(), self.normalization, self.temperature)
+            return self._normalized_logits()
         key = tuple((p.data_ptr(), p._version) for p in self._mask_parameters)
         if self._mask_cache is None or key != self._mask_cache[0]:
-            mask = row_normalize(self.mask_logits(), self.normalization, self.temperature)
-            self._mask_cache = (key, mask)
+            self._mask_cache = (key, self._normalized_logits())
         return self._mask_cache[1]
 
+    def _normalized_logits(self) -> torch.Tensor:
+        logits = self.mask_logits()
+        if self.normalization != "sparsemax":
+            return row_normalize(logits, self.normalization, self.temperature)
+        if self.temperature != 1.0:
+            logits = logits / self.temperature
+        mask, self._threshold_hint = sparsemax_with_threshold(logits, self._threshold_hint)
+        return mask
+
+    def train(self, mode: bool = True) -> TransMask:
+        """Sets training mode (see ``nn.Module.train``) and drops the cached constant mask."""
+        self._mask_cache = None
+        self._affine_cache = None
+        return super().train(mode)
+
     def forward(self, observations: torch.Tensor | Mapping[str, torch.Tensor]) -> torch.Tensor:
-        """Maps a batch of observations to ``z = M s``, shape ``(batch, m)``."""
+        """Maps a batch of observations to ``z = M s``, shape ``(batch, m)``.
+
+        With autograd, the mask is computed once per call, for the whole batch (a diffusion
+        head passes all its observation steps as one batch), and its row and column scales
+        multiply ``z`` and ``s`` instead of the ``m x n`` matrix (the same :meth:`weights`,
+        several times fewer operations). Without autograd the cached constant matrix is used.
+        """
         state = flatten_observation(observations, self._keys)
         if self._can_fuse() and self.standardizer.check_finite(state) is None:
             weight, bias = self._fused_affine()
             return torch.nn.functional.linear(state, weight, bias)
-        return torch.nn.functional.linear(self.standardizer(state), self.weights())
+        state = self.standardizer(state)
+        mask = self.mask()
+        row, column = self._scale_factors(mask)
+        if column is not None:
+            state = state * column
+        z = torch.nn.functional.linear(state, mask)
+        return z if row is None else z * row
 
     def weights(self) -> torch.Tensor:
         """The ``(m, n)`` matrix that multiplies the standardised state (differentiable).
@@ -247,14 +278,27 @@ class TransMask(BaseFeaturesExtractor):
 
     def _scaled(self, mask: torch.Tensor) -> torch.Tensor:
         """The matrix that multiplies ``s``: ``mask`` after ``row_scale`` and ``column_scale``."""
-        scaled = mask
-        if self.row_scale == "l2":
-            scaled = mask / torch.linalg.vector_norm(mask, dim=1, keepdim=True).clamp_min(1e-12)
-        if self.column_scale != "none":
-            # Only columns with more than one row's weight: a faint column is not amplified.
-            exponent = 0.5 if self.column_scale == "count" else 0.5 * self._settledness(mask)
-            scaled = scaled / mask.sum(dim=0, keepdim=True).clamp_min(1.0).pow(exponent)
-        return scaled
+        row, column = self._scale_factors(mask)
+        scaled = mask if row is None else mask * row.unsqueeze(1)
+        return scaled if column is None else scaled * column
+
+    def _scale_factors(self, mask: torch.Tensor) -> tuple[torch.Tensor | None, torch.Tensor | None]:
+        """The ``(m,)`` row and ``(n,)`` column factors of :meth:`_scaled` (``None``: all ones)."""
+        return self._row_factors(mask), self._column_factors(mask)
+
+    def _row_factors(self, mask: torch.Tensor) -> torch.Tensor | None:
+        """``1 / ||M_i||`` under ``row_scale="l2"``."""
+        if self.row_scale == "none":
+            return None
+        return torch.linalg.vector_norm(mask, dim=1).clamp_min(1e-12).reciprocal()
+
+    def _column_factors(self, mask: torch.Tensor) -> torch.Tensor | None:
+        """``max(column weight, 1) ** -exponent`` under ``column_scale`` ``"count"`` / phased."""
+        if self.column_scale == "none":
+            return None
+        # Only columns with more than one row's weight: a faint column is not amplified.
+        exponent = 0.5 if self.column_scale == "count" else 0.5 * self._settledness(mask)
+        return mask.sum(dim=0).clamp_min(1.0).pow(-exponent)
 
     def _settledness(self, mask: torch.Tensor) -> torch.Tensor:
         """How far the rows have left the uniform start: 0 uniform, 1 one-hot (no gradient).

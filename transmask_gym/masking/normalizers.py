@@ -3,8 +3,10 @@
 - :data:`ROW_NORMALIZERS`: name to function (``"softmax"``, ``"sparsemax"``, ``"entmax15"``).
 - :func:`row_normalize`: normalise every row of a logit matrix, with a temperature.
 
-Sparsemax and 1.5-entmax come from the ``entmax`` package; both can put exactly zero weight on a
-column, which is how irrelevant state elements drop out of ``z = M s``.
+Both sparse normalisers can put exactly zero weight on a column, which is how irrelevant state
+elements drop out of ``z = M s``. Sparsemax is :func:`~transmask_gym.masking.sparsemax.sparsemax`
+(the ``entmax`` package's values and gradients without its per-row sort, several times faster on
+the mask's ``3n x n`` logits); 1.5-entmax comes from the ``entmax`` package.
 
 Example:
     >>> import torch
@@ -20,7 +22,9 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import torch
-from entmax import entmax15, sparsemax
+from entmax import entmax15
+
+from transmask_gym.masking.sparsemax import sparsemax
 
 __all__ = ["ROW_NORMALIZERS", "row_normalize"]
 
@@ -29,17 +33,13 @@ def _softmax(logits: torch.Tensor) -> torch.Tensor:
     return torch.softmax(logits, dim=-1)
 
 
-def _sparsemax(logits: torch.Tensor) -> torch.Tensor:
-    return sparsemax(logits, dim=-1)
-
-
 def _entmax15(logits: torch.Tensor) -> torch.Tensor:
     return entmax15(logits, dim=-1)
 
 
 ROW_NORMALIZERS: dict[str, Callable[[torch.Tensor], torch.Tensor]] = {
     "softmax": _softmax,
-    "sparsemax": _sparsemax,
+    "sparsemax": sparsemax,
     "entmax15": _entmax15,
 }
 

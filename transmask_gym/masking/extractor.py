@@ -45,6 +45,7 @@ from transmask_gym.masking.readout import (
     collapse_diagnostics,
     column_importance,
 )
+from transmask_gym.masking.scaled_product import column_factors, row_factors, scaled_product
 from transmask_gym.masking.spaces import flat_layout_of_space, flatten_observation
 from transmask_gym.masking.sparsemax import sparsemax_with_threshold
 from transmask_gym.masking.standardize import Standardizer
@@ -249,8 +250,10 @@ class TransMask(BaseFeaturesExtractor):
 
         With autograd, the mask is computed once per call, for the whole batch (a diffusion
         head passes all its observation steps as one batch), and its row and column scales
-        multiply ``z`` and ``s`` instead of the ``m x n`` matrix (the same :meth:`weights`,
-        several times fewer operations). Without autograd the cached constant matrix is used.
+        multiply ``z`` and ``s`` instead of the ``m x n`` matrix
+        (:func:`~transmask_gym.masking.scaled_product.scaled_product`: the same
+        :meth:`weights`, with fewer operations). Without autograd the cached constant matrix
+        is used.
         """
         state = flatten_observation(observations, self._keys)
         if self._can_fuse() and self.standardizer.check_finite(state) is None:
@@ -258,11 +261,7 @@ class TransMask(BaseFeaturesExtractor):
             return torch.nn.functional.linear(state, weight, bias)
         state = self.standardizer(state)
         mask = self.mask()
-        row, column = self._scale_factors(mask)
-        if column is not None:
-            state = state * column
-        z = torch.nn.functional.linear(state, mask)
-        return z if row is None else z * row
+        return scaled_product(state, mask, self.row_scale == "l2", self._column_exponent(mask))
 
     def weights(self) -> torch.Tensor:
         """The ``(m, n)`` matrix that multiplies the standardised state (differentiable).
@@ -278,27 +277,15 @@ class TransMask(BaseFeaturesExtractor):
 
     def _scaled(self, mask: torch.Tensor) -> torch.Tensor:
         """The matrix that multiplies ``s``: ``mask`` after ``row_scale`` and ``column_scale``."""
-        row, column = self._scale_factors(mask)
-        scaled = mask if row is None else mask * row.unsqueeze(1)
-        return scaled if column is None else scaled * column
+        scaled = mask if self.row_scale == "none" else mask * row_factors(mask).unsqueeze(1)
+        exponent = self._column_exponent(mask)
+        return scaled if exponent is None else scaled * column_factors(mask, exponent)
 
-    def _scale_factors(self, mask: torch.Tensor) -> tuple[torch.Tensor | None, torch.Tensor | None]:
-        """The ``(m,)`` row and ``(n,)`` column factors of :meth:`_scaled` (``None``: all ones)."""
-        return self._row_factors(mask), self._column_factors(mask)
-
-    def _row_factors(self, mask: torch.Tensor) -> torch.Tensor | None:
-        """``1 / ||M_i||`` under ``row_scale="l2"``."""
-        if self.row_scale == "none":
-            return None
-        return torch.linalg.vector_norm(mask, dim=1).clamp_min(1e-12).reciprocal()
-
-    def _column_factors(self, mask: torch.Tensor) -> torch.Tensor | None:
-        """``max(column weight, 1) ** -exponent`` under ``column_scale`` ``"count"`` / phased."""
+    def _column_exponent(self, mask: torch.Tensor) -> torch.Tensor | float | None:
+        """The exponent of the column scale (``None``: no column scale)."""
         if self.column_scale == "none":
             return None
-        # Only columns with more than one row's weight: a faint column is not amplified.
-        exponent = 0.5 if self.column_scale == "count" else 0.5 * self._settledness(mask)
-        return mask.sum(dim=0).clamp_min(1.0).pow(-exponent)
+        return 0.5 if self.column_scale == "count" else 0.5 * self._settledness(mask)
 
     def _settledness(self, mask: torch.Tensor) -> torch.Tensor:
         """How far the rows have left the uniform start: 0 uniform, 1 one-hot (no gradient).

@@ -1,0 +1,248 @@
+"""The mask's own cost: one optimiser step and each of its operations, against no mask.
+
+Usage:
+    uv run python benchmarks/mask_step_cost.py [--sizes 42 256 1024] [--rounds 5] [--label after]
+
+For each state size n (batch 64, MLP head 256 x 256 -> 4 actions, MSE, Adam, one torch thread)
+it times, in alternating rounds so that load from other processes hits all alike:
+- one optimiser step with no mask (SB3's ``FlattenExtractor``), the paper's square softmax mask
+  (``normalization="softmax", rows_per_element=1, row_scale="none", column_scale="none"``) and
+  the default mask (sparsemax, 3 rows per element, unit-L2 rows, phased column scale), and the
+  ratio of each to no mask;
+- each operation of the default mask's forward and backward pass: the row normaliser (and, for
+  comparison, the ``entmax`` package's sort-based sparsemax and softmax on the same logits), the
+  L2 row scale, the phased column scale, the product with the state, and the standardisation
+  (running statistics, forward only: nothing upstream needs its gradient).
+Every time is reported twice: wall clock and the thread's CPU time (``time.thread_time``; on a
+shared machine the CPU time is the steadier figure, and the ratios use it).
+
+The same script runs on the version before the fast mask (``PYTHONPATH`` to an export of the
+previous commit): there the row and column scales are ``m x n`` divisions inside ``_scaled``,
+here they are ``(m,)`` / ``(n,)`` factors applied to ``z`` and ``s``; the script times whichever
+the installed extractor has. Results: ``benchmarks/results/speed/mask_step_cost.json``, one
+section per ``--label`` (written atomically).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import time
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+from entmax import sparsemax as entmax_sparsemax
+from stable_baselines3.common.torch_layers import FlattenExtractor
+from torch import nn
+
+from benchmarks._timing import summarize, write_results
+from transmask_gym import TransMask
+
+OUT = Path(__file__).parent / "results" / "speed" / "mask_step_cost.json"
+BATCH = 64
+HIDDEN = 256
+ACTIONS = 4
+STEP_KINDS = ("flatten", "square-softmax", "default")
+SQUARE_SOFTMAX = {
+    "normalization": "softmax",
+    "rows_per_element": 1,
+    "row_scale": "none",
+    "column_scale": "none",
+}
+Clocked = dict[str, list[float]]
+
+
+def _space(n: int) -> gym.spaces.Box:
+    return gym.spaces.Box(-np.inf, np.inf, (n,), np.float32)
+
+
+def _extractor(kind: str, n: int) -> nn.Module:
+    torch.manual_seed(0)
+    if kind == "flatten":
+        return FlattenExtractor(_space(n))
+    return TransMask(_space(n), **(SQUARE_SOFTMAX if kind == "square-softmax" else {}))
+
+
+def _timed(function: Callable[[], Any], calls: int, clocks: Clocked) -> None:
+    for _ in range(calls):
+        wall, cpu = time.perf_counter(), time.thread_time()
+        function()
+        clocks["cpu"].append(time.thread_time() - cpu)
+        clocks["wall"].append(time.perf_counter() - wall)
+
+
+class _StepWorkload:
+    """A model (extractor + MLP head), its Adam optimiser and a fixed data set of batches."""
+
+    def __init__(self, kind: str, n: int, warmup: int = 10) -> None:
+        extractor = _extractor(kind, n)
+        features = int(extractor.features_dim)
+        head = nn.Sequential(
+            nn.Linear(features, HIDDEN),
+            nn.ReLU(),
+            nn.Linear(HIDDEN, HIDDEN),
+            nn.ReLU(),
+            nn.Linear(HIDDEN, ACTIONS),
+        )
+        self.model = nn.Sequential(extractor, head)
+        self.optimizer = torch.optim.Adam(self.model.parameters(), lr=1e-3)
+        generator = torch.Generator().manual_seed(n)
+        self.states = torch.randn(16, BATCH, n, generator=generator) * 2 + 1
+        self.actions = torch.tanh(self.states[..., :ACTIONS])
+        self.batch = 0
+        for _ in range(warmup):
+            self.step()
+
+    def step(self) -> None:
+        index = self.batch % len(self.states)
+        self.batch += 1
+        self.optimizer.zero_grad()
+        loss = (self.model(self.states[index]) - self.actions[index]).pow(2).mean()
+        loss.backward()
+        self.optimizer.step()
+
+
+def _forward_backward(
+    make: Callable[[], torch.Tensor], upstream: torch.Tensor
+) -> Callable[[], Any]:
+    return lambda: make().backward(upstream)
+
+
+def _operations(n: int) -> dict[str, Callable[[], Any]]:
+    """The default mask's operations on its initial logits, each with its backward pass."""
+    extractor = _extractor("default", n)
+    assert isinstance(extractor, TransMask)
+    generator = torch.Generator().manual_seed(n)
+    states = torch.randn(BATCH, n, generator=generator) * 2 + 1
+    with torch.no_grad():
+        mask = extractor.mask().clone()
+    logits_leaf = extractor.mask_logits().detach().clone().requires_grad_()
+    mask_leaf = mask.clone().requires_grad_()
+    upstream_mask = torch.randn(mask.shape, generator=generator)
+    upstream_z = torch.randn(BATCH, extractor.rows, generator=generator)
+    operations: dict[str, Callable[[], Any]] = {
+        "row normaliser (TransMask.mask)": lambda: extractor.mask().sum().backward(),
+        "sparsemax, entmax package (sort)": _forward_backward(
+            lambda: entmax_sparsemax(logits_leaf, dim=-1), upstream_mask
+        ),
+        "softmax (reference)": _forward_backward(
+            lambda: torch.softmax(logits_leaf, dim=-1), upstream_mask
+        ),
+        "mask product z = s M^T": _forward_backward(
+            lambda: nn.functional.linear(states, mask_leaf), upstream_z
+        ),
+        "standardisation (running, forward)": lambda: extractor.standardizer(states),
+    }
+    if hasattr(extractor, "_column_exponent"):  # factors applied to s and z, fused backward
+        from transmask_gym.masking.scaled_product import scaled_product
+
+        exponent = extractor._column_exponent(mask)
+        for name, row, column in (
+            ("mask product, L2 row scale", True, None),
+            ("mask product, phased column scale", False, exponent),
+            ("mask product, both scales (the default)", True, exponent),
+        ):
+            operations[name] = _forward_backward(
+                lambda row=row, column=column: scaled_product(states, mask_leaf, row, column),
+                upstream_z,
+            )
+    else:  # the version before: m x n divisions inside _scaled, then the product
+        operations["L2 row scale"] = _scaled_operation(extractor, mask_leaf, upstream_mask, "row")
+        operations["phased column scale"] = _scaled_operation(
+            extractor, mask_leaf, upstream_mask, "column"
+        )
+    return operations
+
+
+def _scaled_operation(
+    extractor: TransMask, mask: torch.Tensor, upstream: torch.Tensor, which: str
+) -> Callable[[], Any]:
+    row_scale, column_scale = extractor.row_scale, extractor.column_scale
+
+    def run() -> None:
+        extractor.row_scale = row_scale if which == "row" else "none"
+        extractor.column_scale = column_scale if which == "column" else "none"
+        try:
+            extractor._scaled(mask).backward(upstream)
+        finally:
+            extractor.row_scale, extractor.column_scale = row_scale, column_scale
+
+    return run
+
+
+def _rounds(
+    rounds: int, calls: int, operations: dict[str, Callable[[], Any]]
+) -> dict[str, dict[str, Any]]:
+    clocks: dict[str, Clocked] = {name: {"wall": [], "cpu": []} for name in operations}
+    for _ in range(rounds):
+        for name, operation in operations.items():
+            _timed(operation, calls, clocks[name])
+    return {
+        name: {clock: summarize(values).to_dict() for clock, values in by_clock.items()}
+        for name, by_clock in clocks.items()
+    }
+
+
+def bench(sizes: list[int], rounds: int) -> dict[str, Any]:
+    """Per-step and per-operation timings at each size (see the module docstring)."""
+    torch.set_num_threads(1)
+    results: dict[str, Any] = {
+        "machine": platform.platform(),
+        "torch": torch.__version__,
+        "torch_threads": 1,
+        "batch": BATCH,
+        "head": [HIDDEN, HIDDEN],
+        "rounds": rounds,
+        "clock_of_ratios": "cpu",
+        "sizes": {},
+    }
+    for n in sizes:
+        calls = 20 if n <= 256 else 3
+        workloads = {kind: _StepWorkload(kind, n) for kind in STEP_KINDS}
+        steps = _rounds(rounds, calls, {kind: w.step for kind, w in workloads.items()})
+        operations = _rounds(rounds, calls, _operations(n))
+        flat = {clock: steps["flatten"][clock]["median_ms"] for clock in ("cpu", "wall")}
+        ratios = {
+            kind: {clock: steps[kind][clock]["median_ms"] / flat[clock] for clock in flat}
+            for kind in STEP_KINDS
+        }
+        results["sizes"][str(n)] = {
+            "step_ms": steps,
+            "step_ratio_to_no_mask": ratios,
+            "operation_ms": operations,
+        }
+        print(f"n = {n}: one optimiser step, median ms (thread CPU / wall), x no mask (CPU)")
+        for kind in STEP_KINDS:
+            cpu, wall = (steps[kind][clock]["median_ms"] for clock in ("cpu", "wall"))
+            print(f"  {kind:<16}{cpu:9.3f}{wall:9.3f}{ratios[kind]['cpu']:8.2f}x")
+        print("  operations of the default mask (forward + backward), median ms (CPU / wall)")
+        for name, timing in operations.items():
+            print(
+                f"    {name:<38}{timing['cpu']['median_ms']:9.3f}{timing['wall']['median_ms']:9.3f}"
+            )
+    return results
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--sizes", type=int, nargs="+", default=[42, 256, 1024])
+    parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument(
+        "--label", default="after", help="JSON section name (e.g. before / after the change)"
+    )
+    args = parser.parse_args()
+    warnings.filterwarnings("ignore", category=UserWarning)
+    results = bench(args.sizes, args.rounds)
+    write_results(OUT, args.label, results)
+    print(f"wrote {OUT} [{args.label}]")
+
+
+if __name__ == "__main__":
+    main()

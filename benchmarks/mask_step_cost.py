@@ -9,18 +9,20 @@ it times, in alternating rounds so that load from other processes hits all alike
   (``normalization="softmax", rows_per_element=1, row_scale="none", column_scale="none"``) and
   the default mask (sparsemax, 3 rows per element, unit-L2 rows, phased column scale), and the
   ratio of each to no mask;
-- each operation of the default mask's forward and backward pass: the row normaliser (and, for
-  comparison, the ``entmax`` package's sort-based sparsemax and softmax on the same logits), the
-  L2 row scale, the phased column scale, the product with the state, and the standardisation
-  (running statistics, forward only: nothing upstream needs its gradient).
+- each operation of the default mask's forward and backward pass: the row normaliser
+  (``TransMask.mask``, and for comparison the ``entmax`` package's sort-based sparsemax and
+  softmax on the same logits), the product with the state with the L2 row scale, with the phased
+  column scale and with both, and the standardisation (running statistics, forward only:
+  nothing upstream needs its gradient).
 Every time is reported twice: wall clock and the thread's CPU time (``time.thread_time``; on a
 shared machine the CPU time is the steadier figure, and the ratios use it).
 
 The same script runs on the version before the fast mask (``PYTHONPATH`` to an export of the
-previous commit): there the row and column scales are ``m x n`` divisions inside ``_scaled``,
-here they are ``(m,)`` / ``(n,)`` factors applied to ``z`` and ``s``; the script times whichever
-the installed extractor has. Results: ``benchmarks/results/speed/mask_step_cost.json``, one
-section per ``--label`` (written atomically).
+previous commit's ``transmask_gym``): there the row and column scales are ``m x n`` divisions
+inside ``TransMask._scaled``, timed alone (the product is its own line); here they are ``(m,)``
+/ ``(n,)`` factors applied to ``z`` and ``s`` inside one fused product, timed with it. The
+script times whichever the installed extractor has. Results:
+``benchmarks/results/speed/mask_step_cost.json``, one section per ``--label`` (written atomically).
 """
 
 from __future__ import annotations

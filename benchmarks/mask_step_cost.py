@@ -239,11 +239,12 @@ def main() -> None:
     parser.add_argument(
         "--label", default="after", help="JSON section name (e.g. before / after the change)"
     )
+    parser.add_argument("--out", type=Path, default=OUT, help="JSON file (default: %(default)s)")
     args = parser.parse_args()
     warnings.filterwarnings("ignore", category=UserWarning)
     results = bench(args.sizes, args.rounds)
-    write_results(OUT, args.label, results)
-    print(f"wrote {OUT} [{args.label}]")
+    write_results(args.out, args.label, results)
+    print(f"wrote {args.out} [{args.label}]")
 
 
 if __name__ == "__main__":

@@ -23,6 +23,9 @@ inside ``TransMask._scaled``, timed alone (the product is its own line); here th
 / ``(n,)`` factors applied to ``z`` and ``s`` inside one fused product, timed with it. The
 script times whichever the installed extractor has. Results:
 ``benchmarks/results/speed/mask_step_cost.json``, one section per ``--label`` (written atomically).
+
+With ``--demo-epochs N`` it also times the README demo's training (BC and TransMASK, the demo's
+data and trainer) for ``N`` epochs; ``--sizes`` with no value skips the step timings.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ import platform
 import time
 import warnings
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -39,7 +43,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 from entmax import sparsemax as entmax_sparsemax
-from stable_baselines3.common.torch_layers import FlattenExtractor
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from torch import nn
 
 from benchmarks._timing import summarize, write_results
@@ -50,7 +54,7 @@ BATCH = 64
 HIDDEN = 256
 ACTIONS = 4
 STEP_KINDS = ("flatten", "square-softmax", "default")
-SQUARE_SOFTMAX = {
+SQUARE_SOFTMAX: dict[str, Any] = {
     "normalization": "softmax",
     "rows_per_element": 1,
     "row_scale": "none",
@@ -63,7 +67,7 @@ def _space(n: int) -> gym.spaces.Box:
     return gym.spaces.Box(-np.inf, np.inf, (n,), np.float32)
 
 
-def _extractor(kind: str, n: int) -> nn.Module:
+def _extractor(kind: str, n: int) -> BaseFeaturesExtractor:
     torch.manual_seed(0)
     if kind == "flatten":
         return FlattenExtractor(_space(n))
@@ -83,7 +87,7 @@ class _StepWorkload:
 
     def __init__(self, kind: str, n: int, warmup: int = 10) -> None:
         extractor = _extractor(kind, n)
-        features = int(extractor.features_dim)
+        features = extractor.features_dim
         head = nn.Sequential(
             nn.Linear(features, HIDDEN),
             nn.ReLU(),
@@ -150,8 +154,7 @@ def _operations(n: int) -> dict[str, Callable[[], Any]]:
             ("mask product, both scales (the default)", True, exponent),
         ):
             operations[name] = _forward_backward(
-                lambda row=row, column=column: scaled_product(states, mask_leaf, row, column),
-                upstream_z,
+                partial(scaled_product, states, mask_leaf, row, column), upstream_z
             )
     else:  # the version before: m x n divisions inside _scaled, then the product
         operations["L2 row scale"] = _scaled_operation(extractor, mask_leaf, upstream_mask, "row")
@@ -230,19 +233,75 @@ def bench(sizes: list[int], rounds: int) -> dict[str, Any]:
     return results
 
 
+def demo_training(epochs: int, rounds: int) -> dict[str, Any]:
+    """Training time of BC and TransMASK (the default mask) at the README demo's size.
+
+    The demo's data (Meta-World pick-place, 4 distractors, 50 demonstrations, seed 0) and its
+    trainer (:func:`~transmask_gym.training.train_policy`: MLP head, batch 64), ``epochs`` of
+    its 300 epochs; only ``train_policy`` is timed, after an untimed one-epoch warm-up.
+    """
+    from transmask_gym.data import CollectConfig, load_or_collect
+    from transmask_gym.training import TrainConfig, train_policy
+
+    demos, _ = load_or_collect(
+        CollectConfig(
+            scene="TransMask/metaworld-pick-place-v0",
+            n_demos=50,
+            seed=0,
+            distractors=4,
+            progress=False,
+        )
+    )
+
+    def train(method: str, method_epochs: int) -> None:
+        train_policy(
+            TrainConfig(method=method, epochs=method_epochs, train_seed=0, progress=False), demos
+        )
+
+    train("bc", 1)
+    train("transmask", 1)
+    timings = _rounds(rounds, 1, {m: partial(train, m, epochs) for m in ("bc", "transmask")})
+    ratio = {
+        clock: timings["transmask"][clock]["median_ms"] / timings["bc"][clock]["median_ms"]
+        for clock in ("cpu", "wall")
+    }
+    print(f"demo size, {demos.n_transitions} transitions, {epochs} epochs (CPU / wall s):")
+    for method, timing in timings.items():
+        cpu, wall = (timing[clock]["median_ms"] / 1e3 for clock in ("cpu", "wall"))
+        print(f"  {method:<10}{cpu:9.2f}{wall:9.2f}")
+    print(f"  TransMASK / BC: {ratio['cpu']:.2f}x CPU, {ratio['wall']:.2f}x wall")
+    return {
+        "n_transitions": demos.n_transitions,
+        "epochs": epochs,
+        "rounds": rounds,
+        "seconds": timings,
+        "ratio_transmask_to_bc": ratio,
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--sizes", type=int, nargs="+", default=[42, 256, 1024])
+    parser.add_argument("--sizes", type=int, nargs="*", default=[42, 256, 1024])
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument(
         "--label", default="after", help="JSON section name (e.g. before / after the change)"
     )
+    parser.add_argument(
+        "--demo-epochs",
+        type=int,
+        default=0,
+        help="also time BC and TransMASK training at the demo's size for this many epochs",
+    )
+    parser.add_argument("--demo-rounds", type=int, default=1)
     parser.add_argument("--out", type=Path, default=OUT, help="JSON file (default: %(default)s)")
     args = parser.parse_args()
     warnings.filterwarnings("ignore", category=UserWarning)
-    results = bench(args.sizes, args.rounds)
+    torch.set_num_threads(1)
+    results = bench(args.sizes, args.rounds) if args.sizes else {}
+    if args.demo_epochs > 0:
+        results["demo_training"] = demo_training(args.demo_epochs, args.demo_rounds)
     write_results(args.out, args.label, results)
     print(f"wrote {args.out} [{args.label}]")
 

@@ -169,7 +169,9 @@ class Standardizer(nn.Module):
             return
         count = float(self.count)
         total = count + batch_count
-        batch_var, batch_mean = torch.var_mean(observations, dim=0, correction=0)
+        # Two plain reductions: torch.var_mean over dim 0 is several times slower on the CPU.
+        batch_mean = observations.mean(dim=0)
+        batch_var = (observations - batch_mean).square_().mean(dim=0)
         delta = batch_mean - self.mean
         self.mean.add_(delta, alpha=batch_count / total)
         self.var.mul_(count / total).add_(batch_var, alpha=batch_count / total)

@@ -21,11 +21,11 @@ import numpy as np
 import torch
 from torch import nn
 
+from transmask_gym import register_method
 from transmask_gym.data import CollectConfig, SceneConfig, load_or_collect
 from transmask_gym.masking.flatten import StandardizedStateExtractor
 from transmask_gym.masking.spaces import flat_layout_of_space
 from transmask_gym.training import (
-    METHODS,
     MethodSpec,
     TrainConfig,
     evaluate_splits,
@@ -76,12 +76,16 @@ class ScaledExtractor(StandardizedStateExtractor):
         return weight / max(float(weight.max()), 1e-12)
 
 
-# The methods registry names classes by "module:attribute" and imports them lazily.
-METHODS["scaled"] = MethodSpec(
-    name="scaled",
-    extractor=f"{__name__}:ScaledExtractor",
-    options=f"{__name__}:ScaledOptions",
-    description="a learned per-element scale with an L1 penalty",
+# The methods registry names classes by "module:attribute" and imports them lazily;
+# register_method also registers the extractor's class, so a saved policy names it.
+register_method(
+    MethodSpec(
+        name="scaled",
+        extractor=f"{__name__}:ScaledExtractor",
+        options=f"{__name__}:ScaledOptions",
+        description="a learned per-element scale with an L1 penalty",
+    ),
+    replace=True,
 )
 
 scene = SceneConfig(scene="TransMask/metaworld-pick-place-v0", distractors=4)

@@ -1,4 +1,4 @@
-"""Fills the tracked results store: runs the sweeps of ``benchmarks/sweeps/queue.yaml`` in order.
+"""Fills the tracked results store: runs the sweeps of ``benchmarks/queue.yaml`` in order.
 
     python benchmarks/run_queue.py --budget 2h [--workers 1]
 
@@ -21,7 +21,7 @@ from transmask_gym.sweep.runner import run_sweep
 from transmask_gym.sweep.spec import load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
-QUEUE = ROOT / "benchmarks" / "sweeps" / "queue.yaml"
+QUEUE = ROOT / "benchmarks" / "queue.yaml"
 
 
 def main() -> int:

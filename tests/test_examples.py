@@ -15,6 +15,7 @@ from pathlib import Path
 
 import pytest
 
+from transmask_gym.registries import CLASSES
 from transmask_gym.training import METHODS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -113,9 +114,14 @@ def test_own_sweep(tiny: Path) -> None:
 
 
 def test_new_method(tiny: Path) -> None:
+    classes = dict(CLASSES)
     try:
         namespace = run_example("new_method.py")
     finally:
+        # The example registers its method and classes under ``__main__``: later tests that walk
+        # the registries must not meet them.
         METHODS.pop("scaled", None)
+        CLASSES.clear()
+        CLASSES.update(classes)
     assert set(namespace["results"]) == {"id", "ood"}
     assert set(namespace["summary"]["importance"]) == set(namespace["layout"].names)

@@ -160,6 +160,21 @@ def _sweep_process(cache: str, work: str, store: str, queue) -> None:
     queue.put([o.cell_id for o in summary.outcomes])
 
 
+def test_a_cell_claimed_by_a_live_process_is_left_to_it(stored, tmp_path: Path) -> None:
+    store = tmp_path / "claimed"
+    shutil.copytree(stored["store"], store)
+    first, second = expand_cells(stored["spec"])
+    for cell in (first, second):
+        record_path(store, cell.cell_id).unlink()
+    other = try_claim(store / "claims", first.cell_id, owner="another-machine:1")
+    assert other is not None
+    summary = run_sweep(stored["spec"], tmp_path / "work", store=store, progress=False)
+    assert [o.cell_id for o in summary.outcomes] == [second.cell_id]
+    assert summary.claimed_elsewhere == 1 and "running elsewhere" in summary.describe()
+    assert other.path.exists()  # the other process's claim is untouched
+
+
+@pytest.mark.slow
 def test_two_sweeps_on_one_store_never_run_the_same_cell(demo_cache: Path, tmp_path: Path) -> None:
     prepare_demos(expand_cells(tiny_spec(demo_cache))[0])  # both processes then load them
     context = multiprocessing.get_context("spawn")

@@ -99,7 +99,8 @@ myst_heading_anchors = 3
 napoleon_google_docstring = True
 napoleon_numpy_docstring = False
 napoleon_use_rtype = False
-autodoc_default_options = {"members": True, "show-inheritance": True}
+# Each module documents what it defines; a name it re-exports is documented where it lives.
+autodoc_default_options = {"members": True, "show-inheritance": True, "ignore-module-all": True}
 autodoc_member_order = "bysource"
 autodoc_typehints = "description"
 # The docstrings cross-reference with :class:`Name` in their own module's scope; names from

@@ -32,8 +32,8 @@ from transmask_gym.observations.objects import (
     robot_and_gripper,
     visual_object,
 )
-from transmask_gym.scenes.keepout import KeepOut, place_outside
-from transmask_gym.scenes.metaworld.keepout import distractor_region, task_bodies, task_keepout
+from transmask_gym.scenes.keepout import DistractorRegion, KeepOut, place_outside
+from transmask_gym.scenes.metaworld.keepout import task_bodies, task_keepout
 from transmask_gym.scenes.metaworld.model import (
     BLOCK_HALF_SIZE,
     FRONT_CAMERA,
@@ -42,6 +42,11 @@ from transmask_gym.scenes.metaworld.model import (
     SceneEdit,
     distractor_name,
     table_texture_name,
+)
+from transmask_gym.scenes.metaworld.placement import (
+    DEFAULT_PLACEMENT,
+    check_placement,
+    placement_region,
 )
 from transmask_gym.scenes.metaworld.randomize import MetaWorldRandomizer, parked_xy
 from transmask_gym.scenes.metaworld.ranges import scaled_range
@@ -83,8 +88,9 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     Meta-World draws the objects and the goal from the task's own range, widened about its centre
     by ``range_scale`` (default ``target_radius / 0.1``: 1 for ID, 2 for OOD;
     :mod:`~transmask_gym.scenes.metaworld.ranges`); the distractors are drawn in a rectangle
-    (:func:`~transmask_gym.scenes.metaworld.keepout.distractor_region`, widened by
-    ``distractor_radius / 0.1``) outside the episode's keep-out (:attr:`keepout`): the task's
+    (``distractor_placement``, :mod:`~transmask_gym.scenes.metaworld.placement`: a fixed table
+    rectangle, or one around the target's spawn range; widened by ``distractor_radius / 0.1``)
+    outside the episode's keep-out (:attr:`keepout`): the task's
     geometry, its objects, goal and the hand's path. Look-alike distractors are for the
     hand-wired tasks only. Meta-World's reset, reward and success code run
     unchanged; ``info["success"]`` is Meta-World's success flag, ``info["table"]`` the texture.
@@ -129,6 +135,10 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         light_direction: Largest tilt (degrees) of the directional lights, drawn per reset.
         range_scale: Range tasks: the factor on the half-widths of the task's own spawn range
             (``None``: ``target_radius / 0.1``, so 1 in ID and 2 in the OOD target splits).
+        distractor_placement: Range tasks: where the distractors are drawn, ``"region"`` (a
+            fixed table rectangle), ``"near-target"`` (around the target's spawn range, so
+            their coordinates overlap the target's) or ``"near-path"`` (around the target's
+            range and the hand's start); ``None``: ``"region"``.
 
     With any randomisation, ``info["randomization"]`` of ``reset`` and ``step`` records the
     episode's draw.
@@ -167,6 +177,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         target_radius: float | None = None,
         distractor_radius: float | None = None,
         range_scale: float | None = None,
+        distractor_placement: str | None = None,
     ) -> None:
         self.task = get_task(task)
         reject_visual_mode(obs_mode)
@@ -198,7 +209,10 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         self.render_mode = render_mode
         self._ranged = self.task.spawn == "range"
         self._plan: SpawnPlan | None = None
+        self.distractor_placement: str | None = None
+        placement = check_placement(distractor_placement or DEFAULT_PLACEMENT)
         if self._ranged:
+            self.distractor_placement = placement
             if self.options.lookalike:
                 raise ValueError(
                     "Look-alike distractors (split 'ood-lookalike' or lookalike=True) are made "
@@ -206,6 +220,11 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
                     "single target body to copy. Use another split."
                 )
         else:
+            if distractor_placement is not None:
+                raise ValueError(
+                    f"distractor_placement applies to range tasks; {self.task.name} draws its "
+                    "distractors in the target's own disc: set distractor_radius instead."
+                )
             if range_scale is not None:
                 raise ValueError(
                     f"range_scale applies to range tasks; {self.task.name} spawns in a disc: "
@@ -250,14 +269,19 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         if self._ranged:
             id_radius = METAWORLD_PRESETS["id"].spawn_radius
             scale = self.options.target_radius / id_radius if range_scale is None else range_scale
-            low, high = scaled_range(
-                self._mw._random_reset_space.low, self._mw._random_reset_space.high, scale
-            )
+            own_low, own_high = self._mw._random_reset_space.low, self._mw._random_reset_space.high
+            low, high = scaled_range(own_low, own_high, scale)
             self.range_scale = float(scale)
             self._mw._random_reset_space = spaces.Box(low, high, dtype=np.float64)
             self._mw._freeze_rand_vec = False
             self._mw.seeded_rand_vec = True
-            self._region = distractor_region(self.options.distractor_radius / id_radius)
+            self._region = placement_region(
+                placement,
+                own_low[:2],
+                own_high[:2],
+                self.options.distractor_radius / id_radius,
+                hand_xy=tuple(float(value) for value in self._mw.hand_init_pos[:2]),
+            )
             self._target_bodies = task_bodies(model, set(self._distractor_bodies))
             self._mw.scene_distractor_placer = self._place_distractors
             self._mw.np_random, _ = seeding.np_random(0)
@@ -315,6 +339,11 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             name: np.flatnonzero(np.isin(self.model.geom_bodyid, ids))
             for name, ids in bodies.items()
         }
+
+    @property
+    def distractor_region(self) -> DistractorRegion | None:
+        """Range tasks: the rectangle the distractors are drawn in (``None``: hand-wired)."""
+        return self._region if self._ranged else None
 
     @property
     def keepout(self) -> KeepOut | None:

@@ -1,0 +1,103 @@
+"""The ``distractor_placement`` option of the Meta-World range tasks: where, OOD, expert, errors."""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+import pytest
+
+import transmask_gym
+from transmask_gym.scenes.metaworld.model import BLOCK_HALF_SIZE
+from transmask_gym.scenes.metaworld.placement import (
+    DISTRACTOR_PLACEMENTS,
+    NEAR_TARGET_MARGIN,
+    placement_region,
+)
+from transmask_gym.scenes.metaworld.scene import MetaWorldScene
+from transmask_gym.scenes.sampling import SpawnError
+
+pytestmark = pytest.mark.filterwarnings("ignore:Constant\\(s\\) may be too high")
+
+FOOTPRINT = BLOCK_HALF_SIZE * np.sqrt(2.0)
+
+
+def inside(xy: np.ndarray, low: tuple[float, float], high: tuple[float, float]) -> np.ndarray:
+    return np.all((xy >= np.asarray(low) - 1e-9) & (xy <= np.asarray(high) + 1e-9), axis=1)
+
+
+def distractor_starts(env: MetaWorldScene, seeds: range) -> np.ndarray:
+    """Every distractor's xy at reset, read back from the simulator, over ``seeds``."""
+    starts = []
+    for seed in seeds:
+        env.reset(seed=seed)
+        assert env.keepout is not None and env.placement is not None
+        placed = env.placement.distractors_xy
+        assert not env.keepout.blocks(placed, pad=FOOTPRINT).any()
+        starts.append([env.data.xpos[body][:2] for body in env._distractor_bodies])
+    return np.concatenate(starts)
+
+
+def test_near_target_puts_distractors_around_the_target_and_ood_moves_them_out() -> None:
+    env = MetaWorldScene("sweep-v3", distractor_placement="near-target")
+    own = env.metaworld_env._random_reset_space
+    region = env.distractor_region
+    assert region is not None
+    # Sweep's puck spawns in x [-0.1, 0.1], y [0.6, 0.7]: the rectangle is that plus the margin.
+    assert region.low == pytest.approx((-0.1 - NEAR_TARGET_MARGIN, 0.6 - NEAR_TARGET_MARGIN))
+    assert region.high == pytest.approx((0.1 + NEAR_TARGET_MARGIN, 0.7 + NEAR_TARGET_MARGIN))
+    assert np.all(own.low[:2] >= region.low) and np.all(own.high[:2] <= region.high)
+    starts = distractor_starts(env, range(12))
+    env.close()
+    assert inside(starts, region.low, region.high).all()
+    ood = MetaWorldScene("sweep-v3", split="ood-distractors", distractor_placement="near-target")
+    assert ood.range_scale == 1.0  # the target keeps its ID range
+    moved = distractor_starts(ood, range(12))
+    ood.close()
+    outside = ~inside(moved, region.low, region.high)
+    assert outside.mean() > 0.4, f"only {outside.mean():.0%} of OOD distractors left the ID range"
+    # The default placement is today's table rectangle, away from sweep's near-target one.
+    default = MetaWorldScene("sweep-v3", distractors=0)
+    assert default.distractor_placement == "region"
+    assert default.distractor_region == placement_region("region", (0, 0), (0, 0), 1.0)
+    default.close()
+
+
+def test_near_path_takes_in_the_hand_start_and_makes_room_beside_a_fixture() -> None:
+    with pytest.raises(SpawnError, match="only 0% of it is free"):
+        MetaWorldScene("button-press-topdown-v3", distractor_placement="near-target")
+    env = MetaWorldScene("button-press-topdown-v3", distractor_placement="near-path")
+    region = env.distractor_region
+    assert region is not None
+    hand = np.asarray(env.metaworld_env.hand_init_pos)[:2]
+    assert inside(hand[None], region.low, region.high).all()
+    assert inside(distractor_starts(env, range(6)), region.low, region.high).all()
+    env.close()
+
+
+@pytest.mark.parametrize(("task", "placement"), [("coffee-push-v3", "near-target")])
+def test_expert_still_succeeds_with_confusing_distractors(task: str, placement: str) -> None:
+    env = gymnasium.make(
+        f"TransMask/metaworld-{task.removesuffix('-v3')}-v0", distractor_placement=placement
+    )
+    expert = transmask_gym.make_expert(env)
+    for seed in (0, 1):
+        obs, _ = env.reset(seed=seed)
+        expert.reset()
+        success = False
+        for _ in range(500):
+            obs, _, _, _, info = env.step(expert(obs))
+            if info["success"]:
+                success = True
+                break
+        assert success, f"the expert failed {task} with {placement} distractors, seed {seed}"
+    env.close()
+
+
+def test_bad_placements_give_a_clear_error() -> None:
+    with pytest.raises(ValueError, match=r"Unknown distractor_placement 'nearby'.*near-target"):
+        MetaWorldScene("sweep-v3", distractor_placement="nearby")
+    with pytest.raises(ValueError, match="distractor_placement applies to range tasks"):
+        MetaWorldScene("push-v3", distractor_placement="near-target")
+    with pytest.raises(ValueError, match="needs the hand's start"):
+        placement_region("near-path", (0.0, 0.6), (0.1, 0.7), 1.0)
+    assert set(DISTRACTOR_PLACEMENTS) == {"region", "near-target", "near-path"}

@@ -1,0 +1,117 @@
+"""Where a Meta-World range task's distractors are drawn: the ``distractor_placement`` option.
+
+- :data:`DISTRACTOR_PLACEMENTS`: the placements a range task offers.
+- :data:`DEFAULT_PLACEMENT`: the placement when none is asked for (today's rectangle).
+- :data:`NEAR_TARGET_MARGIN`: how far beyond the target's spawn range ``near-target`` reaches.
+- :func:`check_placement`: validates a placement name (a clear error lists the known ones).
+- :func:`placement_region`: the rectangle of one placement at one scale.
+
+``"region"`` is the fixed table rectangle of
+:func:`~transmask_gym.scenes.metaworld.keepout.distractor_region`, the same for every task.
+``"near-target"`` is a rectangle around the target object's own spawn range (the first xyz block
+of Meta-World's reset range, before any OOD widening), grown by :data:`NEAR_TARGET_MARGIN` on
+every side: the distractors then start where the target does, so their coordinates overlap the
+target's. ``"near-path"`` also takes in the hand's start (the smallest rectangle holding both,
+grown the same way): the distractors flank the hand's way to the target, which leaves room for
+them where the target is a fixture whose body fills the ``near-target`` rectangle (a button, a
+drawer, a door). Every rectangle is widened about its centre by ``scale`` (1 in ID, 2 for
+``ood-distractors``) and kept within the hand's reach; the episode's keep-out still applies, so
+the expert's path stays clear.
+
+Example:
+    >>> placement_region("near-target", (-0.1, 0.6), (0.1, 0.7), 1.0)
+    DistractorRegion(low=(-0.2, 0.5), high=(0.2, 0.8))
+    >>> placement_region("near-target", (-0.1, 0.6), (0.1, 0.7), 2.0)
+    DistractorRegion(low=(-0.4, 0.4), high=(0.4, 0.95))
+    >>> placement_region("near-path", (-0.1, 0.8), (0.1, 0.9), 1.0, hand_xy=(0.0, 0.4))
+    DistractorRegion(low=(-0.2, 0.4), high=(0.2, 0.95))
+    >>> placement_region("region", (-0.1, 0.6), (0.1, 0.7), 1.0)
+    DistractorRegion(low=(-0.3, 0.45), high=(0.3, 0.85))
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from transmask_gym.scenes.keepout import DistractorRegion
+from transmask_gym.scenes.metaworld.keepout import (
+    TABLE_REACH_HIGH,
+    TABLE_REACH_LOW,
+    distractor_region,
+)
+
+__all__ = [
+    "DEFAULT_PLACEMENT",
+    "DISTRACTOR_PLACEMENTS",
+    "NEAR_TARGET_MARGIN",
+    "check_placement",
+    "placement_region",
+]
+
+DISTRACTOR_PLACEMENTS = ("region", "near-target", "near-path")
+DEFAULT_PLACEMENT = "region"
+NEAR_TARGET_MARGIN = 0.1
+"""Metres the ``near-target`` / ``near-path`` rectangle (ID) reaches beyond what it holds."""
+
+
+def check_placement(placement: str) -> str:
+    """``placement`` if it names a placement of :data:`DISTRACTOR_PLACEMENTS`.
+
+    Raises:
+        ValueError: For anything else; the message lists the placements.
+    """
+    if not isinstance(placement, str) or placement not in DISTRACTOR_PLACEMENTS:
+        raise ValueError(
+            f"Unknown distractor_placement {placement!r}; choose one of "
+            f"{list(DISTRACTOR_PLACEMENTS)} ('region': a fixed table rectangle, 'near-target': "
+            "around the target's spawn range, 'near-path': around it and the hand's start)."
+        )
+    return placement
+
+
+def placement_region(
+    placement: str,
+    target_low: Sequence[float],
+    target_high: Sequence[float],
+    scale: float,
+    *,
+    hand_xy: Sequence[float] | None = None,
+) -> DistractorRegion:
+    """The rectangle the distractors of ``placement`` are drawn in.
+
+    Args:
+        placement: One of :data:`DISTRACTOR_PLACEMENTS`.
+        target_low: Low xy corner of the target's ID spawn range.
+        target_high: High xy corner of it.
+        scale: Factor on the rectangle's half-widths (1: ID).
+        hand_xy: The hand's start in the plane (``near-path`` only).
+
+    Returns:
+        The rectangle, clipped to the table area within the hand's reach.
+
+    Raises:
+        ValueError: For an unknown placement, or ``near-path`` without ``hand_xy``.
+    """
+    if check_placement(placement) == "region":
+        return distractor_region(scale)
+    inner_low = [float(value) for value in target_low[:2]]
+    inner_high = [float(value) for value in target_high[:2]]
+    if placement == "near-path":
+        if hand_xy is None:
+            raise ValueError("distractor_placement='near-path' needs the hand's start (hand_xy).")
+        inner_low = [
+            min(value, float(hand)) for value, hand in zip(inner_low, hand_xy[:2], strict=True)
+        ]
+        inner_high = [
+            max(value, float(hand)) for value, hand in zip(inner_high, hand_xy[:2], strict=True)
+        ]
+    centre = [(lo + hi) / 2.0 for lo, hi in zip(inner_low, inner_high, strict=True)]
+    half = [
+        scale * ((hi - lo) / 2.0 + NEAR_TARGET_MARGIN)
+        for lo, hi in zip(inner_low, inner_high, strict=True)
+    ]
+    low = [max(c - h, bound) for c, h, bound in zip(centre, half, TABLE_REACH_LOW, strict=True)]
+    high = [min(c + h, bound) for c, h, bound in zip(centre, half, TABLE_REACH_HIGH, strict=True)]
+    return DistractorRegion(
+        low=(round(low[0], 6), round(low[1], 6)), high=(round(high[0], 6), round(high[1], 6))
+    )

@@ -9,12 +9,12 @@ import pytest
 import transmask_gym
 from transmask_gym.scenes.metaworld.model import BLOCK_HALF_SIZE
 from transmask_gym.scenes.metaworld.placement import (
+    CROWDED_WIDENING,
     DISTRACTOR_PLACEMENTS,
     NEAR_TARGET_MARGIN,
     placement_region,
 )
 from transmask_gym.scenes.metaworld.scene import MetaWorldScene
-from transmask_gym.scenes.sampling import SpawnError
 
 pytestmark = pytest.mark.filterwarnings("ignore:Constant\\(s\\) may be too high")
 
@@ -62,9 +62,7 @@ def test_near_target_puts_distractors_around_the_target_and_ood_moves_them_out()
     default.close()
 
 
-def test_near_path_takes_in_the_hand_start_and_makes_room_beside_a_fixture() -> None:
-    with pytest.raises(SpawnError, match="only 0% of it is free"):
-        MetaWorldScene("button-press-topdown-v3", distractor_placement="near-target")
+def test_near_path_takes_in_the_hand_start_and_a_crowded_rectangle_is_widened() -> None:
     env = MetaWorldScene("button-press-topdown-v3", distractor_placement="near-path")
     region = env.distractor_region
     assert region is not None
@@ -72,9 +70,21 @@ def test_near_path_takes_in_the_hand_start_and_makes_room_beside_a_fixture() -> 
     assert inside(hand[None], region.low, region.high).all()
     assert inside(distractor_starts(env, range(6)), region.low, region.high).all()
     env.close()
+    # The button's box fills its near-target rectangle: every episode draws from the widened one.
+    crowded = MetaWorldScene("button-press-topdown-v3", distractor_placement="near-target")
+    own = crowded.metaworld_env._random_reset_space
+    narrow = crowded.distractor_region
+    wide = placement_region("near-target", own.low[:2], own.high[:2], CROWDED_WIDENING)
+    assert narrow is not None
+    starts = distractor_starts(crowded, range(6))
+    crowded.close()
+    assert inside(starts, wide.low, wide.high).all()
+    assert not inside(starts, narrow.low, narrow.high).all()
 
 
-@pytest.mark.parametrize(("task", "placement"), [("coffee-push-v3", "near-target")])
+@pytest.mark.parametrize(
+    ("task", "placement"), [("coffee-push-v3", "near-target"), ("drawer-close-v3", "near-path")]
+)
 def test_expert_still_succeeds_with_confusing_distractors(task: str, placement: str) -> None:
     env = gymnasium.make(
         f"TransMask/metaworld-{task.removesuffix('-v3')}-v0", distractor_placement=placement

@@ -3,6 +3,7 @@
 - :data:`DISTRACTOR_PLACEMENTS`: the placements a range task offers.
 - :data:`DEFAULT_PLACEMENT`: the placement when none is asked for (today's rectangle).
 - :data:`NEAR_TARGET_MARGIN`: how far beyond the target's spawn range ``near-target`` reaches.
+- :data:`CROWDED_WIDENING`: how much a crowded ``near-*`` rectangle is widened in one episode.
 - :func:`check_placement`: validates a placement name (a clear error lists the known ones).
 - :func:`placement_region`: the rectangle of one placement at one scale.
 
@@ -16,7 +17,9 @@ grown the same way): the distractors flank the hand's way to the target, which l
 them where the target is a fixture whose body fills the ``near-target`` rectangle (a button, a
 drawer, a door). Every rectangle is widened about its centre by ``scale`` (1 in ID, 2 for
 ``ood-distractors``) and kept within the hand's reach; the episode's keep-out still applies, so
-the expert's path stays clear.
+the expert's path stays clear. Where an episode's keep-out leaves a ``near-*`` rectangle too
+little room for every distractor, the scene draws that episode's distractors from the rectangle
+widened by :data:`CROWDED_WIDENING` (``region`` has no such fallback: it is never crowded).
 
 Example:
     >>> placement_region("near-target", (-0.1, 0.6), (0.1, 0.7), 1.0)
@@ -41,6 +44,7 @@ from transmask_gym.scenes.metaworld.keepout import (
 )
 
 __all__ = [
+    "CROWDED_WIDENING",
     "DEFAULT_PLACEMENT",
     "DISTRACTOR_PLACEMENTS",
     "NEAR_TARGET_MARGIN",
@@ -52,6 +56,8 @@ DISTRACTOR_PLACEMENTS = ("region", "near-target", "near-path")
 DEFAULT_PLACEMENT = "region"
 NEAR_TARGET_MARGIN = 0.1
 """Metres the ``near-target`` / ``near-path`` rectangle (ID) reaches beyond what it holds."""
+CROWDED_WIDENING = 1.5
+"""Factor on a ``near-*`` rectangle's half-widths in an episode whose keep-out crowds it."""
 
 
 def check_placement(placement: str) -> str:

@@ -17,6 +17,7 @@ Example:
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -44,6 +45,7 @@ from transmask_gym.scenes.metaworld.model import (
     table_texture_name,
 )
 from transmask_gym.scenes.metaworld.placement import (
+    CROWDED_WIDENING,
     DEFAULT_PLACEMENT,
     check_placement,
     placement_region,
@@ -70,6 +72,7 @@ from transmask_gym.scenes.randomization import (
     RandomizationDraw,
     resolve_randomization,
 )
+from transmask_gym.scenes.sampling import SpawnError
 
 __all__ = ["MetaWorldScene"]
 
@@ -275,12 +278,17 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             self._mw._random_reset_space = spaces.Box(low, high, dtype=np.float64)
             self._mw._freeze_rand_vec = False
             self._mw.seeded_rand_vec = True
-            self._region = placement_region(
-                placement,
-                own_low[:2],
-                own_high[:2],
-                self.options.distractor_radius / id_radius,
-                hand_xy=tuple(float(value) for value in self._mw.hand_init_pos[:2]),
+            hand_xy = tuple(float(value) for value in self._mw.hand_init_pos[:2])
+            scales = (1.0,) if placement == "region" else (1.0, CROWDED_WIDENING)
+            self._regions = tuple(
+                placement_region(
+                    placement,
+                    own_low[:2],
+                    own_high[:2],
+                    widen * self.options.distractor_radius / id_radius,
+                    hand_xy=hand_xy,
+                )
+                for widen in scales
             )
             self._target_bodies = task_bodies(model, set(self._distractor_bodies))
             self._mw.scene_distractor_placer = self._place_distractors
@@ -343,7 +351,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     @property
     def distractor_region(self) -> DistractorRegion | None:
         """Range tasks: the rectangle the distractors are drawn in (``None``: hand-wired)."""
-        return self._region if self._ranged else None
+        return self._regions[0] if self._ranged else None
 
     @property
     def keepout(self) -> KeepOut | None:
@@ -489,14 +497,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             objects_xy=np.asarray(objects),
             goal_xy=native[36:38],
         )
-        xy = place_outside(
-            self._rng,
-            self._region,
-            keepout,
-            count=self.options.distractors,
-            footprint=BLOCK_HALF_SIZE * np.sqrt(2.0),
-            task=self.task.name,
-        )
+        xy = self._place_in_regions(keepout)
         self._keepout = keepout
         self._placement = Placement(
             target_xy=native[4:6].copy(), goal_xyz=native[36:39].copy(), distractors_xy=xy
@@ -506,6 +507,23 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             for index in set(range(len(xy))) - set(self._draw.active):
                 xy[index] = parked_xy(index)
         return np.column_stack((xy, np.full(len(xy), self._rest_z)))
+
+    def _place_in_regions(self, keepout: KeepOut) -> np.ndarray:
+        """Distractor xy in the placement's rectangle; widened once where the keep-out crowds it."""
+        place = functools.partial(
+            place_outside,
+            self._rng,
+            keepout=keepout,
+            count=self.options.distractors,
+            footprint=BLOCK_HALF_SIZE * np.sqrt(2.0),
+            task=self.task.name,
+        )
+        for region in self._regions[:-1]:
+            try:
+                return place(region)
+            except SpawnError:
+                continue
+        return place(self._regions[-1])
 
     def _observe(self, native: np.ndarray) -> np.ndarray:
         if self.options.obs_mode == "native":

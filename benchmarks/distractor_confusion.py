@@ -1,0 +1,210 @@
+"""Which distractor placement confuses plain BC: ``id`` vs ``ood-distractors`` per task.
+
+For every task and placement, trains plain BC (the library's pipeline,
+:func:`~transmask_gym.training.experiment.run_experiment`, method ``bc``, head ``mlp``) and
+evaluates it, with the scripted expert on the same episodes, on ``id`` and ``ood-distractors``.
+One small JSON per run goes to ``benchmarks/results/confusion/<task>__<placement>.json``
+(written atomically; runs already there are skipped, so the script resumes); the policy and the
+demonstration cache stay in ``--work`` (untracked). A table of all stored runs is printed last.
+
+``--shift-only`` trains nothing: per task and placement it resets the ``ood-distractors`` scene
+``--resets`` times and prints the share of distractor starts outside the ID rectangle (how far
+the split really moves them out of what the demonstrations saw).
+
+    OMP_NUM_THREADS=1 uv run python benchmarks/distractor_confusion.py \
+        --tasks push-back-v3 sweep-v3 --placements region near-target \
+        --epochs 100 --n-rollouts 20 --seed 0
+    OMP_NUM_THREADS=1 uv run python benchmarks/distractor_confusion.py --shift-only
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from transmask_gym.atomic import atomic_write_json
+from transmask_gym.scenes.keepout import DistractorRegion
+from transmask_gym.scenes.metaworld.scene import MetaWorldScene
+from transmask_gym.scenes.sampling import SpawnError
+from transmask_gym.training.experiment import ExperimentConfig, run_experiment
+
+RESULTS = Path(__file__).parent / "results" / "confusion"
+WORK = Path(__file__).parent / "out" / "confusion"
+SPLITS = ("id", "ood-distractors")
+TASKS = (
+    "push-back-v3",
+    "sweep-v3",
+    "coffee-push-v3",
+    "plate-slide-v3",
+    "basketball-v3",
+    "pick-place-wall-v3",
+    "hammer-v3",
+    "button-press-topdown-v3",
+)
+
+
+def record_path(results: Path, task: str, placement: str) -> Path:
+    """Where the record of one (task, placement) run is stored."""
+    return results / f"{task}__{placement}.json"
+
+
+def cell_config(task: str, placement: str, args: argparse.Namespace) -> ExperimentConfig:
+    """The experiment cell of one (task, placement) run."""
+    return ExperimentConfig(
+        scene=f"TransMask/metaworld-{task.removesuffix('-v3')}-v0",
+        distractors=args.distractors,
+        scene_kwargs={"distractor_placement": placement},
+        method="bc",
+        head="mlp",
+        n_demos=args.n_demos,
+        seed=args.seed,
+        epochs=args.epochs,
+        n_rollouts=args.n_rollouts,
+        splits=SPLITS,
+        n_envs=args.n_envs,
+        expert_ceiling=True,
+        progress=False,
+        cache_dir=str(args.work / "cache"),
+    )
+
+
+def compact(task: str, placement: str, result: dict[str, Any]) -> dict[str, Any]:
+    """The stored record: config, per-split BC and expert success, outcomes and timings."""
+    expert = result.get("expert") or {}
+    return {
+        "task": task,
+        "placement": placement,
+        "config": result["config"],
+        "bc": {
+            split: {
+                "success_rate": value["success_rate"],
+                "successes": value["successes"],
+                "episodes": value["episodes"],
+                "outcomes": value.get("outcomes"),
+            }
+            for split, value in result["splits"].items()
+        },
+        "expert": {split: value["success_rate"] for split, value in expert.items()},
+        "demos": {key: result["demos"].get(key) for key in ("attempts", "n_transitions")},
+        "train": result.get("train"),
+        "versions": result.get("versions"),
+        "wall_time_s": result["wall_time_s"],
+    }
+
+
+def table(results: Path) -> str:
+    """A markdown table of every stored record: expert id, BC id / ood-distractors, drop."""
+    lines = [
+        "| task | placement | expert id | expert ood-d | bc id | bc ood-d | drop |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for path in sorted(results.glob("*.json")):
+        record = json.loads(path.read_text())
+        bc, expert = record["bc"], record["expert"]
+        bc_id, bc_ood = bc["id"]["success_rate"], bc["ood-distractors"]["success_rate"]
+        lines.append(
+            f"| {record['task']} | {record['placement']} | {expert.get('id', float('nan')):.2f} "
+            f"| {expert.get('ood-distractors', float('nan')):.2f} | {bc_id:.2f} | {bc_ood:.2f} "
+            f"| {bc_id - bc_ood:+.2f} |"
+        )
+    return "\n".join(lines)
+
+
+def distractor_starts(task: str, placement: str, split: str, resets: int) -> np.ndarray:
+    """``(resets * 4, 2)`` distractor starts of ``split`` over seeds ``0..resets-1``."""
+    env = MetaWorldScene(task, split=split, distractor_placement=placement)
+    starts = []
+    for seed in range(resets):
+        env.reset(seed=seed)
+        assert env.placement is not None
+        starts.append(env.placement.distractors_xy)
+    env.close()
+    return np.concatenate(starts)
+
+
+def shift(task: str, placement: str, resets: int) -> dict[str, float]:
+    """How far ``ood-distractors`` moves the distractors from their ID starts.
+
+    Returns:
+        ``outside``: the share of OOD starts outside the ID starts' bounding box; ``beyond_2sd``:
+        the share more than 2 ID standard deviations from the ID mean in x or y (the units the
+        policy's normalised input sees); ``area_ratio``: ID / OOD rectangle area.
+    """
+    inside = distractor_starts(task, placement, "id", resets)
+    moved = distractor_starts(task, placement, "ood-distractors", resets)
+    low, high = inside.min(axis=0), inside.max(axis=0)
+    z = np.abs(moved - inside.mean(axis=0)) / inside.std(axis=0)
+    inner = MetaWorldScene(task, distractors=0, distractor_placement=placement).distractor_region
+    outer = MetaWorldScene(
+        task, split="ood-distractors", distractors=0, distractor_placement=placement
+    ).distractor_region
+    assert inner is not None and outer is not None
+    return {
+        "outside": float(np.mean(np.any((moved < low) | (moved > high), axis=1))),
+        "beyond_2sd": float(np.mean(np.any(z > 2.0, axis=1))),
+        "area_ratio": area(inner) / area(outer),
+    }
+
+
+def area(region: DistractorRegion) -> float:
+    """The rectangle's area in square metres."""
+    return float(np.prod(np.subtract(region.high, region.low)))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--tasks", nargs="+", default=list(TASKS))
+    parser.add_argument("--placements", nargs="+", default=["region", "near-target"])
+    parser.add_argument("--distractors", type=int, default=4)
+    parser.add_argument("--n-demos", type=int, default=50)
+    parser.add_argument("--epochs", type=int, default=100)
+    parser.add_argument("--n-rollouts", type=int, default=20)
+    parser.add_argument("--n-envs", type=int, default=4)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--results", type=Path, default=RESULTS)
+    parser.add_argument("--work", type=Path, default=WORK)
+    parser.add_argument("--shift-only", action="store_true")
+    parser.add_argument("--resets", type=int, default=25)
+    args = parser.parse_args()
+    if args.shift_only:
+        print("| task | placement | OOD starts outside ID box | beyond 2 ID sd | ID/OOD area |")
+        print("|---|---|---|---|---|")
+        for task in args.tasks:
+            for placement in args.placements:
+                try:
+                    moved = shift(task, placement, args.resets)
+                except SpawnError:  # the placement leaves no room beside this task
+                    print(f"| {task} | {placement} | does not fit | |", flush=True)
+                    continue
+                print(
+                    f"| {task} | {placement} | {moved['outside']:.2f} | "
+                    f"{moved['beyond_2sd']:.2f} | {moved['area_ratio']:.2f} |",
+                    flush=True,
+                )
+        return
+    for task in args.tasks:
+        for placement in args.placements:
+            path = record_path(args.results, task, placement)
+            if path.exists():
+                continue
+            started = time.perf_counter()
+            config = cell_config(task, placement, args)
+            result = run_experiment(config, args.work / f"{task}__{placement}")
+            record = compact(task, placement, result)
+            atomic_write_json(path, record)
+            rates = {split: value["success_rate"] for split, value in record["bc"].items()}
+            print(
+                f"{task} {placement}: bc {rates} expert {record['expert']} "
+                f"{time.perf_counter() - started:.0f}s",
+                flush=True,
+            )
+    print(table(args.results))
+
+
+if __name__ == "__main__":
+    main()

@@ -17,6 +17,7 @@ Example:
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
@@ -32,8 +33,8 @@ from transmask_gym.observations.objects import (
     robot_and_gripper,
     visual_object,
 )
-from transmask_gym.scenes.keepout import KeepOut, place_outside
-from transmask_gym.scenes.metaworld.keepout import distractor_region, task_bodies, task_keepout
+from transmask_gym.scenes.keepout import DistractorRegion, KeepOut, place_outside
+from transmask_gym.scenes.metaworld.keepout import task_bodies, task_keepout
 from transmask_gym.scenes.metaworld.model import (
     BLOCK_HALF_SIZE,
     FRONT_CAMERA,
@@ -42,6 +43,12 @@ from transmask_gym.scenes.metaworld.model import (
     SceneEdit,
     distractor_name,
     table_texture_name,
+)
+from transmask_gym.scenes.metaworld.placement import (
+    CROWDED_WIDENING,
+    DEFAULT_PLACEMENT,
+    check_placement,
+    placement_region,
 )
 from transmask_gym.scenes.metaworld.randomize import MetaWorldRandomizer, parked_xy
 from transmask_gym.scenes.metaworld.ranges import scaled_range
@@ -65,6 +72,7 @@ from transmask_gym.scenes.randomization import (
     RandomizationDraw,
     resolve_randomization,
 )
+from transmask_gym.scenes.sampling import SpawnError
 
 __all__ = ["MetaWorldScene"]
 
@@ -83,8 +91,9 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
     Meta-World draws the objects and the goal from the task's own range, widened about its centre
     by ``range_scale`` (default ``target_radius / 0.1``: 1 for ID, 2 for OOD;
     :mod:`~transmask_gym.scenes.metaworld.ranges`); the distractors are drawn in a rectangle
-    (:func:`~transmask_gym.scenes.metaworld.keepout.distractor_region`, widened by
-    ``distractor_radius / 0.1``) outside the episode's keep-out (:attr:`keepout`): the task's
+    (``distractor_placement``, :mod:`~transmask_gym.scenes.metaworld.placement`: a fixed table
+    rectangle, or one around the target's spawn range; widened by ``distractor_radius / 0.1``)
+    outside the episode's keep-out (:attr:`keepout`): the task's
     geometry, its objects, goal and the hand's path. Look-alike distractors are for the
     hand-wired tasks only. Meta-World's reset, reward and success code run
     unchanged; ``info["success"]`` is Meta-World's success flag, ``info["table"]`` the texture.
@@ -129,6 +138,10 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         light_direction: Largest tilt (degrees) of the directional lights, drawn per reset.
         range_scale: Range tasks: the factor on the half-widths of the task's own spawn range
             (``None``: ``target_radius / 0.1``, so 1 in ID and 2 in the OOD target splits).
+        distractor_placement: Range tasks: where the distractors are drawn, ``"region"`` (a
+            fixed table rectangle), ``"near-target"`` (around the target's spawn range, so
+            their coordinates overlap the target's) or ``"near-path"`` (around the target's
+            range and the hand's start); ``None``: ``"region"``.
 
     With any randomisation, ``info["randomization"]`` of ``reset`` and ``step`` records the
     episode's draw.
@@ -167,6 +180,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         target_radius: float | None = None,
         distractor_radius: float | None = None,
         range_scale: float | None = None,
+        distractor_placement: str | None = None,
     ) -> None:
         self.task = get_task(task)
         reject_visual_mode(obs_mode)
@@ -198,7 +212,10 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         self.render_mode = render_mode
         self._ranged = self.task.spawn == "range"
         self._plan: SpawnPlan | None = None
+        self.distractor_placement: str | None = None
+        placement = check_placement(distractor_placement or DEFAULT_PLACEMENT)
         if self._ranged:
+            self.distractor_placement = placement
             if self.options.lookalike:
                 raise ValueError(
                     "Look-alike distractors (split 'ood-lookalike' or lookalike=True) are made "
@@ -206,6 +223,11 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
                     "single target body to copy. Use another split."
                 )
         else:
+            if distractor_placement is not None:
+                raise ValueError(
+                    f"distractor_placement applies to range tasks; {self.task.name} draws its "
+                    "distractors in the target's own disc: set distractor_radius instead."
+                )
             if range_scale is not None:
                 raise ValueError(
                     f"range_scale applies to range tasks; {self.task.name} spawns in a disc: "
@@ -250,14 +272,24 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         if self._ranged:
             id_radius = METAWORLD_PRESETS["id"].spawn_radius
             scale = self.options.target_radius / id_radius if range_scale is None else range_scale
-            low, high = scaled_range(
-                self._mw._random_reset_space.low, self._mw._random_reset_space.high, scale
-            )
+            own_low, own_high = self._mw._random_reset_space.low, self._mw._random_reset_space.high
+            low, high = scaled_range(own_low, own_high, scale)
             self.range_scale = float(scale)
             self._mw._random_reset_space = spaces.Box(low, high, dtype=np.float64)
             self._mw._freeze_rand_vec = False
             self._mw.seeded_rand_vec = True
-            self._region = distractor_region(self.options.distractor_radius / id_radius)
+            hand_xy = tuple(float(value) for value in self._mw.hand_init_pos[:2])
+            scales = (1.0,) if placement == "region" else (1.0, CROWDED_WIDENING)
+            self._regions = tuple(
+                placement_region(
+                    placement,
+                    own_low[:2],
+                    own_high[:2],
+                    widen * self.options.distractor_radius / id_radius,
+                    hand_xy=hand_xy,
+                )
+                for widen in scales
+            )
             self._target_bodies = task_bodies(model, set(self._distractor_bodies))
             self._mw.scene_distractor_placer = self._place_distractors
             self._mw.np_random, _ = seeding.np_random(0)
@@ -315,6 +347,11 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             name: np.flatnonzero(np.isin(self.model.geom_bodyid, ids))
             for name, ids in bodies.items()
         }
+
+    @property
+    def distractor_region(self) -> DistractorRegion | None:
+        """Range tasks: the rectangle the distractors are drawn in (``None``: hand-wired)."""
+        return self._regions[0] if self._ranged else None
 
     @property
     def keepout(self) -> KeepOut | None:
@@ -460,14 +497,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             objects_xy=np.asarray(objects),
             goal_xy=native[36:38],
         )
-        xy = place_outside(
-            self._rng,
-            self._region,
-            keepout,
-            count=self.options.distractors,
-            footprint=BLOCK_HALF_SIZE * np.sqrt(2.0),
-            task=self.task.name,
-        )
+        xy = self._place_in_regions(keepout)
         self._keepout = keepout
         self._placement = Placement(
             target_xy=native[4:6].copy(), goal_xyz=native[36:39].copy(), distractors_xy=xy
@@ -477,6 +507,23 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             for index in set(range(len(xy))) - set(self._draw.active):
                 xy[index] = parked_xy(index)
         return np.column_stack((xy, np.full(len(xy), self._rest_z)))
+
+    def _place_in_regions(self, keepout: KeepOut) -> np.ndarray:
+        """Distractor xy in the placement's rectangle; widened once where the keep-out crowds it."""
+        place = functools.partial(
+            place_outside,
+            self._rng,
+            keepout=keepout,
+            count=self.options.distractors,
+            footprint=BLOCK_HALF_SIZE * np.sqrt(2.0),
+            task=self.task.name,
+        )
+        for region in self._regions[:-1]:
+            try:
+                return place(region)
+            except SpawnError:
+                continue
+        return place(self._regions[-1])
 
     def _observe(self, native: np.ndarray) -> np.ndarray:
         if self.options.obs_mode == "native":

@@ -40,6 +40,15 @@ settings:
   scene_kwargs:
     distractors: 4
     obs_mode: privileged
+    # Distractors around the target's own spawn range confuse plain BC on moving-object tasks
+    # (benchmarks/distractor_confusion.py, benchmarks/results/confusion/); where that rectangle
+    # leaves too little room beside a fixture, near-path also takes in the hand's start.
+    distractor_placement: near-target
+  scene_overrides:
+    TransMask/metaworld-assembly-v0: {distractor_placement: near-path}
+    TransMask/metaworld-bin-picking-v0: {distractor_placement: near-path}
+    TransMask/metaworld-box-close-v0: {distractor_placement: near-path}
+    TransMask/metaworld-door-open-v0: {distractor_placement: near-path}
   experiment:
     batch_size: 64
     lr: 0.0001

@@ -45,7 +45,7 @@ settings:
     # leaves too little room beside a fixture, near-path also takes in the hand's start.
     distractor_placement: near-target
   scene_overrides:
-    TransMask/metaworld-assembly-v0: {distractor_placement: near-path}
+    TransMask/metaworld-assembly-v0: {distractor_placement: region}  # near-path: 1 % free
     TransMask/metaworld-bin-picking-v0: {distractor_placement: near-path}
     TransMask/metaworld-box-close-v0: {distractor_placement: near-path}
     TransMask/metaworld-door-open-v0: {distractor_placement: near-path}

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "osmesa")
 os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
@@ -11,6 +12,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import pytest
 import torch
 from imitation.algorithms import bc
 from stable_baselines3.common.policies import ActorCriticPolicy
@@ -22,6 +24,23 @@ from transmask_gym.masking import MSELossCalculator
 #: 500: a policy trained for one epoch fails and so runs the whole horizon, while the scripted
 #: pick-place expert finishes in 43-57 steps (seeds 0-3, two distractors).
 SHORT_EPISODES = "settings.scene_kwargs.max_episode_steps=100"
+TINY_SWEEP = Path(__file__).resolve().parents[1] / "benchmarks" / "sweeps" / "tiny.yaml"
+
+
+def tiny_spec(cache: Path, *overrides: str) -> Any:
+    """``benchmarks/sweeps/tiny.yaml`` with its demonstrations cached in ``cache``, short
+    episodes, and ``overrides`` (``--set`` strings)."""
+    from transmask_gym.sweep.spec import load_sweep
+
+    return load_sweep(
+        TINY_SWEEP, [f"settings.experiment.cache_dir={cache}", SHORT_EPISODES, *overrides]
+    )
+
+
+@pytest.fixture(scope="module")
+def demo_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A demonstration cache shared by one test module's tiny sweeps."""
+    return tmp_path_factory.mktemp("demo-cache")
 
 
 def box(n: int, low: float = -np.inf, high: float = np.inf) -> gym.spaces.Box:

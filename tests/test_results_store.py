@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import SHORT_EPISODES
+from conftest import tiny_spec
 
 from transmask_gym.sweep.cells import Cell, CellState, expand_cells
 from transmask_gym.sweep.claims import Heartbeat, try_claim
@@ -22,7 +22,6 @@ from transmask_gym.sweep.commands import parse_duration
 from transmask_gym.sweep.report import write_report
 from transmask_gym.sweep.results import load_results, success_frame
 from transmask_gym.sweep.runner import prepare_demos, run_sweep, subject_order
-from transmask_gym.sweep.spec import load_sweep
 from transmask_gym.sweep.store import (
     STORE_FILE,
     code_fingerprints,
@@ -31,15 +30,6 @@ from transmask_gym.sweep.store import (
 )
 
 TINY = Path(__file__).resolve().parents[1] / "benchmarks" / "sweeps" / "tiny.yaml"
-
-
-@pytest.fixture(scope="module")
-def demo_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("demo-cache")
-
-
-def tiny_spec(cache: Path, *overrides: str):
-    return load_sweep(TINY, [f"settings.experiment.cache_dir={cache}", SHORT_EPISODES, *overrides])
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import SHORT_EPISODES
+from conftest import SHORT_EPISODES, tiny_spec
 from matplotlib import image
 
 from transmask_gym.sweep.cells import (
@@ -32,15 +32,6 @@ from transmask_gym.sweep.stats import common_subjects, repeated_measures_anova, 
 
 TINY = Path(__file__).resolve().parents[1] / "benchmarks" / "sweeps" / "tiny.yaml"
 PAPER = TINY.with_name("paper_privileged.yaml")
-
-
-@pytest.fixture(scope="module")
-def demo_cache(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return tmp_path_factory.mktemp("demo-cache")
-
-
-def tiny_spec(cache: Path, *overrides: str):
-    return load_sweep(TINY, [f"settings.experiment.cache_dir={cache}", SHORT_EPISODES, *overrides])
 
 
 @pytest.fixture(scope="module")

@@ -30,6 +30,7 @@ Example:
 from __future__ import annotations
 
 import ast
+import functools
 import hashlib
 import json
 import os
@@ -182,7 +183,14 @@ def _strip_docstrings(tree: ast.AST) -> ast.AST:
 
 def _fingerprint(path: Path) -> str:
     """12 hex digits of the module's syntax tree without docstrings (comments never enter it)."""
-    tree = _strip_docstrings(ast.parse(path.read_text(), filename=str(path)))
+    return _fingerprint_of(path.read_text(), str(path))
+
+
+@functools.lru_cache(maxsize=1024)
+def _fingerprint_of(source: str, filename: str) -> str:
+    # Cached on the source text: a store's records share their modules, so each unchanged module
+    # is parsed once per process.
+    tree = _strip_docstrings(ast.parse(source, filename=filename))
     return hashlib.sha256(ast.dump(tree).encode()).hexdigest()[:12]
 
 

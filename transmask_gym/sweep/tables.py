@@ -4,6 +4,8 @@
 - :func:`headline_markdown`: the README's headline table (rliable IQM per method and split over
   the held-out test tasks) with the store's status.
 - :func:`results_page`: a docs page for one store (status, IQM table, per-task means).
+- :func:`confusion_markdown`: the coverage table's confusion column: BC's and the expert's
+  success on ``id`` and ``ood-distractors`` per task and distractor placement.
 - :func:`replace_block`: puts generated text between a file's start and end markers.
 - :func:`update_tables`: regenerates (or, with ``check``, compares) every generated block.
 - :data:`HEADLINE_STORES`, :data:`README_MARKERS`.
@@ -30,6 +32,7 @@ __all__ = [
     "HEADLINE_STORES",
     "README_MARKERS",
     "StoreStatus",
+    "confusion_markdown",
     "headline_markdown",
     "replace_block",
     "results_page",
@@ -45,6 +48,9 @@ HEADLINE_STORES = (
     ),
 )
 README_MARKERS = ("<!-- results-table:start -->", "<!-- results-table:end -->")
+CONFUSION_MARKERS = ("<!-- confusion-table:start -->", "<!-- confusion-table:end -->")
+CONFUSION_RECORDS = Path("benchmarks/results/confusion")
+CONFUSION_PAGE = Path("docs/design/scenes.md")
 RESULTS_DOCS = Path("docs/results")
 _BASELINE = "bc"
 
@@ -193,6 +199,50 @@ def results_page(store: str | Path) -> str:
     return "\n".join(lines)
 
 
+def confusion_markdown(records: str | Path) -> str:
+    """Per task and placement, BC's (and the expert's) success on ``id`` / ``ood-distractors``.
+
+    Reads ``benchmarks/distractor_confusion.py``'s records (``<task>__<placement>.json``). A task
+    counts as confusing BC where BC loses at least 0.2 under ``ood-distractors`` while the expert
+    keeps at least 0.9.
+    """
+    import json
+
+    from transmask_gym.scenes.benchmark_split import scene_role
+    from transmask_gym.scenes.metaworld.mt50 import task_family
+
+    rows, confused = [], set()
+    for path in sorted(Path(records).glob("*.json")):
+        record = json.loads(path.read_text())
+        task, placement = str(record["task"]), str(record["placement"])
+        bc = {split: float(scores["success_rate"]) for split, scores in record["bc"].items()}
+        expert = {split: float(rate) for split, rate in (record.get("expert") or {}).items()}
+        drop = bc["id"] - bc["ood-distractors"]
+        keeps = min(expert.values(), default=0.0) >= 0.9
+        if drop >= 0.2 and keeps:
+            confused.add(task)
+        role = scene_role(f"TransMask/metaworld-{task.removesuffix('-v3')}-v0")
+        nan = float("nan")
+        ceiling = f"{expert.get('id', nan):.2f} / {expert.get('ood-distractors', nan):.2f}"
+        rows.append(
+            f"| {task} | {task_family(task)} | {role} | {placement} | {ceiling} | "
+            f"{bc['id']:.2f} | {bc['ood-distractors']:.2f} | {drop:+.2f} |"
+        )
+    if not rows:
+        return "No confusion record yet (`benchmarks/distractor_confusion.py`)."
+    tasks = {row.split(" | ")[0].removeprefix("| ") for row in rows}
+    header = [
+        f"BC confused (loses >= 0.2 under `ood-distractors`, expert >= 0.9) on {len(confused)} "
+        f"of the {len(tasks)} tasks measured, with some placement. Plain BC, the settings of each "
+        f"record (`benchmarks/results/confusion/`; one seed).",
+        "",
+        "| task | family | role | placement | expert id / ood-distractors | BC id | "
+        "BC ood-distractors | loss (id - ood-distractors) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    return "\n".join([*header, *rows])
+
+
 def replace_block(text: str, content: str, markers: tuple[str, str] = README_MARKERS) -> str:
     """``text`` with everything between the two markers replaced by ``content``.
 
@@ -208,7 +258,7 @@ def replace_block(text: str, content: str, markers: tuple[str, str] = README_MAR
 
 
 def update_tables(root: str | Path, check: bool = False) -> list[Path]:
-    """Regenerates the README's headline block and one docs page per store under ``root``.
+    """Regenerates the README's headline block, the confusion table and one page per store.
 
     Args:
         root: The repository root (``README.md``, ``benchmarks/results/``, ``docs/``).
@@ -230,6 +280,9 @@ def update_tables(root: str | Path, check: bool = False) -> list[Path]:
     readme = root / "README.md"
     block = "\n\n".join(headline_markdown(root / store, title) for store, title in HEADLINE_STORES)
     put(readme, replace_block(readme.read_text(), block))
+    page = root / CONFUSION_PAGE
+    block = confusion_markdown(root / CONFUSION_RECORDS)
+    put(page, replace_block(page.read_text(), block, CONFUSION_MARKERS))
     for store_file in sorted((root / "benchmarks" / "results").glob(f"*/{STORE_FILE}")):
         page = root / RESULTS_DOCS / f"{store_file.parent.name}.md"
         put(page, results_page(store_file.parent))

@@ -53,6 +53,9 @@ CLASSES: dict[str, str] = {
     "VaeExtractor": "transmask_gym.baselines.vae:VaeExtractor",
     "EncoderExtractor": "transmask_gym.baselines.encoders:EncoderExtractor",
     "PretrainedEncoderExtractor": "transmask_gym.baselines.encoders:PretrainedEncoderExtractor",
+    # built by the kNN trainer (VINN) rather than named by a method
+    "ImageFeatureExtractor": "transmask_gym.baselines.byol_images:ImageFeatureExtractor",
+    "PixelEmbeddingExtractor": "transmask_gym.baselines.byol_images:PixelEmbeddingExtractor",
     # policies of the heads and methods registries
     "TanhActorCriticPolicy": "transmask_gym.policies.mlp:TanhActorCriticPolicy",
     "DiffusionPolicy": "transmask_gym.policies.diffusion.policy:DiffusionPolicy",

@@ -270,8 +270,7 @@ def test_experiment_cell_reports_the_baselines_importance(
 
 
 def test_the_baselines_sweep_file_validates_at_full_and_small_size() -> None:
-    from transmask_gym.sweep.cells import expand_cells
-    from transmask_gym.sweep.spec import load_sweep
+    from transmask_gym.sweep.spec import expand_cells, load_sweep
 
     path = Path(__file__).parents[1] / "benchmarks" / "sweeps" / "baselines_privileged.yaml"
     spec = load_sweep(path)

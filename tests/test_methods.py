@@ -233,7 +233,7 @@ def _sweep(method_kwargs: Any) -> dict[str, Any]:
 
 
 def test_sweep_files_set_options_per_method(scaled) -> None:
-    from transmask_gym.sweep.cells import expand_cells
+    from transmask_gym.sweep.spec import expand_cells
 
     spec = parse_sweep(_sweep({"scaled": {"strength": 0.5}}))
     configs = {cell.method: cell.experiment_config() for cell in expand_cells(spec)}

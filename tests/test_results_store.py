@@ -16,12 +16,14 @@ from pathlib import Path
 import pytest
 from conftest import tiny_spec
 
-from transmask_gym.sweep.cells import Cell, CellState, expand_cells
+from transmask_gym.sweep.cells import Cell, CellState
 from transmask_gym.sweep.claims import Heartbeat, try_claim
 from transmask_gym.sweep.commands import parse_duration
+from transmask_gym.sweep.execute import prepare_demos
 from transmask_gym.sweep.report import write_report
 from transmask_gym.sweep.results import load_results, success_frame
-from transmask_gym.sweep.runner import prepare_demos, run_sweep, subject_order
+from transmask_gym.sweep.runner import run_sweep, subject_order
+from transmask_gym.sweep.spec import expand_cells
 from transmask_gym.sweep.store import (
     STORE_FILE,
     code_fingerprints,

@@ -22,12 +22,16 @@ from transmask_gym.sweep.cells import (
     RESULT_FILE,
     CellState,
     cell_status,
-    expand_cells,
 )
 from transmask_gym.sweep.report import write_report
-from transmask_gym.sweep.rl_cells import expand_rl_cells
 from transmask_gym.sweep.runner import run_sweep
-from transmask_gym.sweep.spec import SweepSpecError, load_sweep, parse_sweep
+from transmask_gym.sweep.spec import (
+    SweepSpecError,
+    expand_cells,
+    expand_rl_cells,
+    load_sweep,
+    parse_sweep,
+)
 from transmask_gym.sweep.stats import common_subjects, repeated_measures_anova, summarize
 
 TINY = Path(__file__).resolve().parents[1] / "benchmarks" / "sweeps" / "tiny.yaml"

@@ -19,9 +19,9 @@ from stable_baselines3 import SAC
 
 from transmask_gym.sweep.cells import RESULT_FILE, CellState
 from transmask_gym.sweep.report import write_report
-from transmask_gym.sweep.rl_cells import RLCell, expand_rl_cells
+from transmask_gym.sweep.rl_cells import RLCell
 from transmask_gym.sweep.runner import plan_sweep, run_sweep
-from transmask_gym.sweep.spec import SweepSpecError, load_sweep, parse_sweep
+from transmask_gym.sweep.spec import SweepSpecError, expand_rl_cells, load_sweep, parse_sweep
 
 pytestmark = pytest.mark.filterwarnings("ignore:Constant\\(s\\) may be too high")
 

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from transmask_gym.sweep.cells import expand_cells
-from transmask_gym.sweep.spec import SweepSpecError, load_sweep, parse_sweep
+from transmask_gym.sweep.spec import SweepSpecError, expand_cells, load_sweep, parse_sweep
 
 SCENE = "TransMask/metaworld-pick-place-v0"
 

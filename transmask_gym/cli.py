@@ -7,6 +7,8 @@
 - :func:`add_dataclass_arguments` / :func:`configs_from_namespace`: a dataclass's fields as
   options (``n_demos`` -> ``--n-demos``; help from ``field(metadata={"help": ...})``).
 - :func:`build_parser`, :func:`main`.
+- :func:`sweep_main` / :func:`report_main`: ``transmask-gym sweep`` / ``report`` from Python
+  (``argv`` without the subcommand's name).
 
 User errors (an unknown scene or method, a damaged demo file, a policy that does not fit the
 scene) print one line and exit with status 2; ``--debug`` shows the traceback instead.
@@ -71,6 +73,8 @@ __all__ = [
     "configs_from_namespace",
     "main",
     "register_command",
+    "report_main",
+    "sweep_main",
 ]
 
 UserError = (ValueError, KeyError, FileNotFoundError, DemoFileError, CollectionError)
@@ -411,6 +415,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = error.args[0] if isinstance(error, KeyError) and error.args else error
         print(f"transmask-gym {namespace.command}: error: {message}", file=sys.stderr)
         raise SystemExit(2) from None
+
+
+def sweep_main(argv: Sequence[str] = ()) -> int:
+    """``transmask-gym sweep ARGV...``; returns the exit status."""
+    return main(["sweep", *argv])
+
+
+def report_main(argv: Sequence[str] = ()) -> int:
+    """``transmask-gym report ARGV...``; returns the exit status."""
+    return main(["report", *argv])
 
 
 if __name__ == "__main__":  # pragma: no cover

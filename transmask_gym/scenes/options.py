@@ -4,6 +4,8 @@
 - :func:`factor_presets`: the ID split, the combined OOD split and one split per OOD factor.
 - :class:`SceneOptions`: the resolved, validated options of one scene instance.
 - :func:`resolve_scene_options`: preset + keyword overrides -> validated :class:`SceneOptions`.
+- :func:`check_distractors` / :func:`check_obs_mode`: the checks of those two options (also
+  used before any scene is built, see :mod:`~transmask_gym.scenes.keywords`).
 - :func:`reject_visual_mode`: the error for a visual mode asked of a bare scene class.
 - :data:`MAX_DISTRACTORS`, :data:`OBS_MODES`, :data:`VISUAL_OBS_MODES`, :data:`FACTOR_SPLITS`.
 
@@ -40,6 +42,8 @@ __all__ = [
     "VISUAL_OBS_MODES",
     "SceneOptions",
     "SplitPreset",
+    "check_distractors",
+    "check_obs_mode",
     "factor_presets",
     "reject_visual_mode",
     "resolve_scene_options",
@@ -175,6 +179,27 @@ class SceneOptions:
         return self.tables[int(rng.integers(len(self.tables)))]
 
 
+def check_distractors(distractors: object) -> None:
+    """Raises for a distractor count that is not an int in ``0..MAX_DISTRACTORS``.
+
+    Raises:
+        TypeError: For a non-integer (``True`` included).
+        ValueError: For a count out of range.
+    """
+    if isinstance(distractors, bool) or not isinstance(distractors, (int, np.integer)):
+        raise TypeError(f"distractors must be an int, actual type: {type(distractors).__name__}.")
+    if not 0 <= int(distractors) <= MAX_DISTRACTORS:
+        raise ValueError(
+            f"distractors={distractors} is out of range; use 0 to {MAX_DISTRACTORS} distractors."
+        )
+
+
+def check_obs_mode(obs_mode: object) -> None:
+    """Raises ``ValueError`` for an observation mode not in :data:`OBS_MODES`."""
+    if obs_mode not in OBS_MODES:
+        raise ValueError(f"Unknown obs_mode {obs_mode!r}; choose one of {list(OBS_MODES)}.")
+
+
 def resolve_scene_options(
     presets: Mapping[str, SplitPreset],
     known_tables: Sequence[str],
@@ -215,12 +240,7 @@ def resolve_scene_options(
     if split not in presets:
         raise ValueError(f"Unknown split {split!r}; known splits: {sorted(presets)}.")
     preset = presets[split]
-    if isinstance(distractors, bool) or not isinstance(distractors, (int, np.integer)):
-        raise TypeError(f"distractors must be an int, actual type: {type(distractors).__name__}.")
-    if not 0 <= int(distractors) <= MAX_DISTRACTORS:
-        raise ValueError(
-            f"distractors={distractors} is out of range; use 0 to {MAX_DISTRACTORS} distractors."
-        )
+    check_distractors(distractors)
     tables: tuple[str, ...]
     if table is None:
         tables = (preset.table,)
@@ -242,8 +262,7 @@ def resolve_scene_options(
         target = _radius(target_radius, "target_radius")
     if distractor_radius is not None:
         distractor = _radius(distractor_radius, "distractor_radius")
-    if obs_mode not in OBS_MODES:
-        raise ValueError(f"Unknown obs_mode {obs_mode!r}; choose one of {list(OBS_MODES)}.")
+    check_obs_mode(obs_mode)
     return SceneOptions(
         split=split,
         distractors=int(distractors),

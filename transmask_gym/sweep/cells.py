@@ -4,8 +4,7 @@
 - :class:`SweepCell`: what the runner needs of any cell (a BC :class:`Cell` or an
   :class:`~transmask_gym.sweep.rl_cells.RLCell`).
 - :func:`scene_config_fields`: scene keywords -> the scene config's own fields and the extras.
-- :func:`expand_cells`: a :class:`~transmask_gym.sweep.spec.SweepSpec` -> its cells, in a fixed
-  order.
+- :func:`cell_name`: a cell's directory name.
 - :class:`CellState` / :class:`CellStatus`: done, stale, failed, corrupt or pending, and why.
 - :func:`cell_status`: reads a cell's directory and says which.
 - :func:`read_json`: reads a JSON file with an error naming it.
@@ -13,7 +12,8 @@
 
 A sweep directory holds ``cells/<cell_id>/result.json`` per finished cell. The id is CleanRL-style,
 ``scene__method__head__n{N}__seed{S}``, with ``__<obs_mode>`` appended for a state other than
-the privileged one (so a grid with a ``states`` axis has one directory per state). A cell is done
+the privileged one (so a grid with a ``states`` axis has one directory per state); a sweep's cells
+come from :func:`~transmask_gym.sweep.spec.expand_cells`. A cell is done
 only when its ``result.json`` parses, has every key of the result contract and its ``config``
 matches the cell; anything else (a partial or hand-edited file, a result from other settings)
 makes it run again.
@@ -27,17 +27,17 @@ Example:
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import json
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar, Protocol
+from typing import Any, ClassVar, Protocol
 
-from transmask_gym.sweep.spec import SweepSpec
-
-if TYPE_CHECKING:
-    from transmask_gym.training.experiment import ExperimentConfig
+from transmask_gym.data.cache import cache_key
+from transmask_gym.data.scene_config import SceneConfig
+from transmask_gym.training.experiment import ExperimentConfig, run_experiment
 
 __all__ = [
     "CELLS_DIR",
@@ -49,7 +49,6 @@ __all__ = [
     "SweepCell",
     "cell_name",
     "cell_status",
-    "expand_cells",
     "read_json",
     "scene_config_fields",
     "validate_result",
@@ -66,10 +65,6 @@ _NOT_IDENTITY = ("cache_dir", "progress", "vec_env", "expert_ceiling", "store_im
 
 def _config_defaults() -> dict[str, Any]:
     """The experiment config's field defaults, as plain JSON data."""
-    import dataclasses
-
-    from transmask_gym.training.experiment import ExperimentConfig
-
     defaults: dict[str, Any] = {}
     for spec in dataclasses.fields(ExperimentConfig):
         if spec.default is not dataclasses.MISSING:
@@ -120,10 +115,6 @@ def scene_config_fields(scene_kwargs: Mapping[str, Any]) -> tuple[dict[str, Any]
         >>> scene_config_fields({"distractors": 2, "table": "marble"})
         ({'distractors': 2}, {'table': 'marble'})
     """
-    import dataclasses
-
-    from transmask_gym.data.scene_config import SceneConfig
-
     extras = dict(scene_kwargs)
     scene_fields = {f.name for f in dataclasses.fields(SceneConfig)} - {"scene", "scene_kwargs"}
     own = {name: extras.pop(name) for name in sorted(scene_fields) if name in extras}
@@ -193,8 +184,6 @@ class Cell:
         Raises:
             ValueError: When the settings do not make a valid config.
         """
-        from transmask_gym.training.experiment import ExperimentConfig
-
         own, extras = scene_config_fields(self.scene_kwargs)
         try:
             return ExperimentConfig(
@@ -222,8 +211,6 @@ class Cell:
     @property
     def demo_key(self) -> str:
         """The demonstration cache's key for this cell's training demonstrations."""
-        from transmask_gym.data.cache import cache_key
-
         return cache_key(self.experiment_config().collect_config())
 
     @property
@@ -233,8 +220,6 @@ class Cell:
 
     def run(self, directory: Path) -> None:
         """Runs the experiment into ``directory`` (``result.json`` written atomically)."""
-        from transmask_gym.training.experiment import run_experiment
-
         run_experiment(self.experiment_config(), directory)
 
     def config_fields(self) -> dict[str, Any]:
@@ -243,8 +228,6 @@ class Cell:
         Plain JSON data, less the fields that do not change the result (cache location,
         progress bars, kind of vector env).
         """
-        import dataclasses
-
         config = _plain(dataclasses.asdict(self.experiment_config()))
         return {key: value for key, value in config.items() if key not in _NOT_IDENTITY}
 
@@ -264,55 +247,6 @@ class Cell:
             "method_kwargs": dict(self.method_kwargs),
         }
         return {"cell_id": self.cell_id, **_plain(fields)}
-
-
-def _with_state(kwargs: Mapping[str, Any], state: str | None) -> dict[str, Any]:
-    """Scene keywords for one entry of the grid's ``states`` axis (``None``: no axis).
-
-    The visual keywords (``image_size``, ...) shared by the sweep go only to visual states.
-    """
-    if state is None:
-        return dict(kwargs)
-    from transmask_gym.scenes.factory import VISUAL_KEYWORDS
-    from transmask_gym.scenes.options import VISUAL_OBS_MODES
-
-    out = dict(kwargs) | {"obs_mode": state}
-    if state not in VISUAL_OBS_MODES:
-        out = {key: value for key, value in out.items() if key not in VISUAL_KEYWORDS}
-    return out
-
-
-def expand_cells(spec: SweepSpec) -> list[Cell]:
-    """Every cell of the grid, scene-major then state, method, head, demo count and seed.
-
-    Args:
-        spec: The validated sweep.
-
-    Returns:
-        The cells; the order (and so the ids) depends only on the spec.
-    """
-    grid, settings = spec.grid, spec.settings
-    return [
-        Cell(
-            scene=scene,
-            method=method,
-            head=head,
-            n_demos=n_demos,
-            seed=seed,
-            epochs=settings.epochs,
-            n_rollouts=settings.n_rollouts,
-            splits=settings.splits,
-            scene_kwargs=_with_state(settings.kwargs_for(scene), state),
-            experiment=dict(settings.experiment),
-            method_kwargs=dict(settings.method_kwargs.get(method, {})),
-        )
-        for scene in grid.scenes
-        for state in grid.states or (None,)
-        for method in grid.methods
-        for head in grid.heads
-        for n_demos in grid.n_demos
-        for seed in grid.seeds
-    ]
 
 
 class CellState(str, enum.Enum):

@@ -2,7 +2,6 @@
 
 - :class:`SweepArgs` / :func:`run_sweep_args`: ``transmask-gym sweep FILE --out DIR``.
 - :class:`ReportArgs` / :func:`run_report_args`: ``transmask-gym report DIR``.
-- :func:`sweep_main` / :func:`report_main`: the same from Python (``argv`` without the name).
 
 The options are generated from the dataclasses by :mod:`transmask_gym.cli` like every other
 subcommand's. Errors a user can fix (a bad sweep file, a missing directory, no Ray) are raised as
@@ -12,17 +11,18 @@ failed cells give status 1 (their tracebacks are in ``cells/<cell_id>/error.json
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
+
+from transmask_gym.sweep.report import write_report
+from transmask_gym.sweep.runner import run_sweep
+from transmask_gym.sweep.spec import load_sweep
 
 __all__ = [
     "ReportArgs",
     "SweepArgs",
     "parse_duration",
-    "report_main",
     "run_report_args",
     "run_sweep_args",
-    "sweep_main",
 ]
 
 
@@ -110,9 +110,6 @@ def run_sweep_args(args: SweepArgs) -> int:
     Raises:
         ValueError: For a bad sweep file or option, or a Ray backend without Ray installed.
     """
-    from transmask_gym.sweep.runner import run_sweep
-    from transmask_gym.sweep.spec import load_sweep
-
     spec = load_sweep(args.file, args.set)
     out = args.out if args.out is not None else f"results/{spec.name}"
     store = args.store if args.store is not None else f"benchmarks/results/{spec.name}"
@@ -168,22 +165,6 @@ def run_report_args(args: ReportArgs) -> int:
         FileNotFoundError: When the directory holds no sweep.
         ValueError: When no cell has finished.
     """
-    from transmask_gym.sweep.report import write_report
-
     files = write_report(args.directory, args.out)
     print(f"report -> {files.markdown} ({files.csv.name} and {len(files.figures)} figures)")
     return 0
-
-
-def sweep_main(argv: Sequence[str] = ()) -> int:
-    """``transmask-gym sweep ARGV...``; returns the exit status."""
-    from transmask_gym.cli import main
-
-    return main(["sweep", *argv])
-
-
-def report_main(argv: Sequence[str] = ()) -> int:
-    """``transmask-gym report ARGV...``; returns the exit status."""
-    from transmask_gym.cli import main
-
-    return main(["report", *argv])

@@ -8,10 +8,8 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Iterator
-from typing import TYPE_CHECKING
 
-if TYPE_CHECKING:
-    from transmask_gym.sweep.runner import CellOutcome
+from transmask_gym.sweep.execute import CellOutcome
 
 __all__ = ["cell_progress"]
 

@@ -22,7 +22,7 @@ from typing import Any
 
 from transmask_gym.atomic import atomic_path
 from transmask_gym.sweep.cells import RESULT_FILE, SweepCell
-from transmask_gym.sweep.runner import (
+from transmask_gym.sweep.execute import (
     CellOutcome,
     clear_stale,
     execute_cell,

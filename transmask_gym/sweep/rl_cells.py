@@ -2,13 +2,12 @@
 
 - :class:`RLCell`: one RL run of the sweep's ``rl`` section (scene, state, method, algorithm,
   seed + settings), optionally warm-started from a BC cell of the same sweep or a run directory.
-- :func:`expand_rl_cells`: a :class:`~transmask_gym.sweep.spec.SweepSpec` -> its RL cells, in a
-  fixed order (none without an ``rl`` section).
 - :data:`RL_KIND`: the ``kind`` of an RL cell's ``result.json``.
 
 An RL cell lives in ``cells/<cell_id>/`` like a BC cell, with the id
 ``scene__rl-<method>__<algorithm>__seed{S}`` (``__<obs_mode>`` appended for a state other than
-the privileged one). The directory is an ``transmask-gym rl`` run directory (``model.zip``,
+the privileged one; a sweep's RL cells come from :func:`~transmask_gym.sweep.spec.expand_rl_cells`).
+The directory is an ``transmask-gym rl`` run directory (``model.zip``,
 ``rl.json``, ``learning_curve.csv`` / ``.png``, ``mask.png``) plus ``result.json``, the same
 contract as a BC cell's (``config``, ``splits``, ``wall_time_s``) with the learning ``curve``
 added, so the runner resumes and re-runs RL cells exactly as BC cells. RL cells run after every
@@ -17,7 +16,7 @@ finished. The evaluation episodes of a seed are the same for every RL method (``
 the cell's seed unless the ``rl.evaluation`` settings fix it).
 
 Example:
-    >>> from transmask_gym.sweep.spec import parse_sweep
+    >>> from transmask_gym.sweep.spec import expand_rl_cells, parse_sweep
     >>> spec = parse_sweep({
     ...     "grid": {"scenes": ["TransMask/metaworld-reach-v0"], "methods": ["transmask"],
     ...              "heads": ["mlp"], "n_demos": [2], "seeds": [0]},
@@ -34,31 +33,21 @@ Example:
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import json
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 from transmask_gym.atomic import atomic_write_json
-from transmask_gym.sweep.cells import (
-    RESULT_FILE,
-    Cell,
-    _with_state,
-    cell_name,
-    expand_cells,
-    scene_config_fields,
-)
-from transmask_gym.sweep.spec import SweepSpec, WarmStartRef
+from transmask_gym.data.scene_config import SceneConfig
+from transmask_gym.rl.config import RLConfig
+from transmask_gym.rl.train import train_rl
+from transmask_gym.sweep.cells import RESULT_FILE, cell_name, scene_config_fields
+from transmask_gym.training.evaluate import EvalConfig
 
-if TYPE_CHECKING:
-    from transmask_gym.data.scene_config import SceneConfig
-    from transmask_gym.rl.config import RLConfig
-    from transmask_gym.training.evaluate import EvalConfig
-
-__all__ = ["RL_KIND", "RLCell", "expand_rl_cells"]
+__all__ = ["RL_KIND", "RLCell"]
 
 RL_KIND = "rl"
 # RLConfig / EvalConfig fields that do not change the result (not part of the cell's identity).
@@ -137,8 +126,6 @@ class RLCell:
 
     def scene_config(self) -> SceneConfig:
         """The scene config of training and evaluation."""
-        from transmask_gym.data.scene_config import SceneConfig
-
         own, extras = scene_config_fields(self.scene_kwargs)
         return SceneConfig(scene=self.scene, scene_kwargs=extras, **own)
 
@@ -148,8 +135,6 @@ class RLCell:
         Raises:
             ValueError: When the settings do not make a valid config.
         """
-        from transmask_gym.rl.config import RLConfig
-
         try:
             return RLConfig(
                 **{
@@ -164,8 +149,6 @@ class RLCell:
 
     def eval_config(self) -> EvalConfig:
         """The periodic evaluation: the sweep's rollouts and splits, seeded by the cell's seed."""
-        from transmask_gym.training.evaluate import EvalConfig
-
         values = {"eval_seed": self.seed, **dict(self.evaluation)}
         try:
             return EvalConfig(
@@ -214,8 +197,6 @@ class RLCell:
             FileNotFoundError: When the warm-start BC cell has not finished.
             ValueError: For settings that do not fit the scene (and RL's own checks).
         """
-        from transmask_gym.rl.train import train_rl
-
         start = time.perf_counter()
         directory = Path(directory)
         config = self.rl_config(self._warm_directory(directory))
@@ -234,65 +215,3 @@ class RLCell:
                 "wall_time_s": round(time.perf_counter() - start, 3),
             },
         )
-
-
-def _warm_cell(
-    spec: SweepSpec, warm: WarmStartRef, scene: str, scene_kwargs: Mapping[str, Any], seed: int
-) -> Cell:
-    """The BC cell ``warm`` names, for an RL cell of ``scene`` and ``seed``."""
-    bc_seed = seed if warm.seed is None else warm.seed
-    for cell in expand_cells(spec):
-        if (cell.scene, cell.method, cell.head, cell.n_demos, cell.seed) == (
-            scene,
-            warm.method,
-            warm.head,
-            warm.n_demos,
-            bc_seed,
-        ) and _plain(dict(cell.scene_kwargs)) == _plain(dict(scene_kwargs)):
-            return cell
-    raise ValueError(f"no BC cell of the sweep matches the warm start {warm} (seed {bc_seed})")
-
-
-def expand_rl_cells(spec: SweepSpec) -> list[RLCell]:
-    """Every RL cell: scene-major, then state, method (file order), algorithm and seed.
-
-    Args:
-        spec: The validated sweep.
-
-    Returns:
-        The RL cells (none when the sweep has no ``rl`` section); the order depends only on the
-        spec.
-    """
-    rl = spec.rl
-    if rl is None:
-        return []
-    grid, settings = spec.grid, spec.settings
-    cells = []
-    for scene, state in itertools.product(grid.scenes, grid.states or (None,)):
-        scene_kwargs = _with_state(settings.kwargs_for(scene), state)
-        for (method, fields), algorithm, seed in itertools.product(
-            rl.methods.items(), rl.algorithms, rl.seeds
-        ):
-            warm = rl.warm_starts.get(method)
-            bc = (
-                _warm_cell(spec, warm, scene, scene_kwargs, seed)
-                if isinstance(warm, WarmStartRef)
-                else None
-            )
-            cells.append(
-                RLCell(
-                    scene=scene,
-                    method=method,
-                    algorithm=algorithm,
-                    seed=seed,
-                    n_rollouts=settings.n_rollouts,
-                    splits=settings.splits,
-                    scene_kwargs=scene_kwargs,
-                    rl={**dict(rl.settings), **dict(fields)},
-                    evaluation=dict(rl.evaluation),
-                    warm_cell=None if bc is None else bc.cell_id,
-                    warm_dir=warm if isinstance(warm, str) else None,
-                    warm_config={} if bc is None else bc.config_fields(),
-                )
-            )
-    return cells

@@ -1,19 +1,15 @@
-"""The resumable sweep runner: which cells to run, running one, and fanning them out.
+"""The resumable sweep runner: which cells to run, and fanning them out to a backend.
 
-- :class:`CellOutcome`: what running one cell gave (ok or the error, wall time).
 - :class:`SweepSummary`: counts of a sweep invocation (skipped, ran, failed, left).
 - :func:`plan_sweep`: the status of every cell of a sweep (BC cells, then RL cells), read from
   the results store when there is one, else from the sweep directory.
 - :func:`subject_order`: the cells to run, whole (task, seed) subjects first.
-- :func:`execute_cell`: runs one cell (BC through ``run_experiment``, RL through ``train_rl``)
-  into its directory, with its compact record (``record.json``); a failure writes
-  ``error.json`` (with the traceback) instead of raising.
-- :func:`prepare_demos`: collects (or loads) a cell's demonstrations.
 - :func:`run_sweep`: the whole sweep: plan, run the cells that are not done on a backend
   (``"local"`` processes or ``"ray"``), each claimed first, within a time budget, with a
   progress display; the BC cells first, then the RL cells (which may warm-start from them).
-- :data:`BACKENDS`, :data:`SPEC_FILE`, :data:`RECORD_FILE`.
+- :data:`BACKENDS`, :data:`SPEC_FILE`.
 
+One cell runs through :func:`~transmask_gym.sweep.execute.execute_cell` on either backend.
 Resuming is a property of the files: ``run_experiment`` writes ``result.json`` atomically and a
 finished cell's record is copied into the store (:mod:`~transmask_gym.sweep.store`) atomically,
 so a cell is either done (a valid, current record whose config matches) or not; running the same
@@ -27,7 +23,6 @@ from __future__ import annotations
 
 import os
 import time
-import traceback
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,68 +30,31 @@ from typing import Any
 
 from transmask_gym.atomic import atomic_write_json, atomic_write_text
 from transmask_gym.progress import bars_enabled
-from transmask_gym.sweep.cells import (
-    CELLS_DIR,
-    ERROR_FILE,
-    RESULT_FILE,
-    Cell,
-    CellState,
-    CellStatus,
-    SweepCell,
-    cell_status,
-    expand_cells,
-    read_json,
-    validate_result,
-)
+from transmask_gym.sweep.cells import CELLS_DIR, Cell, CellState, CellStatus, SweepCell, cell_status
 from transmask_gym.sweep.claims import DEFAULT_STALE_AFTER_S, Claim, Heartbeat, try_claim
-from transmask_gym.sweep.rl_cells import expand_rl_cells
-from transmask_gym.sweep.spec import SweepSpec
-from transmask_gym.sweep.store import (
-    CLAIMS_DIR,
-    compact_json,
-    init_store,
-    make_record,
-    record_path,
-    record_status,
+from transmask_gym.sweep.execute import (
+    RECORD_FILE,
+    CellOutcome,
+    execute_cell,
+    prepare_demos,
+    record_failure,
 )
+from transmask_gym.sweep.progress import cell_progress
+from transmask_gym.sweep.ray_backend import run_ray
+from transmask_gym.sweep.spec import SweepSpec, expand_all
+from transmask_gym.sweep.store import CLAIMS_DIR, init_store, record_path, record_status
 
 __all__ = [
     "BACKENDS",
-    "RECORD_FILE",
     "SPEC_FILE",
-    "CellOutcome",
     "SweepSummary",
-    "clear_stale",
-    "execute_cell",
-    "first_cell_per_demo_set",
     "plan_sweep",
-    "prepare_demos",
-    "record_failure",
     "run_sweep",
     "subject_order",
 ]
 
 BACKENDS = ("local", "ray")
 SPEC_FILE = "sweep.json"
-RECORD_FILE = "record.json"
-_CORRUPT_SUFFIX = ".corrupt"
-
-
-@dataclass(frozen=True)
-class CellOutcome:
-    """What running one cell gave.
-
-    Attributes:
-        cell_id: The cell's id.
-        ok: Whether a valid ``result.json`` was written.
-        wall_time_s: Seconds the cell took (including loading or collecting its demonstrations).
-        error: The exception's one-line summary when not ok.
-    """
-
-    cell_id: str
-    ok: bool
-    wall_time_s: float
-    error: str = ""
 
 
 @dataclass
@@ -153,7 +111,7 @@ def plan_sweep(spec: SweepSpec, out_dir: Path, store: Path | None = None) -> lis
             current record (a failure is still read from ``out_dir``).
     """
     cells_dir = Path(out_dir) / CELLS_DIR
-    cells: list[SweepCell] = [*expand_cells(spec), *expand_rl_cells(spec)]
+    cells: list[SweepCell] = expand_all(spec)
     if store is None:
         return [cell_status(cell, cells_dir) for cell in cells]
     statuses = []
@@ -194,81 +152,6 @@ def subject_order(cells: Sequence[SweepCell]) -> list[SweepCell]:
     )
 
 
-def _set_aside(path: Path) -> None:
-    """Renames a corrupt result so that it is neither trusted nor lost."""
-    if path.exists():
-        os.replace(path, path.with_name(path.name + _CORRUPT_SUFFIX))
-
-
-def clear_stale(cell: SweepCell, cells_dir: Path) -> Path:
-    """Before a cell (re-)runs: sets a corrupt ``result.json`` aside and drops an old error.
-
-    Returns:
-        The cell's directory (created).
-    """
-    directory = cells_dir / cell.cell_id
-    directory.mkdir(parents=True, exist_ok=True)
-    if cell_status(cell, cells_dir).state is CellState.CORRUPT:
-        _set_aside(directory / RESULT_FILE)
-    (directory / ERROR_FILE).unlink(missing_ok=True)
-    return directory
-
-
-def record_failure(
-    cell: SweepCell, cells_dir: Path, error: str, trace: str = "", wall_time_s: float = 0.0
-) -> CellOutcome:
-    """Writes ``cells_dir/<cell_id>/error.json`` (atomically) and returns the failed outcome."""
-    atomic_write_json(
-        cells_dir / cell.cell_id / ERROR_FILE,
-        {
-            "cell": cell.to_dict(),
-            "error": error,
-            "traceback": trace,
-            "wall_time_s": wall_time_s,
-            "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        },
-    )
-    return CellOutcome(cell.cell_id, False, wall_time_s, error)
-
-
-def execute_cell(cell: SweepCell, cells_dir: str | Path, sweep_version: int = 1) -> CellOutcome:
-    """Runs one cell into ``cells_dir/<cell_id>``; never raises for a failing experiment.
-
-    A corrupt ``result.json`` is renamed to ``result.json.corrupt`` first and an old
-    ``error.json`` removed. On success ``cell.run`` has written ``result.json``
-    atomically and ``record.json`` holds its compact record (made in this process, so that its
-    code fingerprints name the modules that ran the cell); on failure ``error.json`` holds the
-    cell, the error and its traceback.
-
-    Args:
-        cell: The cell.
-        cells_dir: The sweep's ``cells`` directory.
-        sweep_version: The sweep file's declared ``version``, written into the record.
-
-    Returns:
-        The outcome.
-    """
-    directory = clear_stale(cell, Path(cells_dir))
-    result_path = directory / RESULT_FILE
-    start = time.perf_counter()
-    try:
-        cell.run(directory)
-        result = read_json(result_path)
-        validate_result(cell, result)
-        record = make_record(cell, result, sweep_version=sweep_version)
-        atomic_write_text(directory / RECORD_FILE, compact_json(record))
-    except Exception as error:
-        _set_aside(result_path)
-        return record_failure(
-            cell,
-            Path(cells_dir),
-            f"{type(error).__name__}: {error}",
-            traceback.format_exc(),
-            time.perf_counter() - start,
-        )
-    return CellOutcome(cell.cell_id, True, time.perf_counter() - start)
-
-
 def _limit_threads(threads: int) -> None:
     """Worker initialiser: at most ``threads`` torch / BLAS threads in this process."""
     for name in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
@@ -276,27 +159,6 @@ def _limit_threads(threads: int) -> None:
     import torch
 
     torch.set_num_threads(threads)
-
-
-def prepare_demos(cell: Cell) -> str:
-    """Collects (or loads from the cache) the training demonstrations of ``cell``.
-
-    Returns:
-        The cell's demonstration cache key.
-    """
-    from transmask_gym.data.cache import load_or_collect
-
-    load_or_collect(cell.experiment_config().collect_config())
-    return cell.demo_key
-
-
-def first_cell_per_demo_set(cells: Sequence[SweepCell]) -> dict[str, Cell]:
-    """One BC cell per distinct demonstration set (cache key), to collect each set once."""
-    first: dict[str, Cell] = {}
-    for cell in cells:
-        if isinstance(cell, Cell):
-            first.setdefault(cell.demo_key, cell)
-    return first
 
 
 class _Dispatcher:
@@ -421,8 +283,6 @@ def _run_ray_dispatched(
     ray_options: Mapping[str, Any] | None,
 ) -> Iterator[CellOutcome]:
     """Claims every cell it can (within the budget), then runs them on Ray."""
-    from transmask_gym.sweep.ray_backend import run_ray
-
     claimed = []
     while (cell := dispatcher.next()) is not None:
         claimed.append(cell)
@@ -447,7 +307,7 @@ def _adopt_records(spec: SweepSpec, cells_dir: Path, store: Path) -> None:
 
     They come from a sweep run before the store existed, or one whose copy was interrupted.
     """
-    cells: list[SweepCell] = [*expand_cells(spec), *expand_rl_cells(spec)]
+    cells: list[SweepCell] = expand_all(spec)
     for cell in cells:
         local = cells_dir / cell.cell_id / RECORD_FILE
         if not local.is_file() or record_path(store, cell.cell_id).exists():
@@ -558,8 +418,6 @@ def run_sweep(
             summary.claimed_elsewhere += dispatcher.claimed_elsewhere
             summary.skipped += dispatcher.done_elsewhere
             summary.out_of_time |= dispatcher.out_of_time
-
-    from transmask_gym.sweep.progress import cell_progress
 
     with (
         Heartbeat(interval_s=min(30.0, stale_claim_s / 4)) as heartbeat,

@@ -1,6 +1,7 @@
-"""The sweep file: a YAML grid and its shared settings, validated into frozen dataclasses.
+"""The sweep file: a YAML grid of cells and its shared settings, and its expansion into cells.
 
-- :class:`SweepSpecError`: a bad sweep file; the message names the key path and what is allowed.
+- :class:`SweepSpecError`: a bad sweep file; the message names the key path and what is allowed
+  (from :mod:`~transmask_gym.sweep.schema`, which maps the sections onto the CLI's configs).
 - :class:`GridSpec`: the axes of the grid (scenes x states x methods x heads x demo counts x
   seeds; ``states`` is optional).
 - :class:`SettingsSpec`: what every cell shares (epochs, rollouts, splits, scene keywords, ...).
@@ -10,6 +11,8 @@
 - :func:`parse_sweep`: a mapping (parsed YAML) -> :class:`SweepSpec`.
 - :func:`load_sweep`: a YAML file -> :class:`SweepSpec`, with ``--set key.path=value`` overrides.
 - :func:`apply_overrides`: applies ``key.path=value`` strings to a parsed mapping.
+- :func:`expand_cells` / :func:`expand_rl_cells` / :func:`expand_all`: a spec -> its BC cells,
+  its RL cells, or both (BC first), in a fixed order.
 
 A sweep file looks like this (every key of ``settings`` but ``epochs`` and ``n_rollouts`` may be
 left out)::
@@ -47,7 +50,12 @@ plus, where the grid has several, ``head``, ``n_demos`` and ``seed`` (default: t
 seed); the cell of the same scene and state is meant.
 
 Names are checked against the real registries (scenes, methods, heads), so a typo fails before
-anything runs.
+anything runs. The settings hold no schema of their own: ``scene_kwargs`` takes whatever the
+scenes' constructors take, ``experiment`` the fields of
+:class:`~transmask_gym.training.experiment.ExperimentConfig`, ``method_kwargs`` each method's
+options, ``rl`` the :class:`~transmask_gym.rl.RLConfig` and
+:class:`~transmask_gym.training.EvalConfig` fields; every distinct cell's config is built once
+while parsing, so a bad value fails with that config's own error.
 
 Example:
     >>> spec = parse_sweep({
@@ -64,15 +72,37 @@ Example:
 
 from __future__ import annotations
 
-import dataclasses
-import functools
-import inspect
-from collections.abc import Callable, Iterable, Mapping, Sequence
+import copy
+import itertools
+import json
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import yaml
+
+from transmask_gym.policies import HEADS
+from transmask_gym.rl.algorithms import ALGORITHMS
+from transmask_gym.scenes import scene_specs
+from transmask_gym.scenes.factory import VISUAL_KEYWORDS
+from transmask_gym.scenes.options import FACTOR_SPLITS, OBS_MODES, VISUAL_OBS_MODES
+from transmask_gym.sweep.cells import Cell
+from transmask_gym.sweep.rl_cells import RLCell
+from transmask_gym.sweep.schema import (
+    SweepSpecError,
+    check_int,
+    check_keys,
+    check_list,
+    check_str,
+    eval_fields_of,
+    experiment_fields_of,
+    name_in,
+    rl_fields_of,
+    scene_keywords_of,
+)
+from transmask_gym.training.methods import METHODS, get_method
 
 __all__ = [
     "GridSpec",
@@ -82,18 +112,12 @@ __all__ = [
     "SweepSpecError",
     "WarmStartRef",
     "apply_overrides",
+    "expand_all",
+    "expand_cells",
+    "expand_rl_cells",
     "load_sweep",
     "parse_sweep",
 ]
-
-_T = TypeVar("_T")
-
-# Keywords a sweep may pass to a scene; ``split`` is set by the runner per evaluation split.
-_RESERVED_SCENE_KWARGS = ("split",)
-
-
-class SweepSpecError(ValueError):
-    """A sweep file that does not validate; the message starts with the bad key's path."""
 
 
 @dataclass(frozen=True)
@@ -252,182 +276,24 @@ class SweepSpec:
         return data
 
 
-# --------------------------------------------------------------------------- registries
+# --------------------------------------------------------------------------- parsing
 
 
 def _known_scenes() -> list[str]:
-    from transmask_gym.scenes import scene_specs
-
     return sorted(scene_specs())
 
 
-def _known_methods() -> list[str]:
-    from transmask_gym.training.methods import METHODS
-
-    return list(METHODS)
-
-
-def _known_splits() -> list[str]:
-    from transmask_gym.scenes.options import FACTOR_SPLITS
-
-    return list(FACTOR_SPLITS)
-
-
-def _known_heads() -> list[str]:
-    from transmask_gym.policies import HEADS
-
-    return sorted(HEADS)
-
-
-@functools.cache
-def _constructor_keywords(scene: str) -> frozenset[str]:
-    """The keywords a scene's class takes (its ``__init__``), less the ones its id fixes."""
-    import importlib
-
-    from transmask_gym.scenes import scene_specs
-
-    spec = scene_specs()[scene]
-    # The factory's entry point builds ``kwargs["scene_class"]``; its constructor is the schema.
-    module, _, name = str(spec.kwargs.get("scene_class", spec.entry_point)).partition(":")
-    init = getattr(importlib.import_module(module), name).__init__
-    kinds = (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
-    return frozenset(
-        p.name
-        for p in inspect.signature(init).parameters.values()
-        if p.kind in kinds and p.name != "self" and p.name not in spec.kwargs
-    )
-
-
-def _allowed_scene_kwargs(scenes: Sequence[str] = ()) -> list[str]:
-    """Scene keywords every scene of ``scenes`` accepts: its constructor's, plus the shared ones.
-
-    The shared ones are :func:`~transmask_gym.scenes.options.resolve_scene_options`' keywords,
-    the visual states' keywords and ``max_episode_steps`` (gymnasium's time limit). The scene
-    classes are the schema, so whatever ``gymnasium.make`` accepts for a scene is accepted here.
-    """
-    from transmask_gym.scenes.factory import VISUAL_KEYWORDS
-    from transmask_gym.scenes.options import resolve_scene_options
-
-    params = inspect.signature(resolve_scene_options).parameters.values()
-    shared = {p.name for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY}
-    shared |= {*VISUAL_KEYWORDS, "max_episode_steps"}
-    own = [_constructor_keywords(scene) for scene in scenes]
-    common = frozenset.intersection(*own) if own else frozenset()
-    return sorted((shared | common) - set(_RESERVED_SCENE_KWARGS))
-
-
-def _known_states() -> list[str]:
-    from transmask_gym.scenes.options import OBS_MODES
-
-    return list(OBS_MODES)
-
-
-def _known_algorithms() -> list[str]:
-    from transmask_gym.rl.algorithms import ALGORITHMS
-
-    return sorted(ALGORITHMS)
-
-
-def _rl_fields() -> list[str]:
-    from transmask_gym.rl.config import RLConfig
-
-    return sorted(f.name for f in dataclasses.fields(RLConfig))
-
-
-def _experiment_fields() -> list[str]:
-    from transmask_gym.training.experiment import ExperimentConfig
-
-    return sorted(f.name for f in dataclasses.fields(ExperimentConfig))
-
-
-# --------------------------------------------------------------------------- checkers
-
-
-def _type_name(value: Any) -> str:
-    return type(value).__name__
-
-
-def _check_keys(data: Any, path: str, required: Iterable[str], optional: Iterable[str]) -> None:
-    if not isinstance(data, Mapping):
-        raise SweepSpecError(f"{path}: expected a mapping, actual type: {_type_name(data)}.")
-    allowed = sorted({*required, *optional})
-    for key in data:
-        if key not in allowed:
-            raise SweepSpecError(f"{path}: unknown key {key!r}; allowed keys: {allowed}.")
-    for key in required:
-        if key not in data:
-            raise SweepSpecError(f"{path}: missing key {key!r}; required keys: {sorted(required)}.")
-
-
-def _int(value: Any, path: str, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise SweepSpecError(f"{path}: expected an int, actual type: {_type_name(value)}.")
-    if value < minimum:
-        raise SweepSpecError(f"{path}: must be >= {minimum}, got {value}.")
-    return value
-
-
-def _str(value: Any, path: str) -> str:
-    if not isinstance(value, str) or not value:
-        raise SweepSpecError(
-            f"{path}: expected a non-empty string, actual value: {value!r} ({_type_name(value)})."
-        )
-    return value
-
-
-def _list(
-    value: Any, path: str, item: Callable[[Any, str], _T], *, unique: bool = True
-) -> tuple[_T, ...]:
-    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
-        raise SweepSpecError(f"{path}: expected a list, actual type: {_type_name(value)}.")
-    if not value:
-        raise SweepSpecError(f"{path}: must list at least one value.")
-    items = tuple(item(v, f"{path}[{i}]") for i, v in enumerate(value))
-    if unique:
-        for i, v in enumerate(items):
-            if v in items[:i]:
-                raise SweepSpecError(f"{path}[{i}]: {v!r} is listed twice.")
-    return items
-
-
-def _name_in(known: Callable[[], list[str]], what: str) -> Callable[[Any, str], str]:
-    def check(value: Any, path: str) -> str:
-        name = _str(value, path)
-        names = known()
-        if name not in names:
-            raise SweepSpecError(f"{path}: unknown {what} {name!r}; known: {names}.")
-        return name
-
-    return check
-
-
-def _scene_kwargs(value: Any, path: str, scenes: Sequence[str]) -> dict[str, Any]:
-    from transmask_gym.scenes.options import OBS_MODES
-
-    allowed = _allowed_scene_kwargs(scenes)
-    _check_keys(value, path, (), allowed)
-    kwargs = dict(value)
-    if "obs_mode" in kwargs and kwargs["obs_mode"] not in OBS_MODES:
-        raise SweepSpecError(
-            f"{path}.obs_mode: unknown observation mode {kwargs['obs_mode']!r}; "
-            f"known: {list(OBS_MODES)}."
-        )
-    if "distractors" in kwargs:
-        _int(kwargs["distractors"], f"{path}.distractors", 0)
-    return kwargs
-
-
 def _parse_grid(data: Any, path: str) -> GridSpec:
-    _check_keys(data, path, ("scenes", "methods", "heads", "n_demos", "seeds"), ("states",))
+    check_keys(data, path, ("scenes", "methods", "heads", "n_demos", "seeds"), ("states",))
     states: tuple[str, ...] = ()
     if "states" in data:
-        states = _list(data["states"], f"{path}.states", _name_in(_known_states, "state"))
+        states = check_list(data["states"], f"{path}.states", name_in(lambda: OBS_MODES, "state"))
     return GridSpec(
-        scenes=_list(data["scenes"], f"{path}.scenes", _name_in(_known_scenes, "scene")),
-        methods=_list(data["methods"], f"{path}.methods", _name_in(_known_methods, "method")),
-        heads=_list(data["heads"], f"{path}.heads", _name_in(_known_heads, "head")),
-        n_demos=_list(data["n_demos"], f"{path}.n_demos", lambda v, p: _int(v, p, 1)),
-        seeds=_list(data["seeds"], f"{path}.seeds", lambda v, p: _int(v, p, 0)),
+        scenes=check_list(data["scenes"], f"{path}.scenes", name_in(_known_scenes, "scene")),
+        methods=check_list(data["methods"], f"{path}.methods", name_in(lambda: METHODS, "method")),
+        heads=check_list(data["heads"], f"{path}.heads", name_in(lambda: sorted(HEADS), "head")),
+        n_demos=check_list(data["n_demos"], f"{path}.n_demos", lambda v, p: check_int(v, p, 1)),
+        seeds=check_list(data["seeds"], f"{path}.seeds", lambda v, p: check_int(v, p, 0)),
         states=states,
     )
 
@@ -436,42 +302,26 @@ def _parse_settings(
     data: Any, path: str, scenes: Sequence[str], methods: Sequence[str] = ()
 ) -> SettingsSpec:
     optional = ("splits", "scene_kwargs", "scene_overrides", "experiment", "method_kwargs")
-    _check_keys(data, path, ("epochs", "n_rollouts"), optional)
+    check_keys(data, path, ("epochs", "n_rollouts"), optional)
     splits: tuple[str, ...] = ("id", "ood")
     if "splits" in data:
-        splits = _list(data["splits"], f"{path}.splits", _name_in(_known_splits, "split"))
-    scene_kwargs = _scene_kwargs(data.get("scene_kwargs", {}), f"{path}.scene_kwargs", scenes)
+        splits = check_list(
+            data["splits"], f"{path}.splits", name_in(lambda: FACTOR_SPLITS, "split")
+        )
+    scene_kwargs = scene_keywords_of(data.get("scene_kwargs", {}), f"{path}.scene_kwargs", scenes)
     overrides_data = data.get("scene_overrides", {})
-    _check_keys(overrides_data, f"{path}.scene_overrides", (), scenes)
+    check_keys(overrides_data, f"{path}.scene_overrides", (), scenes)
     overrides = {
-        scene: _scene_kwargs(kwargs, f"{path}.scene_overrides.{scene}", (scene,))
+        scene: scene_keywords_of(kwargs, f"{path}.scene_overrides.{scene}", (scene,))
         for scene, kwargs in overrides_data.items()
     }
-    experiment_data = data.get("experiment", {})
-    if experiment_data:
-        from transmask_gym.data.scene_config import SceneConfig
-
-        # Set by the grid, the settings above, or (scene fields) through ``scene_kwargs``.
-        reserved = {f.name for f in dataclasses.fields(SceneConfig)}
-        reserved |= {"method", "head", "n_demos", "seed", "epochs", "n_rollouts", "splits"}
-        reserved |= {"method_kwargs"}
-        for key in experiment_data if isinstance(experiment_data, Mapping) else ():
-            if key in reserved:
-                where = (
-                    "settings.method_kwargs.<method>"
-                    if key == "method_kwargs"
-                    else ("the grid, the settings or scene_kwargs")
-                )
-                raise SweepSpecError(f"{path}.experiment.{key}: set by {where}, not here.")
-        allowed = [name for name in _experiment_fields() if name not in reserved]
-        _check_keys(experiment_data, f"{path}.experiment", (), allowed)
     return SettingsSpec(
-        epochs=_int(data["epochs"], f"{path}.epochs", 0),
-        n_rollouts=_int(data["n_rollouts"], f"{path}.n_rollouts", 1),
+        epochs=check_int(data["epochs"], f"{path}.epochs", 0),
+        n_rollouts=check_int(data["n_rollouts"], f"{path}.n_rollouts", 1),
         splits=splits,
         scene_kwargs=scene_kwargs,
         scene_overrides=overrides,
-        experiment=dict(experiment_data),
+        experiment=experiment_fields_of(data.get("experiment", {}), f"{path}.experiment"),
         method_kwargs=_method_kwargs(
             data.get("method_kwargs", {}), f"{path}.method_kwargs", methods
         ),
@@ -483,25 +333,19 @@ def _method_kwargs(data: Any, path: str, methods: Sequence[str]) -> dict[str, di
 
     Keys must be methods of the registry (a typo fails); options of a method that the grid does
     not run are kept but unused, so narrowing ``grid.methods`` (e.g. with ``--set``) keeps the
-    file valid.
+    file valid. The options themselves are the method's options dataclass, checked when the
+    cells' configs are built.
     """
-    from transmask_gym.training.methods import METHODS
-
-    _check_keys(data, path, (), sorted(set(METHODS) | set(methods)))
+    check_keys(data, path, (), sorted(set(METHODS) | set(methods)))
     out = {}
     for method, options in data.items():
         if not isinstance(options, Mapping):
             raise SweepSpecError(
                 f"{path}.{method}: expected a mapping of options, actual type: "
-                f"{_type_name(options)}."
+                f"{type(options).__name__}."
             )
         out[str(method)] = dict(options)
     return out
-
-
-# Set by the RL cell itself (grid, seeds, the warm-start reference), never by the file.
-_RL_RESERVED = ("algorithm", "rl_seed", "warm_start")
-_RL_EVAL_FIELDS = ("eval_seed", "n_envs", "vec_env")
 
 
 def _unique_rl_value(values: Sequence[Any], key: str, path: str) -> Any:
@@ -515,11 +359,9 @@ def _unique_rl_value(values: Sequence[Any], key: str, path: str) -> Any:
 def _parse_warm_start(value: Any, path: str, grid: GridSpec, seeds: Sequence[int]) -> Any:
     """A run directory (string) or a :class:`WarmStartRef` to a masked BC cell of the grid."""
     if isinstance(value, str):
-        return _str(value, path)
-    _check_keys(value, path, ("method",), ("head", "n_demos", "seed"))
-    from transmask_gym.training.methods import get_method
-
-    method = _name_in(lambda: list(grid.methods), "BC method of grid.methods")(
+        return check_str(value, path)
+    check_keys(value, path, ("method",), ("head", "n_demos", "seed"))
+    method = name_in(lambda: grid.methods, "BC method of grid.methods")(
         value["method"], f"{path}.method"
     )
     if not get_method(method).masked:
@@ -527,7 +369,7 @@ def _parse_warm_start(value: Any, path: str, grid: GridSpec, seeds: Sequence[int
             f"{path}.method: {method!r} has no mask to start from; name a TransMask method."
         )
     head = value["head"] if "head" in value else _unique_rl_value(grid.heads, "head", path)
-    _name_in(lambda: list(grid.heads), "head of grid.heads")(head, f"{path}.head")
+    name_in(lambda: grid.heads, "head of grid.heads")(head, f"{path}.head")
     n_demos = (
         value["n_demos"] if "n_demos" in value else _unique_rl_value(grid.n_demos, "n_demos", path)
     )
@@ -541,31 +383,17 @@ def _parse_warm_start(value: Any, path: str, grid: GridSpec, seeds: Sequence[int
                 f"{path}: RL seeds {missing} have no BC cell of the same seed (grid.seeds "
                 f"{list(grid.seeds)}); set {path}.seed to the BC seed to start from."
             )
-    elif _int(seed, f"{path}.seed", 0) not in grid.seeds:
+    elif check_int(seed, f"{path}.seed", 0) not in grid.seeds:
         raise SweepSpecError(f"{path}.seed: {seed} is not in grid.seeds {list(grid.seeds)}.")
     return WarmStartRef(method=method, head=str(head), n_demos=int(n_demos), seed=seed)
 
 
-def _rl_fields_of(value: Any, path: str) -> dict[str, Any]:
-    allowed = [name for name in _rl_fields() if name not in _RL_RESERVED]
-    for key in value if isinstance(value, Mapping) else ():
-        if key in _RL_RESERVED:
-            raise SweepSpecError(
-                f"{path}.{key}: set by the rl section (algorithms, seeds, a method's warm_start), "
-                "not here."
-            )
-    _check_keys(value, path, (), allowed)
-    return dict(value)
-
-
 def _parse_rl(data: Any, path: str, grid: GridSpec) -> RLSpec:
-    import re
-
-    _check_keys(data, path, ("algorithms", "seeds", "methods"), ("settings", "evaluation"))
-    algorithms = _list(
-        data["algorithms"], f"{path}.algorithms", _name_in(_known_algorithms, "algorithm")
+    check_keys(data, path, ("algorithms", "seeds", "methods"), ("settings", "evaluation"))
+    algorithms = check_list(
+        data["algorithms"], f"{path}.algorithms", name_in(lambda: sorted(ALGORITHMS), "algorithm")
     )
-    seeds = _list(data["seeds"], f"{path}.seeds", lambda v, p: _int(v, p, 0))
+    seeds = check_list(data["seeds"], f"{path}.seeds", lambda v, p: check_int(v, p, 0))
     methods_data = data["methods"]
     if not isinstance(methods_data, Mapping) or not methods_data:
         raise SweepSpecError(
@@ -586,17 +414,14 @@ def _parse_rl(data: Any, path: str, grid: GridSpec) -> RLSpec:
             warm_starts[name] = _parse_warm_start(
                 fields.pop("warm_start"), f"{where}.warm_start", grid, seeds
             )
-        methods[name] = _rl_fields_of(fields, where)
-    settings = _rl_fields_of(data.get("settings", {}), f"{path}.settings")
-    evaluation = data.get("evaluation", {})
-    _check_keys(evaluation, f"{path}.evaluation", (), _RL_EVAL_FIELDS)
+        methods[name] = rl_fields_of(fields, where)
     return RLSpec(
         algorithms=algorithms,
         seeds=seeds,
         methods=methods,
         warm_starts=warm_starts,
-        settings=settings,
-        evaluation=dict(evaluation),
+        settings=rl_fields_of(data.get("settings", {}), f"{path}.settings"),
+        evaluation=eval_fields_of(data.get("evaluation", {}), f"{path}.evaluation"),
     )
 
 
@@ -614,7 +439,7 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
         SweepSpecError: With the path of the first bad key (``grid.methods[1]: unknown method
             'vae'; known: [...]``) and what is allowed there.
     """
-    _check_keys(data, source, ("grid", "settings"), ("name", "rl", "version"))
+    check_keys(data, source, ("grid", "settings"), ("name", "rl", "version"))
     grid = _parse_grid(data["grid"], "grid")
     settings = _parse_settings(data["settings"], "settings", grid.scenes, grid.methods)
     rl = _parse_rl(data["rl"], "rl", grid) if data.get("rl") is not None else None
@@ -630,7 +455,9 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
                 f"{clashes[0]}.obs_mode: grid.states sets the observation mode of every cell; "
                 "remove obs_mode here or drop grid.states."
             )
-    name = _str(data.get("name", Path(source).stem if source != "<sweep>" else "sweep"), "name")
+    name = check_str(
+        data.get("name", Path(source).stem if source != "<sweep>" else "sweep"), "name"
+    )
     version = data.get("version", 1)
     if isinstance(version, bool) or not isinstance(version, int) or version < 1:
         raise SweepSpecError(f"version: expected an integer >= 1, got {version!r}.")
@@ -640,24 +467,25 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
 
 
 def _check_configs(spec: SweepSpec) -> None:
-    """Builds one experiment config per scene and method: bad settings fail before any run."""
-    from transmask_gym.sweep.cells import expand_cells
+    """Builds the config of each distinct scene, state and method: bad values fail before a run.
 
-    checked: set[tuple[str, str]] = set()
+    The values of ``settings`` (and ``rl``) are checked by the configs themselves
+    (:class:`~transmask_gym.training.experiment.ExperimentConfig`, the method's and head's
+    options, :class:`~transmask_gym.rl.RLConfig`, :class:`~transmask_gym.training.EvalConfig`),
+    so a sweep refuses what ``train`` and ``rl`` refuse, with the same message.
+    """
+    checked: set[tuple[str, str, str]] = set()
     for cell in expand_cells(spec):
-        if (cell.scene, cell.method) in checked:
+        key = (cell.scene, str(cell.scene_kwargs.get("obs_mode")), cell.method)
+        if key in checked:
             continue
-        checked.add((cell.scene, cell.method))
+        checked.add(key)
         try:
             cell.experiment_config()
         except (TypeError, ValueError) as error:
             raise SweepSpecError(
                 f"settings (for {cell.scene}, method {cell.method}): {error}"
             ) from error
-    if spec.rl is None:
-        return
-    from transmask_gym.sweep.rl_cells import expand_rl_cells
-
     seen: set[str] = set()
     for rl_cell in expand_rl_cells(spec):
         if rl_cell.method in seen:
@@ -668,6 +496,135 @@ def _check_configs(spec: SweepSpec) -> None:
             rl_cell.eval_config()
         except (TypeError, ValueError) as error:
             raise SweepSpecError(f"rl.methods.{rl_cell.method}: {error}") from error
+
+
+# --------------------------------------------------------------------------- expansion
+
+
+def _plain(value: Any) -> Any:
+    """JSON round trip: tuples become lists, keys strings."""
+    return json.loads(json.dumps(value, sort_keys=True))
+
+
+def _with_state(kwargs: Mapping[str, Any], state: str | None) -> dict[str, Any]:
+    """Scene keywords for one entry of the grid's ``states`` axis (``None``: no axis).
+
+    The visual keywords (``image_size``, ...) shared by the sweep go only to visual states.
+    """
+    if state is None:
+        return dict(kwargs)
+    out = dict(kwargs) | {"obs_mode": state}
+    if state not in VISUAL_OBS_MODES:
+        out = {key: value for key, value in out.items() if key not in VISUAL_KEYWORDS}
+    return out
+
+
+def expand_cells(spec: SweepSpec) -> list[Cell]:
+    """Every BC cell of the grid, scene-major then state, method, head, demo count and seed.
+
+    Args:
+        spec: The validated sweep.
+
+    Returns:
+        The cells; the order (and so the ids) depends only on the spec.
+    """
+    grid, settings = spec.grid, spec.settings
+    return [
+        Cell(
+            scene=scene,
+            method=method,
+            head=head,
+            n_demos=n_demos,
+            seed=seed,
+            epochs=settings.epochs,
+            n_rollouts=settings.n_rollouts,
+            splits=settings.splits,
+            scene_kwargs=_with_state(settings.kwargs_for(scene), state),
+            experiment=dict(settings.experiment),
+            method_kwargs=dict(settings.method_kwargs.get(method, {})),
+        )
+        for scene in grid.scenes
+        for state in grid.states or (None,)
+        for method in grid.methods
+        for head in grid.heads
+        for n_demos in grid.n_demos
+        for seed in grid.seeds
+    ]
+
+
+def _warm_cell(
+    cells: Sequence[Cell],
+    warm: WarmStartRef,
+    scene: str,
+    scene_kwargs: Mapping[str, Any],
+    seed: int,
+) -> Cell:
+    """The BC cell of ``cells`` that ``warm`` names, for an RL cell of ``scene`` and ``seed``."""
+    bc_seed = seed if warm.seed is None else warm.seed
+    for cell in cells:
+        if (cell.scene, cell.method, cell.head, cell.n_demos, cell.seed) == (
+            scene,
+            warm.method,
+            warm.head,
+            warm.n_demos,
+            bc_seed,
+        ) and _plain(dict(cell.scene_kwargs)) == _plain(dict(scene_kwargs)):
+            return cell
+    raise ValueError(f"no BC cell of the sweep matches the warm start {warm} (seed {bc_seed})")
+
+
+def expand_rl_cells(spec: SweepSpec) -> list[RLCell]:
+    """Every RL cell: scene-major, then state, method (file order), algorithm and seed.
+
+    Args:
+        spec: The validated sweep.
+
+    Returns:
+        The RL cells (none when the sweep has no ``rl`` section); the order depends only on the
+        spec.
+    """
+    rl = spec.rl
+    if rl is None:
+        return []
+    grid, settings = spec.grid, spec.settings
+    bc_cells = expand_cells(spec)
+    cells = []
+    for scene, state in itertools.product(grid.scenes, grid.states or (None,)):
+        scene_kwargs = _with_state(settings.kwargs_for(scene), state)
+        for (method, fields), algorithm, seed in itertools.product(
+            rl.methods.items(), rl.algorithms, rl.seeds
+        ):
+            warm = rl.warm_starts.get(method)
+            bc = (
+                _warm_cell(bc_cells, warm, scene, scene_kwargs, seed)
+                if isinstance(warm, WarmStartRef)
+                else None
+            )
+            cells.append(
+                RLCell(
+                    scene=scene,
+                    method=method,
+                    algorithm=algorithm,
+                    seed=seed,
+                    n_rollouts=settings.n_rollouts,
+                    splits=settings.splits,
+                    scene_kwargs=scene_kwargs,
+                    rl={**dict(rl.settings), **dict(fields)},
+                    evaluation=dict(rl.evaluation),
+                    warm_cell=None if bc is None else bc.cell_id,
+                    warm_dir=warm if isinstance(warm, str) else None,
+                    warm_config={} if bc is None else bc.config_fields(),
+                )
+            )
+    return cells
+
+
+def expand_all(spec: SweepSpec) -> list[Cell | RLCell]:
+    """Every cell of the sweep: the BC cells, then the RL cells (which may read them)."""
+    return [*expand_cells(spec), *expand_rl_cells(spec)]
+
+
+# --------------------------------------------------------------------------- files
 
 
 def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
@@ -687,8 +644,6 @@ def apply_overrides(data: Mapping[str, Any], overrides: Sequence[str]) -> dict[s
         >>> apply_overrides({"settings": {"epochs": 500}}, ["settings.epochs=20"])
         {'settings': {'epochs': 20}}
     """
-    import copy
-
     result: dict[str, Any] = copy.deepcopy(dict(data))
     for override in overrides:
         key, sep, raw = override.partition("=")
@@ -739,7 +694,7 @@ def load_sweep(path: str | Path, overrides: Sequence[str] = ()) -> SweepSpec:
         raise SweepSpecError(f"{path}: not valid YAML: {error}") from error
     if overrides:
         if not isinstance(data, Mapping):
-            raise SweepSpecError(f"{path}: expected a mapping, actual type: {_type_name(data)}.")
+            raise SweepSpecError(f"{path}: expected a mapping, actual type: {type(data).__name__}.")
         data = apply_overrides(data, overrides)
     try:
         return parse_sweep(data, source=str(path))

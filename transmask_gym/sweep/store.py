@@ -47,11 +47,10 @@ from transmask_gym.sweep.cells import (
     CellState,
     CellStatus,
     SweepCell,
-    expand_cells,
     read_json,
     validate_result,
 )
-from transmask_gym.sweep.spec import SweepSpec, parse_sweep
+from transmask_gym.sweep.spec import SweepSpec, expand_cells, parse_sweep
 
 __all__ = [
     "BENCHMARK_VERSION",

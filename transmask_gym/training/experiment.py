@@ -46,6 +46,8 @@ from transmask_gym.data.collect import CollectConfig
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig
 from transmask_gym.policies import get_head
+from transmask_gym.scenes import scene_specs
+from transmask_gym.scenes.keywords import check_scene_keywords
 from transmask_gym.scenes.options import VISUAL_OBS_MODES, same_as_by_construction
 from transmask_gym.training.bc_train import TrainConfig
 from transmask_gym.training.ceiling import expert_ceiling
@@ -155,6 +157,8 @@ class ExperimentConfig(SceneConfig):
 
     def __post_init__(self) -> None:
         super().__post_init__()
+        if self.scene in scene_specs():  # a scene registered elsewhere: gymnasium checks it
+            check_scene_keywords(self.scene, self.keywords("id"))
         method = get_method(self.method)
         get_head(self.head).parse_options(self.head_kwargs)
         method.check_head(self.head)

@@ -23,15 +23,17 @@ from transmask_gym.sweep.execute import prepare_demos
 from transmask_gym.sweep.report import write_report
 from transmask_gym.sweep.results import load_results, success_frame
 from transmask_gym.sweep.runner import run_sweep, subject_order
-from transmask_gym.sweep.spec import expand_cells
+from transmask_gym.sweep.spec import expand_all, expand_cells, load_sweep
 from transmask_gym.sweep.store import (
     STORE_FILE,
     code_fingerprints,
+    config_hash,
     record_path,
     record_status,
 )
 
 TINY = Path(__file__).resolve().parents[1] / "benchmarks" / "sweeps" / "tiny.yaml"
+TRACKED = TINY.parents[1] / "results" / "test_privileged"
 
 
 @pytest.fixture(scope="module")
@@ -245,3 +247,23 @@ def test_a_spent_budget_starts_no_cell_and_says_so(demo_cache: Path, tmp_path: P
 def test_bad_budgets_say_what_is_accepted(text: str) -> None:
     with pytest.raises(ValueError, match="2h, 90m, 600s"):
         parse_duration(text)
+
+
+def test_the_tracked_records_are_keyed_by_the_sweep_files_cells() -> None:
+    """The tracked store's records keep matching the cells ``test_privileged.yaml`` expands to.
+
+    A change to how a sweep file is parsed or expanded must not change a cell's id, its config
+    hash or the config its record was checked against (the records would be orphaned or read as
+    corrupt); code changes only make them stale.
+    """
+    spec = load_sweep(TINY.with_name("test_privileged.yaml"))
+    cells = {cell.cell_id: cell for cell in expand_all(spec)}
+    records = sorted((TRACKED / "cells").glob("*.json"))
+    assert records
+    for path in records:
+        provenance = json.loads(path.read_text())["record"]
+        cell = cells[provenance["cell_id"]]
+        assert path.stem == cell.cell_id
+        assert config_hash(cell.config_fields()) == provenance["config_hash"], path.name
+        status = record_status(cell, TRACKED, spec.version)
+        assert status.state in (CellState.DONE, CellState.STALE), status.reason

@@ -345,8 +345,23 @@ def test_cells_expand_deterministically_with_cleanrl_names() -> None:
         ([("[bc, transmask]", "[bc, bc]")], "grid.methods[1]: 'bc' is listed twice"),
         ([("epochs: 1", "epochs: ten")], "settings.epochs: expected an int, actual type: str"),
         ([("  epochs: 1\n", "")], "settings: missing key 'epochs'"),
-        ([("distractors: 2", "distractor: 2")], "settings.scene_kwargs: unknown key 'distractor'"),
-        ([("obs_mode: privileged", "obs_mode: rgbd")], "unknown observation mode 'rgbd'"),
+        (
+            [("distractors: 2", "distractor: 2")],
+            "settings.scene_kwargs: unknown scene keyword 'distractor' for "
+            "TransMask/metaworld-pick-place-v0; allowed: [",
+        ),
+        (
+            [("obs_mode: privileged", "obs_mode: rgbd")],
+            "settings.scene_kwargs: Unknown obs_mode 'rgbd'; choose one of ['privileged'",
+        ),
+        (
+            [("distractors: 2", "distractors: 9")],
+            "settings.scene_kwargs: distractors=9 is out of range; use 0 to 8 distractors",
+        ),
+        (
+            [("distractors: 2", "distractors: 2\n    split: ood")],
+            "settings.scene_kwargs.split: set by settings.splits",
+        ),
         ([("n_envs: 1", "n_envs: 1\n    epochs: 3")], "settings.experiment.epochs: set by"),
         ([("n_envs: 1", "n_envs: 0")], "n_envs must be >= 1, got 0"),
     ],
@@ -435,5 +450,63 @@ def test_every_keyword_a_scene_takes_is_accepted_in_a_sweep(demo_cache: Path) ->
     spec = tiny_spec(demo_cache, keywords)
     assert spec.settings.scene_kwargs["distractor_range"] == [1, 3]
     robosuite_only = "settings.scene_overrides={TransMask/metaworld-pick-place-v0: {hard_reset: 1}}"
-    with pytest.raises(SweepSpecError, match="unknown key 'hard_reset'"):
+    with pytest.raises(
+        SweepSpecError, match="unknown scene keyword 'hard_reset' for TransMask/metaworld"
+    ):
         tiny_spec(demo_cache, robosuite_only)
+
+
+def test_a_sweep_refuses_a_scene_keyword_as_the_experiment_config_does(demo_cache: Path) -> None:
+    from transmask_gym.training.experiment import ExperimentConfig
+
+    with pytest.raises(ValueError) as direct:
+        ExperimentConfig(scene="TransMask/metaworld-pick-place-v0", scene_kwargs={"hard_reset": 1})
+    with pytest.raises(SweepSpecError) as swept:
+        tiny_spec(demo_cache, "settings.scene_kwargs={hard_reset: 1}")
+    assert "unknown scene keyword 'hard_reset'" in str(direct.value)
+    assert str(direct.value) in str(swept.value)
+
+
+def test_a_scene_override_takes_that_scenes_own_keywords() -> None:
+    lift = "TransMask/robosuite-lift-v0"
+    spec = parse_sweep(
+        {
+            "grid": {
+                "scenes": ["TransMask/metaworld-push-v0", lift],
+                "methods": ["bc"],
+                "heads": ["mlp"],
+                "n_demos": [2],
+                "seeds": [0],
+            },
+            "settings": {
+                "epochs": 1,
+                "n_rollouts": 2,
+                "scene_kwargs": {"light_intensity": [0.5, 1.5]},
+                "scene_overrides": {lift: {"hard_reset": False}},
+            },
+        }
+    )
+    push, lifted = expand_cells(spec)
+    assert lifted.experiment_config().scene_kwargs == {
+        "light_intensity": [0.5, 1.5],
+        "hard_reset": False,
+    }
+    assert "hard_reset" not in push.experiment_config().scene_kwargs
+    shared = {**spec.to_dict(), "settings": {**spec.to_dict()["settings"], "scene_overrides": {}}}
+    shared["settings"]["scene_kwargs"] = {"hard_reset": False}  # Meta-World has no such keyword
+    with pytest.raises(SweepSpecError, match="for TransMask/metaworld-push-v0; allowed: "):
+        parse_sweep(shared)
+
+
+def test_the_sweep_package_and_the_cli_import_in_no_circle() -> None:
+    grimp = pytest.importorskip("grimp")
+    graph = grimp.build_graph("transmask_gym")
+    ours = {m for m in graph.modules if m.startswith("transmask_gym.sweep")}
+    ours.add("transmask_gym.cli")
+    circles = [
+        (module, imported)
+        for module in sorted(ours)
+        for imported in sorted(graph.find_modules_directly_imported_by(module) & ours)
+        if graph.find_shortest_chain(imported, module) is not None
+    ]
+    assert circles == []

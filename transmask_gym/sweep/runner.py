@@ -111,7 +111,7 @@ def plan_sweep(spec: SweepSpec, out_dir: Path, store: Path | None = None) -> lis
             current record (a failure is still read from ``out_dir``).
     """
     cells_dir = Path(out_dir) / CELLS_DIR
-    cells: list[SweepCell] = expand_all(spec)
+    cells = expand_all(spec)
     if store is None:
         return [cell_status(cell, cells_dir) for cell in cells]
     statuses = []
@@ -307,7 +307,7 @@ def _adopt_records(spec: SweepSpec, cells_dir: Path, store: Path) -> None:
 
     They come from a sweep run before the store existed, or one whose copy was interrupted.
     """
-    cells: list[SweepCell] = expand_all(spec)
+    cells = expand_all(spec)
     for cell in cells:
         local = cells_dir / cell.cell_id / RECORD_FILE
         if not local.is_file() or record_path(store, cell.cell_id).exists():

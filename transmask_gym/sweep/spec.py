@@ -88,7 +88,7 @@ from transmask_gym.rl.algorithms import ALGORITHMS
 from transmask_gym.scenes import scene_specs
 from transmask_gym.scenes.factory import VISUAL_KEYWORDS
 from transmask_gym.scenes.options import FACTOR_SPLITS, OBS_MODES, VISUAL_OBS_MODES
-from transmask_gym.sweep.cells import Cell
+from transmask_gym.sweep.cells import Cell, SweepCell
 from transmask_gym.sweep.rl_cells import RLCell
 from transmask_gym.sweep.schema import (
     SweepSpecError,
@@ -283,6 +283,10 @@ def _known_scenes() -> list[str]:
     return sorted(scene_specs())
 
 
+def _known_methods() -> list[str]:
+    return list(METHODS)
+
+
 def _parse_grid(data: Any, path: str) -> GridSpec:
     check_keys(data, path, ("scenes", "methods", "heads", "n_demos", "seeds"), ("states",))
     states: tuple[str, ...] = ()
@@ -290,7 +294,7 @@ def _parse_grid(data: Any, path: str) -> GridSpec:
         states = check_list(data["states"], f"{path}.states", name_in(lambda: OBS_MODES, "state"))
     return GridSpec(
         scenes=check_list(data["scenes"], f"{path}.scenes", name_in(_known_scenes, "scene")),
-        methods=check_list(data["methods"], f"{path}.methods", name_in(lambda: METHODS, "method")),
+        methods=check_list(data["methods"], f"{path}.methods", name_in(_known_methods, "method")),
         heads=check_list(data["heads"], f"{path}.heads", name_in(lambda: sorted(HEADS), "head")),
         n_demos=check_list(data["n_demos"], f"{path}.n_demos", lambda v, p: check_int(v, p, 1)),
         seeds=check_list(data["seeds"], f"{path}.seeds", lambda v, p: check_int(v, p, 0)),
@@ -619,7 +623,7 @@ def expand_rl_cells(spec: SweepSpec) -> list[RLCell]:
     return cells
 
 
-def expand_all(spec: SweepSpec) -> list[Cell | RLCell]:
+def expand_all(spec: SweepSpec) -> list[SweepCell]:
     """Every cell of the sweep: the BC cells, then the RL cells (which may read them)."""
     return [*expand_cells(spec), *expand_rl_cells(spec)]
 

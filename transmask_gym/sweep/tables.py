@@ -16,6 +16,7 @@ Nothing here is typed by hand: ``python benchmarks/update_tables.py`` rewrites t
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +24,8 @@ from pathlib import Path
 import pandas as pd
 
 from transmask_gym.atomic import atomic_write_text
+from transmask_gym.scenes.benchmark_split import scene_role
+from transmask_gym.scenes.metaworld.mt50 import task_family
 from transmask_gym.sweep.aggregate import iqm_table
 from transmask_gym.sweep.cells import CellState
 from transmask_gym.sweep.results import SweepResults, load_results, success_frame
@@ -206,11 +209,6 @@ def confusion_markdown(records: str | Path) -> str:
     counts as confusing BC where BC loses at least 0.2 under ``ood-distractors`` while the expert
     keeps at least 0.9.
     """
-    import json
-
-    from transmask_gym.scenes.benchmark_split import scene_role
-    from transmask_gym.scenes.metaworld.mt50 import task_family
-
     rows, confused = [], set()
     for path in sorted(Path(records).glob("*.json")):
         record = json.loads(path.read_text())

@@ -27,6 +27,8 @@ from typing import Any
 import pandas as pd
 
 from transmask_gym.sweep.markdown import markdown_table
+from transmask_gym.training.experiment import ExperimentConfig
+from transmask_gym.training.tune import search_axes
 
 __all__ = ["SearchGrid", "search_grid", "training_budget_sentence", "tuning_markdown"]
 
@@ -53,9 +55,6 @@ def search_grid(experiment: Mapping[str, Any], epochs: int) -> SearchGrid | None
     (or ``epochs``), as the experiment itself does; a key left out takes
     :class:`~transmask_gym.training.experiment.ExperimentConfig`'s default.
     """
-    from transmask_gym.training.experiment import ExperimentConfig
-    from transmask_gym.training.tune import search_axes
-
     defaults = {f.name: f.default for f in dataclasses.fields(ExperimentConfig)}
     tune_lr, tune_epochs = experiment.get("tune_lr", ()), experiment.get("tune_epochs", ())
     if not tune_lr and not tune_epochs:

@@ -120,6 +120,15 @@ def test_unknown_scene_and_method(tmp_path: Path, capsys: pytest.CaptureFixture[
     assert "known heads" in head
 
 
+def test_a_scene_keyword_the_scene_does_not_take(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["collect", "--n-demos", "1", "--no-progress", "--cache-dir", str(tmp_path)]
+    message = _error([*argv, "--scene-kwargs", '{"hard_reset": true}'], capsys)
+    assert "unknown scene keyword 'hard_reset' for MetaWorldScene; allowed: [" in message
+    assert "'distractor_range'" in message and "'image_size'" in message
+
+
 def test_policy_directory_that_is_not_one(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

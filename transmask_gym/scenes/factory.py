@@ -3,7 +3,8 @@
 - :func:`make_scene_instance`: builds a scene class by name; for ``obs_mode="visual"`` or
   ``"boxes"`` it builds the privileged scene and wraps it in
   :class:`~transmask_gym.observations.VisualObservation`.
-- :data:`VISUAL_KEYWORDS`: the scene keywords that configure the visual state.
+- :data:`VISUAL_KEYWORDS`: the scene keywords that configure the visual state (defined in
+  :mod:`~transmask_gym.scenes.keywords`).
 
 Every catalogue registers this function with the scene class as a keyword, so
 ``gymnasium.make("TransMask/...", obs_mode="visual", image_size=64)`` works as any other scene
@@ -17,25 +18,10 @@ from typing import Any
 
 import gymnasium
 
+from transmask_gym.scenes.keywords import VISUAL_KEYWORDS, check_class_keywords
 from transmask_gym.scenes.options import VISUAL_OBS_MODES
 
 __all__ = ["VISUAL_KEYWORDS", "make_scene_instance"]
-
-VISUAL_KEYWORDS = (
-    "image_size",
-    "image_dim",
-    "image_weights",
-    "box_source",
-    "feature_seed",
-    "env_camera",
-    "ego_camera",
-    "shadows",
-    "reflections",
-    "antialias",
-    "device",
-    "encoder_threads",
-)
-"""Scene keywords that only the visual modes take (fields of ``VisualConfig``)."""
 
 
 def make_scene_instance(
@@ -44,12 +30,14 @@ def make_scene_instance(
     """The scene ``scene_class`` (``"module:Class"``) with ``kwargs``, wrapped for visual modes.
 
     Raises:
-        ValueError: For visual keywords without a visual mode, and whatever the scene or
+        ValueError: For a keyword the scene does not take (listing those it does), visual
+            keywords without a visual mode, and whatever the scene or
             :class:`~transmask_gym.observations.VisualConfig` reject.
     """
-    visual = {key: kwargs.pop(key) for key in VISUAL_KEYWORDS if key in kwargs}
     module_name, _, class_name = scene_class.partition(":")
     cls = getattr(importlib.import_module(module_name), class_name)
+    check_class_keywords(cls, kwargs)
+    visual = {key: kwargs.pop(key) for key in VISUAL_KEYWORDS if key in kwargs}
     if obs_mode not in VISUAL_OBS_MODES:
         if visual:
             raise ValueError(

@@ -4,13 +4,16 @@
 - :func:`check_scene_keywords`: raises a ``ValueError`` naming the first keyword a scene does not
   take and listing the ones it does; the values that need no simulator to check (``obs_mode``,
   ``distractors``) are checked too.
+- :func:`check_class_keywords`: the same check by scene class, made by the scenes' gymnasium
+  entry point (:func:`~transmask_gym.scenes.factory.make_scene_instance`) before it builds one.
+- :data:`VISUAL_KEYWORDS`: the keywords that configure the visual state.
 
 A scene accepts its class's constructor keywords (less the ones its id fixes, such as the task),
-the split options of :func:`~transmask_gym.scenes.options.resolve_scene_options`, the visual
-state's keywords (:data:`~transmask_gym.scenes.factory.VISUAL_KEYWORDS`) and gymnasium's
-``max_episode_steps``. Every config that carries scene keywords (the experiment config of
-``train`` and of a sweep cell, a sweep file's ``scene_kwargs``) is checked here, so a keyword
-is accepted or refused in the same way everywhere.
+the visual state's keywords and gymnasium's ``max_episode_steps``. Every config that carries
+scene keywords (the experiment config of a sweep cell, a sweep file's ``scene_kwargs``) is checked
+here before anything runs, and every scene built is checked again by its entry point, so a keyword
+is accepted or refused in the same way everywhere, with a ``ValueError`` (never the constructor's
+``TypeError``).
 
 Example:
     >>> "distractor_range" in scene_keywords("TransMask/metaworld-pick-place-v0")
@@ -27,23 +30,58 @@ from __future__ import annotations
 import functools
 import importlib
 import inspect
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from typing import Any
 
-from transmask_gym.scenes.factory import VISUAL_KEYWORDS
-from transmask_gym.scenes.options import check_distractors, check_obs_mode, resolve_scene_options
+from transmask_gym.scenes.options import check_distractors, check_obs_mode
 from transmask_gym.scenes.registry import scene_specs
 
-__all__ = ["check_scene_keywords", "scene_keywords"]
+__all__ = [
+    "VISUAL_KEYWORDS",
+    "check_class_keywords",
+    "check_scene_keywords",
+    "constructor_keywords",
+    "scene_keywords",
+]
+
+VISUAL_KEYWORDS = (
+    "image_size",
+    "image_dim",
+    "image_weights",
+    "box_source",
+    "feature_seed",
+    "env_camera",
+    "ego_camera",
+    "shadows",
+    "reflections",
+    "antialias",
+    "device",
+    "encoder_threads",
+)
+"""Scene keywords that only the visual modes take (fields of ``VisualConfig``)."""
 
 _KEYWORD_KINDS = (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
 
 
-def _shared_keywords() -> frozenset[str]:
-    """The keywords every scene takes: the split options, the visual ones and the time limit."""
-    params = inspect.signature(resolve_scene_options).parameters.values()
-    shared = {p.name for p in params if p.kind is inspect.Parameter.KEYWORD_ONLY}
-    return frozenset({*shared, *VISUAL_KEYWORDS, "max_episode_steps"})
+@functools.cache
+def constructor_keywords(scene_class: type) -> frozenset[str]:
+    """The keyword parameters of a scene class's ``__init__`` (``self`` left out)."""
+    params = inspect.signature(scene_class).parameters.values()
+    return frozenset(p.name for p in params if p.kind in _KEYWORD_KINDS and p.name != "self")
+
+
+def _allowed(scene_class: type, fixed: Iterable[str] = ()) -> set[str]:
+    """The class's keywords less ``fixed``, plus the visual state's and ``obs_mode``."""
+    own = constructor_keywords(scene_class) - set(fixed)
+    return {*own, *VISUAL_KEYWORDS, "obs_mode"}
+
+
+def _refuse_unknown(keywords: Mapping[str, Any], allowed: set[str], where: str) -> None:
+    for keyword in keywords:
+        if keyword not in allowed:
+            raise ValueError(
+                f"unknown scene keyword {keyword!r} for {where}; allowed: {sorted(allowed)}."
+            )
 
 
 @functools.cache
@@ -65,13 +103,8 @@ def scene_keywords(scene: str) -> tuple[str, ...]:
     spec = specs[scene]
     # The factory's entry point builds ``kwargs["scene_class"]``; its constructor is the schema.
     module, _, name = str(spec.kwargs.get("scene_class", spec.entry_point)).partition(":")
-    init = getattr(importlib.import_module(module), name).__init__
-    own = {
-        p.name
-        for p in inspect.signature(init).parameters.values()
-        if p.kind in _KEYWORD_KINDS and p.name != "self" and p.name not in spec.kwargs
-    }
-    return tuple(sorted(own | _shared_keywords()))
+    scene_class = getattr(importlib.import_module(module), name)
+    return tuple(sorted(_allowed(scene_class, spec.kwargs) | {"max_episode_steps"}))
 
 
 def check_scene_keywords(scene: str, keywords: Mapping[str, Any]) -> None:
@@ -86,13 +119,17 @@ def check_scene_keywords(scene: str, keywords: Mapping[str, Any]) -> None:
             [...]``, an unknown observation mode or a distractor count out of range.
         TypeError: For a distractor count that is not an int.
     """
-    allowed = scene_keywords(scene)
-    for keyword in keywords:
-        if keyword not in allowed:
-            raise ValueError(
-                f"unknown scene keyword {keyword!r} for {scene}; allowed: {list(allowed)}."
-            )
+    _refuse_unknown(keywords, set(scene_keywords(scene)), scene)
     if "obs_mode" in keywords:
         check_obs_mode(keywords["obs_mode"])
     if "distractors" in keywords:
         check_distractors(keywords["distractors"])
+
+
+def check_class_keywords(scene_class: type, keywords: Mapping[str, Any]) -> None:
+    """Checks that ``scene_class`` (with the visual wrapper) takes every keyword of ``keywords``.
+
+    Raises:
+        ValueError: ``unknown scene keyword 'x' for <class>; allowed: [...]``.
+    """
+    _refuse_unknown(keywords, _allowed(scene_class), scene_class.__name__)

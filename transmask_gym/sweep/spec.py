@@ -67,7 +67,7 @@ Example:
     >>> parse_sweep({"grid": {}, "settings": {}, "extra": 1})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    transmask_gym.sweep.spec.SweepSpecError: <sweep>: unknown key 'extra'; allowed keys: [...].
+    transmask_gym.sweep.schema.SweepSpecError: <sweep>: unknown key 'extra'; allowed keys: [...].
 """
 
 from __future__ import annotations
@@ -86,7 +86,7 @@ import yaml
 from transmask_gym.policies import HEADS
 from transmask_gym.rl.algorithms import ALGORITHMS
 from transmask_gym.scenes import scene_specs
-from transmask_gym.scenes.factory import VISUAL_KEYWORDS
+from transmask_gym.scenes.keywords import VISUAL_KEYWORDS
 from transmask_gym.scenes.options import FACTOR_SPLITS, OBS_MODES, VISUAL_OBS_MODES
 from transmask_gym.sweep.cells import Cell, SweepCell
 from transmask_gym.sweep.rl_cells import RLCell

@@ -110,7 +110,7 @@ def _privileged_scene(scene: SceneConfig) -> SceneConfig:
     reads the privileged state behind the visual wrapper), so the ceiling of a visual scene is
     its privileged scene's: evaluated there, one stateless expert per environment is exact.
     """
-    from transmask_gym.scenes.factory import VISUAL_KEYWORDS
+    from transmask_gym.scenes.keywords import VISUAL_KEYWORDS
 
     if scene.obs_mode == "privileged":
         return scene

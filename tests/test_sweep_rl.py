@@ -201,7 +201,7 @@ def _with_rl(**rl: object) -> dict[str, object]:
         ({"algorithms": ["dqn"]}, r"rl\.algorithms\[0\]: unknown algorithm 'dqn'"),
         ({"methods": {}}, r"rl\.methods: expected a non-empty mapping"),
         ({"methods": {"a b": {}}}, r"rl\.methods\.a b: a method name must be"),
-        ({"methods": {"x": {"rl_seed": 3}}}, r"rl\.methods\.x\.rl_seed: set by rl\.seeds, not here"),
+        ({"methods": {"x": {"rl_seed": 3}}}, r"rl\.methods\.x\.rl_seed: set by rl\.seeds,"),
         ({"methods": {"x": {"gamma": 0.9}}}, r"rl\.methods\.x: unknown key 'gamma'"),
         ({"methods": {"x": {"mask": "frozen"}}}, r"rl\.methods\.x: mask='frozen' loads a BC mask"),
         (

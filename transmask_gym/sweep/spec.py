@@ -3,10 +3,11 @@
 - :class:`SweepSpecError`: a bad sweep file; the message names the key path and what is allowed
   (from :mod:`~transmask_gym.sweep.schema`, which maps the sections onto the CLI's configs).
 - :class:`GridSpec`: the axes of the grid (scenes x states x methods x heads x demo counts x
-  seeds; ``states`` is optional).
+  seeds; ``states`` is optional; :mod:`~transmask_gym.sweep.grid`).
 - :class:`SettingsSpec`: what every cell shares (epochs, rollouts, splits, scene keywords, ...).
 - :class:`RLSpec` / :class:`WarmStartRef`: the optional ``rl`` section (RL cells: method x
-  algorithm x seed on the grid's scenes, optionally warm-started from a BC cell).
+  algorithm x seed on the grid's scenes, optionally warm-started from a BC cell;
+  :mod:`~transmask_gym.sweep.rl_spec`).
 - :class:`SweepSpec`: a whole sweep file.
 - :func:`parse_sweep`: a mapping (parsed YAML) -> :class:`SweepSpec`.
 - :func:`load_sweep`: a YAML file -> :class:`SweepSpec`, with ``--set key.path=value`` overrides.
@@ -45,13 +46,10 @@ left out)::
       settings: {total_steps: 8000, eval_every: 2000}   # RLConfig fields every RL cell shares
       evaluation: {n_envs: 2}                           # EvalConfig fields (eval_seed, n_envs)
 
-A ``warm_start`` is a BC run directory (a string) or a BC cell of this sweep: ``{method: M}``
-plus, where the grid has several, ``head``, ``n_demos`` and ``seed`` (default: the RL cell's own
-seed); the cell of the same scene and state is meant.
-
-Names are checked against the real registries (scenes, methods, heads), so a typo fails before
-anything runs. The settings hold no schema of their own: ``scene_kwargs`` takes whatever the
-scenes' constructors take, ``experiment`` the fields of
+A ``warm_start`` is a BC run directory (a string) or a BC cell of this sweep (see
+:mod:`~transmask_gym.sweep.rl_spec`). Names are checked against the real registries (scenes,
+methods, heads), so a typo fails before anything runs. The settings hold no schema of their
+own: ``scene_kwargs`` takes whatever the scenes' constructors take, ``experiment`` the fields of
 :class:`~transmask_gym.training.experiment.ExperimentConfig`, ``method_kwargs`` each method's
 options, ``rl`` the :class:`~transmask_gym.rl.RLConfig` and
 :class:`~transmask_gym.training.EvalConfig` fields; every distinct cell's config is built once
@@ -75,7 +73,6 @@ from __future__ import annotations
 import copy
 import itertools
 import json
-import re
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -83,26 +80,23 @@ from typing import Any
 
 import yaml
 
-from transmask_gym.policies import HEADS
-from transmask_gym.rl.algorithms import ALGORITHMS
-from transmask_gym.scenes import scene_specs
 from transmask_gym.scenes.keywords import VISUAL_KEYWORDS
-from transmask_gym.scenes.options import FACTOR_SPLITS, OBS_MODES, VISUAL_OBS_MODES
+from transmask_gym.scenes.options import FACTOR_SPLITS, VISUAL_OBS_MODES
 from transmask_gym.sweep.cells import Cell, SweepCell
+from transmask_gym.sweep.grid import GridSpec, parse_grid
 from transmask_gym.sweep.rl_cells import RLCell
+from transmask_gym.sweep.rl_spec import RLSpec, WarmStartRef, parse_rl
 from transmask_gym.sweep.schema import (
     SweepSpecError,
     check_int,
     check_keys,
     check_list,
     check_str,
-    eval_fields_of,
     experiment_fields_of,
     name_in,
-    rl_fields_of,
     scene_keywords_of,
 )
-from transmask_gym.training.methods import METHODS, get_method
+from transmask_gym.training.methods import METHODS
 
 __all__ = [
     "GridSpec",
@@ -118,28 +112,6 @@ __all__ = [
     "load_sweep",
     "parse_sweep",
 ]
-
-
-@dataclass(frozen=True)
-class GridSpec:
-    """The axes of the grid; every combination is one cell.
-
-    Attributes:
-        scenes: Gymnasium ids of TransMask scenes.
-        methods: Method names of the methods registry (``"bc"``, ``"transmask"``, ...).
-        heads: Policy head names (``"mlp"``, ...).
-        n_demos: Numbers of training demonstrations.
-        seeds: Random seeds (one per repetition).
-        states: Observation modes (``privileged``, ``boxes``, ``visual``, ...) as an axis; empty:
-            the one of ``settings.scene_kwargs`` (``obs_mode``, default ``privileged``).
-    """
-
-    scenes: tuple[str, ...]
-    methods: tuple[str, ...]
-    heads: tuple[str, ...]
-    n_demos: tuple[int, ...]
-    seeds: tuple[int, ...]
-    states: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -169,66 +141,6 @@ class SettingsSpec:
     def kwargs_for(self, scene: str) -> dict[str, Any]:
         """The scene keywords of one scene: the shared ones updated by its override."""
         return {**self.scene_kwargs, **self.scene_overrides.get(scene, {})}
-
-
-@dataclass(frozen=True)
-class WarmStartRef:
-    """A BC cell of the same sweep (same scene and state) whose mask an RL method starts from.
-
-    Attributes:
-        method: The BC cell's method (a masked one).
-        head: Its head.
-        n_demos: Its demo count.
-        seed: Its seed; ``None``: the RL cell's own seed.
-    """
-
-    method: str
-    head: str
-    n_demos: int
-    seed: int | None = None
-
-
-@dataclass(frozen=True)
-class RLSpec:
-    """The ``rl`` section: RL cells, one per scene x state x method x algorithm x seed.
-
-    Attributes:
-        algorithms: SB3 algorithm names (``sac``, ``td3``, ``ppo``).
-        seeds: RL seeds.
-        methods: Method name to its :class:`~transmask_gym.rl.RLConfig` fields (``extractor``,
-            ``mask``, ...; without ``warm_start``).
-        warm_starts: Method name to its warm start: a :class:`WarmStartRef` or a run directory.
-        settings: :class:`~transmask_gym.rl.RLConfig` fields every RL cell shares.
-        evaluation: :class:`~transmask_gym.training.EvalConfig` fields (``eval_seed``,
-            ``n_envs``, ``vec_env``); rollouts and splits are the sweep's.
-    """
-
-    algorithms: tuple[str, ...]
-    seeds: tuple[int, ...]
-    methods: Mapping[str, Mapping[str, Any]]
-    warm_starts: Mapping[str, WarmStartRef | str] = field(default_factory=dict)
-    settings: Mapping[str, Any] = field(default_factory=dict)
-    evaluation: Mapping[str, Any] = field(default_factory=dict)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The ``rl`` section as :func:`parse_sweep` reads it."""
-        methods = {}
-        for name, fields in self.methods.items():
-            methods[name] = dict(fields)
-            warm = self.warm_starts.get(name)
-            if isinstance(warm, WarmStartRef):
-                methods[name]["warm_start"] = {
-                    k: v for k, v in asdict(warm).items() if v is not None
-                }
-            elif warm is not None:
-                methods[name]["warm_start"] = warm
-        return {
-            "algorithms": list(self.algorithms),
-            "seeds": list(self.seeds),
-            "methods": methods,
-            "settings": dict(self.settings),
-            "evaluation": dict(self.evaluation),
-        }
 
 
 @dataclass(frozen=True)
@@ -277,29 +189,6 @@ class SweepSpec:
 
 
 # --------------------------------------------------------------------------- parsing
-
-
-def _known_scenes() -> list[str]:
-    return sorted(scene_specs())
-
-
-def _known_methods() -> list[str]:
-    return list(METHODS)
-
-
-def _parse_grid(data: Any, path: str) -> GridSpec:
-    check_keys(data, path, ("scenes", "methods", "heads", "n_demos", "seeds"), ("states",))
-    states: tuple[str, ...] = ()
-    if "states" in data:
-        states = check_list(data["states"], f"{path}.states", name_in(lambda: OBS_MODES, "state"))
-    return GridSpec(
-        scenes=check_list(data["scenes"], f"{path}.scenes", name_in(_known_scenes, "scene")),
-        methods=check_list(data["methods"], f"{path}.methods", name_in(_known_methods, "method")),
-        heads=check_list(data["heads"], f"{path}.heads", name_in(lambda: sorted(HEADS), "head")),
-        n_demos=check_list(data["n_demos"], f"{path}.n_demos", lambda v, p: check_int(v, p, 1)),
-        seeds=check_list(data["seeds"], f"{path}.seeds", lambda v, p: check_int(v, p, 0)),
-        states=states,
-    )
 
 
 def _parse_settings(
@@ -352,83 +241,6 @@ def _method_kwargs(data: Any, path: str, methods: Sequence[str]) -> dict[str, di
     return out
 
 
-def _unique_rl_value(values: Sequence[Any], key: str, path: str) -> Any:
-    if len(values) > 1:
-        raise SweepSpecError(
-            f"{path}.{key}: the grid has several ({list(values)}); say which BC cell to start from."
-        )
-    return values[0]
-
-
-def _parse_warm_start(value: Any, path: str, grid: GridSpec, seeds: Sequence[int]) -> Any:
-    """A run directory (string) or a :class:`WarmStartRef` to a masked BC cell of the grid."""
-    if isinstance(value, str):
-        return check_str(value, path)
-    check_keys(value, path, ("method",), ("head", "n_demos", "seed"))
-    method = name_in(lambda: grid.methods, "BC method of grid.methods")(
-        value["method"], f"{path}.method"
-    )
-    if not get_method(method).masked:
-        raise SweepSpecError(
-            f"{path}.method: {method!r} has no mask to start from; name a TransMask method."
-        )
-    head = value["head"] if "head" in value else _unique_rl_value(grid.heads, "head", path)
-    name_in(lambda: grid.heads, "head of grid.heads")(head, f"{path}.head")
-    n_demos = (
-        value["n_demos"] if "n_demos" in value else _unique_rl_value(grid.n_demos, "n_demos", path)
-    )
-    if n_demos not in grid.n_demos:
-        raise SweepSpecError(f"{path}.n_demos: {n_demos!r} is not in grid.n_demos {grid.n_demos}.")
-    seed = value.get("seed")
-    if seed is None:
-        missing = [s for s in seeds if s not in grid.seeds]
-        if missing:
-            raise SweepSpecError(
-                f"{path}: RL seeds {missing} have no BC cell of the same seed (grid.seeds "
-                f"{list(grid.seeds)}); set {path}.seed to the BC seed to start from."
-            )
-    elif check_int(seed, f"{path}.seed", 0) not in grid.seeds:
-        raise SweepSpecError(f"{path}.seed: {seed} is not in grid.seeds {list(grid.seeds)}.")
-    return WarmStartRef(method=method, head=str(head), n_demos=int(n_demos), seed=seed)
-
-
-def _parse_rl(data: Any, path: str, grid: GridSpec) -> RLSpec:
-    check_keys(data, path, ("algorithms", "seeds", "methods"), ("settings", "evaluation"))
-    algorithms = check_list(
-        data["algorithms"], f"{path}.algorithms", name_in(lambda: sorted(ALGORITHMS), "algorithm")
-    )
-    seeds = check_list(data["seeds"], f"{path}.seeds", lambda v, p: check_int(v, p, 0))
-    methods_data = data["methods"]
-    if not isinstance(methods_data, Mapping) or not methods_data:
-        raise SweepSpecError(
-            f"{path}.methods: expected a non-empty mapping of method name to RLConfig fields, "
-            "e.g. {flatten: {extractor: flatten}}."
-        )
-    methods: dict[str, dict[str, Any]] = {}
-    warm_starts: dict[str, WarmStartRef | str] = {}
-    for name, fields in methods_data.items():
-        where = f"{path}.methods.{name}"
-        if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", name):
-            raise SweepSpecError(
-                f"{where}: a method name must be letters, digits, '_', '.' or '-' (it names the "
-                "cell's directory)."
-            )
-        fields = dict(fields or {})
-        if "warm_start" in fields:
-            warm_starts[name] = _parse_warm_start(
-                fields.pop("warm_start"), f"{where}.warm_start", grid, seeds
-            )
-        methods[name] = rl_fields_of(fields, where)
-    return RLSpec(
-        algorithms=algorithms,
-        seeds=seeds,
-        methods=methods,
-        warm_starts=warm_starts,
-        settings=rl_fields_of(data.get("settings", {}), f"{path}.settings"),
-        evaluation=eval_fields_of(data.get("evaluation", {}), f"{path}.evaluation"),
-    )
-
-
 def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
     """Validates a parsed sweep file.
 
@@ -444,9 +256,9 @@ def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
             'vae'; known: [...]``) and what is allowed there.
     """
     check_keys(data, source, ("grid", "settings"), ("name", "rl", "version"))
-    grid = _parse_grid(data["grid"], "grid")
+    grid = parse_grid(data["grid"], "grid")
     settings = _parse_settings(data["settings"], "settings", grid.scenes, grid.methods)
-    rl = _parse_rl(data["rl"], "rl", grid) if data.get("rl") is not None else None
+    rl = parse_rl(data["rl"], "rl", grid) if data.get("rl") is not None else None
     if grid.states:
         clashes = ["settings.scene_kwargs"] if "obs_mode" in settings.scene_kwargs else []
         clashes += [

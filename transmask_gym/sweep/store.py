@@ -59,6 +59,7 @@ __all__ = [
     "RECORDS_DIR",
     "RECORD_FORMAT",
     "STORE_FILE",
+    "checkout_commit",
     "code_fingerprints",
     "compact_json",
     "compact_outcomes",
@@ -272,7 +273,7 @@ def _git(*args: str) -> str | None:
     return completed.stdout.strip()
 
 
-def _commit() -> dict[str, Any]:
+def checkout_commit() -> dict[str, Any]:
     """The checkout's commit and whether result-bearing files differed from it."""
     commit = _git("rev-parse", "HEAD")
     if commit is None:
@@ -326,7 +327,7 @@ def make_record(
         "sweep_version": sweep_version,
         "cell_id": cell.cell_id,
         "config_hash": config_hash(cell.config_fields()),
-        **_commit(),
+        **checkout_commit(),
         "machine": _machine(),
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
         "code": code_fingerprints(modules),

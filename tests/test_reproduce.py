@@ -1,0 +1,84 @@
+"""Re-running a sample of stale records: re-stamped when it reproduces, left stale when not.
+
+The store comes from a real two-cell sweep (``benchmarks/sweeps/tiny.yaml``, BC only, seeds 0
+and 1); staleness is made by changing one recorded code fingerprint, as a code change would.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from conftest import tiny_spec
+
+from transmask_gym.sweep.cells import CellState, expand_cells
+from transmask_gym.sweep.reproduce import plan_reproduction, reproduce_stale, same_outcomes
+from transmask_gym.sweep.runner import run_sweep
+from transmask_gym.sweep.store import record_path, record_status
+
+GROUP = "metaworld/bc/mlp/privileged"
+
+
+@pytest.fixture(scope="module")
+def two_seeds(tmp_path_factory: pytest.TempPathFactory, demo_cache: Path):
+    root = tmp_path_factory.mktemp("reproduce")
+    spec = tiny_spec(demo_cache, "grid.methods=[bc]", "grid.seeds=[0, 1]")
+    run_sweep(spec, root / "work", store=root / "store", progress=False)
+    return spec, root / "store"
+
+
+def _stale_copy(spec, store: Path, target: Path) -> Path:
+    shutil.copytree(store, target)
+    for cell in expand_cells(spec):
+        path = record_path(target, cell.cell_id)
+        record = json.loads(path.read_text())
+        record["record"]["code"]["transmask_gym.training.experiment"] = "000000000000"
+        path.write_text(json.dumps(record))
+        assert record_status(cell, target, spec.version).state is CellState.STALE
+    return target
+
+
+def test_a_reproduced_sample_restamps_its_code_path(two_seeds, tmp_path: Path) -> None:
+    spec, store = two_seeds
+    stale = _stale_copy(spec, store, tmp_path / "store")
+    plan = plan_reproduction(spec, stale)
+    assert list(plan) == [GROUP] and len(plan[GROUP]) == 2
+    (result,) = reproduce_stale(spec, stale, allow_dirty=True)
+    assert result.reproduced, result.difference
+    assert sorted(result.restamped) == sorted(c.cell_id for c in expand_cells(spec))
+    for cell in expand_cells(spec):
+        assert record_status(cell, stale, spec.version).state is CellState.DONE
+    other = next(c for c in expand_cells(spec) if c.cell_id != result.cell_id)
+    stamp = json.loads(record_path(stale, other.cell_id).read_text())["record"]["reproduced"]
+    assert stamp[-1]["by_cell"] == result.cell_id
+
+
+def test_a_sample_that_differs_leaves_its_code_path_stale(two_seeds, tmp_path: Path) -> None:
+    spec, store = two_seeds
+    stale = _stale_copy(spec, store, tmp_path / "store")
+    sample = plan_reproduction(spec, stale)[GROUP][0][0]
+    path = record_path(stale, sample.cell_id)
+    record = json.loads(path.read_text())
+    detail = record["splits"]["id"]["episodes_detail"]
+    detail["success"] = [1 - s for s in detail["success"]]
+    path.write_text(json.dumps(record))
+    (result,) = reproduce_stale(spec, stale, allow_dirty=True)
+    assert not result.reproduced and "episodes differ: success" in result.difference
+    assert record_status(sample, stale, spec.version).state is CellState.DONE  # its re-run
+    others = [c for c in expand_cells(spec) if c.cell_id != sample.cell_id]
+    assert all(record_status(c, stale, spec.version).state is CellState.STALE for c in others)
+
+
+def test_an_unknown_code_path_is_refused_with_the_known_ones(two_seeds, tmp_path: Path) -> None:
+    spec, store = two_seeds
+    stale = _stale_copy(spec, store, tmp_path / "store")
+    with pytest.raises(ValueError, match="stale paths: \\['metaworld/bc/mlp/privileged'\\]"):
+        reproduce_stale(spec, stale, groups=["robosuite/bc/mlp/privileged"], allow_dirty=True)
+
+
+def test_losses_within_round_off_count_as_the_same() -> None:
+    base = {"splits": {}, "train": {"final_loss": 0.25}}
+    assert same_outcomes(base, {"splits": {}, "train": {"final_loss": 0.25 * (1 + 1e-9)}}) == ""
+    assert "final_loss" in same_outcomes(base, {"splits": {}, "train": {"final_loss": 0.26}})

@@ -1,0 +1,294 @@
+"""Re-running a sample of stale records to show that a code change left their numbers alone.
+
+- :func:`code_path` / :func:`plan_reproduction`: stale records grouped by the code they run
+  (method, head, state, simulator), and the cheapest record of each group to re-run.
+- :func:`same_outcomes`: whether two records of one cell measured the same thing.
+- :func:`reproduce_stale`: re-runs each group's sample with the current code; when it reproduces
+  its record episode for episode, every stale record of the group is re-stamped with the current
+  code fingerprints and a ``reproduced`` entry naming the commit, the re-run cell and when.
+- :class:`Reproduction`: what one group's re-run found.
+
+A record goes stale when any module its process loaded changed (see
+:mod:`transmask_gym.sweep.store`), so a refactor (an import moved, a function renamed) stales a
+whole store although it changes no number. Running every cell again costs the store's cell-hours;
+this re-runs one cell per code path instead. Cells are deterministic on one CPU (same seed,
+same episodes), so a behaviour-preserving change reproduces the sampled record exactly: the
+same episode seeds, successes and step counts on every split, for the policy and for the
+expert, and the same final training loss and importance within float round-off. A group
+whose sample differs stays stale (the sample's re-run replaces its record) and
+:func:`reproduce_stale` reports the first difference; ``transmask-gym sweep`` then runs the
+rest again. Only staleness by code fingerprints is
+handled this way: a raised ``BENCHMARK_VERSION`` or sweep ``version`` says the measurement
+itself changed, and those records are never re-stamped.
+
+The check is a sample, not a proof: a change that alters only the cells of a group that the
+sample does not exercise (another task's placement code, say) would pass it. Groups are
+therefore per simulator, method, head and state, and the re-stamped records say which cell
+vouched for them.
+
+Example:
+    >>> a = {"splits": {"id": {"episodes_detail": {"seeds": [1], "success": [1], "steps": [9]}}}}
+    >>> same_outcomes(a, a)
+    ''
+    >>> b = {"splits": {"id": {"episodes_detail": {"seeds": [1], "success": [0], "steps": [9]}}}}
+    >>> same_outcomes(a, b)
+    "splits['id'] episodes differ: success [1] vs [0]"
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from transmask_gym.sweep.cells import Cell, CellState, expand_cells, read_json
+from transmask_gym.sweep.runner import RECORD_FILE, execute_cell
+from transmask_gym.sweep.spec import SweepSpec
+from transmask_gym.sweep.store import checkout_commit, record_path, record_status, write_record
+
+__all__ = [
+    "Reproduction",
+    "code_path",
+    "plan_reproduction",
+    "reproduce_stale",
+    "same_outcomes",
+]
+
+_CODE_REASON = "code changed"
+_EPISODE_KEYS = ("seeds", "success", "steps")
+_REL_TOLERANCE = 1e-6
+
+
+@dataclass
+class Reproduction:
+    """What one code path's re-run found.
+
+    Attributes:
+        group: The code path (see :func:`code_path`).
+        cell_id: The re-run cell.
+        stale: The stale cells of the group.
+        reproduced: Whether the re-run matched its record (either way, the re-run's record
+            replaces the old one: it is a current record of that cell).
+        difference: The first difference ("" when it matched) or the re-run's error.
+        wall_time_s: How long the re-run took.
+        restamped: The records re-stamped as current.
+    """
+
+    group: str
+    cell_id: str
+    stale: list[str]
+    reproduced: bool = False
+    difference: str = ""
+    wall_time_s: float = 0.0
+    restamped: list[str] = field(default_factory=list)
+
+    def describe(self) -> str:
+        """One line for a terminal."""
+        if self.reproduced:
+            return (
+                f"{self.group}: {self.cell_id} reproduced its record in {self.wall_time_s:.0f} s;"
+                f" {len(self.restamped)} record(s) re-stamped"
+            )
+        return (
+            f"{self.group}: {self.cell_id} did not reproduce ({self.difference});"
+            f" {len(self.stale)} record(s) stay stale"
+        )
+
+
+def code_path(cell: Cell) -> str:
+    """The code a cell runs: ``simulator/method/head/state`` (its reproduction group).
+
+    Example:
+        >>> cell = Cell(scene="TransMask/metaworld-reach-v0", method="bc", head="mlp",
+        ...             n_demos=5, seed=0, epochs=1, n_rollouts=1)
+        >>> code_path(cell)
+        'metaworld/bc/mlp/privileged'
+    """
+    simulator = cell.scene.split("/")[-1].split("-")[0]
+    return f"{simulator}/{cell.method}/{cell.head}/{cell.state_type}"
+
+
+def plan_reproduction(spec: SweepSpec, store: str | Path) -> dict[str, list[tuple[Cell, float]]]:
+    """The store's records that are stale by code alone, grouped by :func:`code_path`.
+
+    Returns:
+        Group to ``(cell, recorded wall time)`` pairs, cheapest first (ties by cell id).
+    """
+    groups: dict[str, list[tuple[Cell, float]]] = {}
+    for cell in expand_cells(spec):
+        status = record_status(cell, store, spec.version)
+        if status.state is not CellState.STALE or not status.reason.startswith(_CODE_REASON):
+            continue
+        record = read_json(record_path(store, cell.cell_id))
+        wall = float(record.get("wall_time_s") or math.inf)
+        groups.setdefault(code_path(cell), []).append((cell, wall))
+    for members in groups.values():
+        members.sort(key=lambda pair: (pair[1], pair[0].cell_id))
+    return groups
+
+
+def _episodes_difference(where: str, old: Any, new: Any) -> str:
+    if not isinstance(old, Mapping) or not isinstance(new, Mapping):
+        return "" if old == new else f"{where} differ: {old!r} vs {new!r}"
+    for split in sorted(set(old) | set(new)):
+        before, after = old.get(split), new.get(split)
+        if not isinstance(before, Mapping) or not isinstance(after, Mapping):
+            if before != after:
+                return f"{where}[{split!r}] differ: {before!r} vs {after!r}"
+            continue
+        detail_before = before.get("episodes_detail") or {}
+        detail_after = after.get("episodes_detail") or {}
+        for key in _EPISODE_KEYS:
+            if detail_before.get(key) != detail_after.get(key):
+                return (
+                    f"{where}[{split!r}] episodes differ: {key} "
+                    f"{detail_before.get(key)} vs {detail_after.get(key)}"
+                )
+        if before.get("same_as") != after.get("same_as"):
+            return f"{where}[{split!r}] same_as differs"
+    return ""
+
+
+def _numbers_difference(where: str, old: Any, new: Any) -> str:
+    if isinstance(old, Mapping) and isinstance(new, Mapping):
+        if set(old) != set(new):
+            return f"{where} keys differ: {sorted(set(old) ^ set(new))}"
+        for key in old:
+            found = _numbers_difference(f"{where}.{key}", old[key], new[key])
+            if found:
+                return found
+        return ""
+    if isinstance(old, Sequence) and not isinstance(old, str):
+        if not isinstance(new, Sequence) or isinstance(new, str) or len(old) != len(new):
+            return f"{where} differs in length"
+        for index, (a, b) in enumerate(zip(old, new, strict=True)):
+            found = _numbers_difference(f"{where}[{index}]", a, b)
+            if found:
+                return found
+        return ""
+    if isinstance(old, float) or isinstance(new, float):
+        if not isinstance(old, (int, float)) or not isinstance(new, (int, float)):
+            return f"{where}: {old!r} vs {new!r}"
+        if not math.isclose(old, new, rel_tol=_REL_TOLERANCE, abs_tol=1e-12):
+            return f"{where}: {old!r} vs {new!r}"
+        return ""
+    return "" if old == new else f"{where}: {old!r} vs {new!r}"
+
+
+def same_outcomes(old: Mapping[str, Any], new: Mapping[str, Any]) -> str:
+    """Why two records of one cell did not measure the same thing ("" when they did).
+
+    Episodes (seeds, successes, step counts) must be equal on every split of the policy and
+    the expert; the final training loss, importance and AUROC equal within a relative
+    ``1e-6`` (float round-off of a reordered sum). Timings and cache hits are ignored.
+    """
+    for key in ("splits", "expert"):
+        found = _episodes_difference(key, old.get(key), new.get(key))
+        if found:
+            return found
+    old_loss = (old.get("train") or {}).get("final_loss")
+    new_loss = (new.get("train") or {}).get("final_loss")
+    found = _numbers_difference("train.final_loss", old_loss, new_loss)
+    if found:
+        return found
+    for key in ("importance", "auroc"):
+        found = _numbers_difference(key, old.get(key), new.get(key))
+        if found:
+            return found
+    return ""
+
+
+def _restamp(store: Path, cell_id: str, code: Mapping[str, str], stamp: Mapping[str, Any]) -> None:
+    record = dict(read_json(record_path(store, cell_id)))
+    provenance = dict(record["record"])
+    provenance["code"] = dict(code)
+    provenance["reproduced"] = [*provenance.get("reproduced", []), dict(stamp)]
+    record["record"] = provenance
+    write_record(store, record)
+
+
+def reproduce_stale(
+    spec: SweepSpec,
+    store: str | Path,
+    *,
+    groups: Sequence[str] | None = None,
+    budget_s: float | None = None,
+    work_dir: str | Path | None = None,
+    allow_dirty: bool = False,
+    on_result: Callable[[Reproduction], None] | None = None,
+) -> list[Reproduction]:
+    """Re-runs the cheapest stale record of each code path and re-stamps those that reproduce.
+
+    Args:
+        spec: The sweep the store belongs to.
+        store: The results store.
+        groups: Only these code paths (``None``: all with stale records).
+        budget_s: Start no re-run after this many seconds.
+        work_dir: Where re-runs write their cells (``None``: a temporary directory, removed).
+        allow_dirty: Re-stamp even when the package differs from its commit (for tests).
+        on_result: Called with each :class:`Reproduction` as it finishes.
+
+    Returns:
+        One :class:`Reproduction` per group that was re-run.
+
+    Raises:
+        ValueError: When the package's files differ from the checked-out commit (a re-stamp
+            names the commit the code was checked at, so it must be committed first).
+    """
+    stamp_commit = checkout_commit()
+    if stamp_commit.get("dirty") and not allow_dirty:
+        raise ValueError(
+            "the package has uncommitted changes: commit them first, since re-stamped records "
+            "name the commit whose code reproduced them."
+        )
+    store = Path(store)
+    plan = plan_reproduction(spec, store)
+    if groups is not None:
+        unknown = sorted(set(groups) - set(plan))
+        if unknown:
+            raise ValueError(
+                f"no stale records on code path(s) {unknown}; stale paths: {sorted(plan)}."
+            )
+        plan = {name: plan[name] for name in groups}
+    deadline = None if budget_s is None else time.monotonic() + budget_s
+    scratch = Path(work_dir) if work_dir is not None else Path(tempfile.mkdtemp(prefix="repro-"))
+    results: list[Reproduction] = []
+    try:
+        for name, members in sorted(plan.items()):
+            if deadline is not None and time.monotonic() > deadline:
+                break
+            cell = members[0][0]
+            outcome = Reproduction(name, cell.cell_id, [c.cell_id for c, _ in members])
+            old = read_json(record_path(store, cell.cell_id))
+            run = execute_cell(cell, scratch / "cells", spec.version)
+            outcome.wall_time_s = run.wall_time_s
+            if not run.ok:
+                outcome.difference = f"the re-run failed: {run.error}"
+            else:
+                new = read_json(scratch / "cells" / cell.cell_id / RECORD_FILE)
+                outcome.difference = same_outcomes(old, new)
+                outcome.reproduced = not outcome.difference
+                # The re-run is a current record of its cell either way.
+                write_record(store, new)
+            if outcome.reproduced:
+                outcome.restamped.append(cell.cell_id)
+                stamp = {
+                    "commit": stamp_commit.get("commit"),
+                    "by_cell": cell.cell_id,
+                    "checked": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                }
+                for other, _ in members[1:]:
+                    _restamp(store, other.cell_id, new["record"]["code"], stamp)
+                    outcome.restamped.append(other.cell_id)
+            results.append(outcome)
+            if on_result is not None:
+                on_result(outcome)
+    finally:
+        if work_dir is None:
+            shutil.rmtree(scratch, ignore_errors=True)
+    return results

@@ -4,6 +4,8 @@
   classes and functions by path, so nothing is imported before it is used).
 - :func:`parse_options`: ``kwargs`` as an instance of an options dataclass; unknown keys and a
   registry entry that takes no options are clear errors naming the entry.
+- :func:`register_spec`: adds a spec (a method's, a head's) to its table, with the checks that
+  ``register_method`` and ``register_head`` share.
 - :data:`CLASSES`, :func:`register_class`, :func:`class_name`, :func:`registered_class`: the
   classes a saved policy may name (extractors, policies, activations, optimisers), each by a
   registered name. A checkpoint's JSON names classes only this way, so loading one imports
@@ -29,14 +31,15 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Callable, Iterable, Mapping
+from typing import Any, TypeVar, cast
 
 __all__ = [
     "CLASSES",
     "class_name",
     "parse_options",
     "register_class",
+    "register_spec",
     "registered_class",
     "resolve",
 ]
@@ -207,3 +210,52 @@ def registered_class(name: str, base: type | None = None) -> type:
         expected = "a class" if base is None else f"a subclass of {base.__name__}"
         raise ValueError(f"The class registered as {name!r} is not {expected}.")
     return cls
+
+
+Spec = TypeVar("Spec")
+
+
+def register_spec(
+    table: dict[str, Spec],
+    spec_type: type[Spec],
+    spec: Spec | str,
+    fields: Mapping[str, Any],
+    *,
+    replace: bool,
+    kind: str,
+    class_paths: Callable[[Spec], Iterable[str | None]] = lambda spec: (),
+) -> Spec:
+    """Adds ``spec`` to ``table`` (a registry of named, frozen spec dataclasses); returns it.
+
+    Args:
+        table: The registry (name to spec).
+        spec_type: Its spec dataclass (with a ``name`` field).
+        spec: A ``spec_type`` instance, or the name with ``fields`` the other attributes.
+        fields: ``spec_type`` attributes when ``spec`` is a name (empty otherwise).
+        replace: Replace an entry already registered under the name.
+        kind: What the registry holds, for messages (``"method"``, ``"head"``).
+        class_paths: The ``"module:Class"`` paths of a spec that saved policies will name;
+            each is registered with :func:`register_class` unless it is already.
+
+    Raises:
+        ValueError: For a name already taken by another spec, or fields beside a spec.
+        TypeError: When ``spec`` is neither a ``spec_type`` nor a name.
+    """
+    what = spec_type.__name__
+    if isinstance(spec, str):
+        spec = cast(Any, spec_type)(name=spec, **fields)
+    elif fields:
+        raise ValueError(f"Pass either a {what} or a name with fields, not both: {dict(fields)}.")
+    if not isinstance(spec, spec_type):
+        raise TypeError(f"Expected a {what} or a name, actual type: {type(spec).__name__}.")
+    name = str(cast(Any, spec).name)
+    if name in table and not replace and table[name] != spec:
+        raise ValueError(
+            f"A {kind} called {name!r} is registered already; pick another name or pass "
+            "replace=True."
+        )
+    for path in class_paths(spec):
+        if path is not None and path not in CLASSES.values():
+            register_class(path, name=path)
+    table[name] = spec
+    return spec

@@ -29,7 +29,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from transmask_gym.registries import CLASSES, parse_options, register_class, resolve
+from transmask_gym.registries import parse_options, register_spec, resolve
 
 __all__ = ["HEADS", "HeadSpec", "check_head", "get_head", "register_head"]
 
@@ -140,21 +140,15 @@ def register_head(spec: HeadSpec | str, /, *, replace: bool = False, **fields: A
     Raises:
         ValueError: For a name already taken, a malformed path, or fields beside a spec.
     """
-    if isinstance(spec, str):
-        spec = HeadSpec(name=spec, **fields)
-    elif fields:
-        raise ValueError(f"Pass either a HeadSpec or a name with fields, not both: {fields}.")
-    if not isinstance(spec, HeadSpec):
-        raise TypeError(f"Expected a HeadSpec or a name, actual type: {type(spec).__name__}.")
-    if spec.name in HEADS and not replace and HEADS[spec.name] != spec:
-        raise ValueError(
-            f"A head called {spec.name!r} is registered already; pick another name or pass "
-            "replace=True."
-        )
-    if spec.policy not in CLASSES.values():
-        register_class(spec.policy, name=spec.policy)
-    HEADS[spec.name] = spec
-    return spec
+    return register_spec(
+        HEADS,
+        HeadSpec,
+        spec,
+        fields,
+        replace=replace,
+        kind="head",
+        class_paths=lambda head: (head.policy,),
+    )
 
 
 def get_head(name: str) -> HeadSpec:

@@ -98,7 +98,7 @@ from typing import Any
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from transmask_gym.masking.extractor import DEFAULT_ROWS_PER_ELEMENT
-from transmask_gym.registries import CLASSES, parse_options, register_class, resolve
+from transmask_gym.registries import parse_options, register_spec, resolve
 
 __all__ = [
     "IMAGE_OBS_MODES",
@@ -400,22 +400,15 @@ def register_method(
         'plain BC, again'
         >>> _ = METHODS.pop("bc-again")
     """
-    if isinstance(spec, str):
-        spec = MethodSpec(name=spec, **fields)
-    elif fields:
-        raise ValueError(f"Pass either a MethodSpec or a name with fields, not both: {fields}.")
-    if not isinstance(spec, MethodSpec):
-        raise TypeError(f"Expected a MethodSpec or a name, actual type: {type(spec).__name__}.")
-    if spec.name in METHODS and not replace and METHODS[spec.name] != spec:
-        raise ValueError(
-            f"A method called {spec.name!r} is registered already; pick another name or pass "
-            "replace=True."
-        )
-    for path in (spec.extractor, spec.policy):
-        if path is not None and path not in CLASSES.values():
-            register_class(path, name=path)
-    METHODS[spec.name] = spec
-    return spec
+    return register_spec(
+        METHODS,
+        MethodSpec,
+        spec,
+        fields,
+        replace=replace,
+        kind="method",
+        class_paths=lambda method: (method.extractor, method.policy),
+    )
 
 
 def get_method(name: str) -> MethodSpec:

@@ -1,30 +1,27 @@
 """The methods registry's contract: options, capabilities, the extractor protocol, the hooks.
 
-A method defined here (the registry docstring's example: a learned per-element scale with an L1
-penalty) is registered for the test only, so the contract is checked on a method the pipeline
-has never seen: both heads' trainers add its ``auxiliary_loss()``, the read-out uses its
-``importance()``, ``pretrain`` / ``frozen`` / ``trainer`` / ``policy`` are honoured, and bad
-input is a clear error. Real training, small sizes.
+A method from ``tests/plugin_example.py`` (the registry docstring's example: a learned
+per-element scale with an L1 penalty) is registered for the test only, so the contract is
+checked on a method the pipeline has never seen: both heads' trainers add its
+``auxiliary_loss()``, the read-out uses its ``importance()``, ``pretrain`` / ``frozen`` /
+``trainer`` / ``policy`` are honoured, and bad input is a clear error. Real training, small
+sizes.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 import torch
-from gymnasium import spaces
-from torch import nn
+from plugin_example import ScaledExtractor
 
 from transmask_gym.baselines.protocol import training_extractor
 from transmask_gym.data.arrays import demoset_from_arrays
 from transmask_gym.layout import StateLayout
-from transmask_gym.masking import StandardizedStateExtractor, fit_standardization
-from transmask_gym.masking.spaces import flat_layout_of_space
+from transmask_gym.masking import fit_standardization
 from transmask_gym.registries import CLASSES
 from transmask_gym.sweep.spec import SweepSpecError, parse_sweep
 from transmask_gym.training import (
@@ -40,33 +37,6 @@ from transmask_gym.training.methods import METHODS, MethodSpec, extractor_kwargs
 
 TINY_DP = {"pred_horizon": 4, "action_horizon": 2, "down_dims": [16, 32], "step_embed_dim": 16}
 SCENE = "TransMask/metaworld-pick-place-v0"
-
-
-@dataclass(frozen=True)
-class ScaledOptions:
-    strength: float = 1e-3
-
-    def __post_init__(self) -> None:
-        if not self.strength >= 0:
-            raise ValueError(f"strength must be >= 0, got {self.strength!r}.")
-
-
-class ScaledExtractor(StandardizedStateExtractor):
-    def __init__(self, observation_space: spaces.Space, strength: float = 1e-3, **std: Any):
-        self.options = ScaledOptions(strength)
-        n, _ = flat_layout_of_space(observation_space)
-        super().__init__(observation_space, features_dim=n, **std)
-        self.weight = nn.Parameter(torch.ones(n))
-
-    def forward(self, observations: torch.Tensor | Mapping[str, torch.Tensor]) -> torch.Tensor:
-        return self.standardized(observations) * self.weight
-
-    def auxiliary_loss(self) -> torch.Tensor:
-        return self.options.strength * self.weight.abs().sum()
-
-    def importance(self) -> np.ndarray:
-        weights = self.weight.detach().abs().numpy()
-        return weights / max(float(weights.max()), 1e-12)
 
 
 PRETRAINED: list[tuple[Any, Any, Any]] = []
@@ -91,8 +61,8 @@ def own_trainer(config: TrainConfig, demos: Any, out_dir: Any) -> TrainedPolicy:
 def _spec(**changes: Any) -> MethodSpec:
     fields: dict[str, Any] = {
         "name": "scaled",
-        "extractor": f"{__name__}:ScaledExtractor",
-        "options": f"{__name__}:ScaledOptions",
+        "extractor": "plugin_example:ScaledExtractor",
+        "options": "plugin_example:ScaledOptions",
         "description": "a learned per-element scale with an L1 penalty (test only)",
     }
     return MethodSpec(**(fields | changes))
@@ -165,7 +135,7 @@ def test_pretrain_runs_before_the_head_and_frozen_keeps_it(monkeypatch) -> None:
 
 def test_a_method_with_its_own_trainer_and_policy(monkeypatch, tmp_path: Path) -> None:
     # A saved policy names its extractor by registered name (register_method does this).
-    path = f"{__name__}:ScaledExtractor"
+    path = "plugin_example:ScaledExtractor"
     monkeypatch.setitem(CLASSES, path, path)
     monkeypatch.setitem(
         METHODS,

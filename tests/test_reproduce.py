@@ -13,9 +13,10 @@ from pathlib import Path
 import pytest
 from conftest import tiny_spec
 
-from transmask_gym.sweep.cells import CellState, expand_cells
+from transmask_gym.sweep.cells import CellState
 from transmask_gym.sweep.reproduce import plan_reproduction, reproduce_stale, same_outcomes
 from transmask_gym.sweep.runner import run_sweep
+from transmask_gym.sweep.spec import expand_cells
 from transmask_gym.sweep.store import record_path, record_status
 
 GROUP = "metaworld/bc/mlp/privileged"

@@ -46,9 +46,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from transmask_gym.sweep.cells import Cell, CellState, expand_cells, read_json
-from transmask_gym.sweep.runner import RECORD_FILE, execute_cell
-from transmask_gym.sweep.spec import SweepSpec
+from transmask_gym.sweep.cells import Cell, CellState, read_json
+from transmask_gym.sweep.execute import RECORD_FILE, execute_cell
+from transmask_gym.sweep.spec import SweepSpec, expand_cells
 from transmask_gym.sweep.store import checkout_commit, record_path, record_status, write_record
 
 __all__ = [

@@ -8,6 +8,14 @@
 - :func:`find_visual_wrapper`: the :class:`VisualObservation` in a wrapper stack, if any.
 - :data:`VISUAL_MODES`: ``("visual", "boxes", "pixels")``.
 
+Deferred features: :meth:`VisualObservation.defer_features` makes a ``"visual"`` wrapper emit
+the transport observation (the raw images in place of their features, see
+:mod:`transmask_gym.observations.batched`) and returns the :class:`FeatureSpec` with which a
+vectorised env fills in the features of all its environments and cameras in one encoder forward
+(:class:`~transmask_gym.training.vec_env.VecBatchedFeatures`). Undeferred (the default, and every
+single env such as ``gymnasium.make(..., obs_mode="visual")``) the wrapper encodes its own two
+images at each step.
+
 Modes: ``"visual"`` is the paper's ``[phi_env, phi_ego, phi_seg, x]``; ``"boxes"`` is
 ``[phi_seg, x]`` (no image features, no RGB render); ``"pixels"`` is ``[pixels_env, pixels_ego,
 phi_seg, x]`` with the raw camera images in place of their features, for an encoder trained
@@ -45,7 +53,7 @@ Example:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import gymnasium
@@ -53,6 +61,7 @@ import numpy as np
 from gymnasium import spaces
 
 from transmask_gym.layout import StateLayout
+from transmask_gym.observations.batched import FeatureSpec
 from transmask_gym.observations.boxes import BOX_SIZE, BoxProjector, segmentation_boxes
 from transmask_gym.observations.cameras import (
     DEFAULT_IMAGE_SIZE,
@@ -60,7 +69,12 @@ from transmask_gym.observations.cameras import (
     check_cameras,
     check_image_size,
 )
-from transmask_gym.observations.features import DEFAULT_IMAGE_DIM, get_encoder, resolve_weights
+from transmask_gym.observations.features import (
+    DEFAULT_IMAGE_DIM,
+    get_encoder,
+    pin_weights,
+    resolve_weights,
+)
 from transmask_gym.observations.objects import (
     DEFAULT_GEOM_GROUPS,
     DEFAULT_SITE_GROUPS,
@@ -259,7 +273,10 @@ class VisualObservation(
         self._model: Any = None
         self._bind()
         self.state_layout = visual_layout(base_layout, self.objects, config)
-        self.observation_space = self._space(env.observation_space)
+        self.observation_space = self._space(
+            env.observation_space, self.state_layout, config.pixels
+        )
+        self.deferred: FeatureSpec | None = None
         self.privileged_observation: np.ndarray | None = None
         self.last_images: dict[str, np.ndarray] = {}
 
@@ -281,14 +298,45 @@ class VisualObservation(
         )
         self._model = model
 
-    def _space(self, base: spaces.Space[Any]) -> spaces.Box:
-        layout = self.state_layout
+    def defer_features(self) -> FeatureSpec:
+        """Emits transport observations from now on; returns how to turn them into states.
+
+        The observation space becomes the transport layout's (raw images in place of their
+        features); ``state_layout`` stays the visual state's. Call it before anything reads the
+        observation space (a vectorised env reads it when it is built).
+
+        Raises:
+            ValueError: When the mode is not ``"visual"`` (nothing to defer).
+        """
+        if self.encoder is None:
+            raise ValueError(
+                f"Only the 'visual' mode computes image features; this wrapper's mode is "
+                f"{self.config.mode!r}, whose observation needs no deferring."
+            )
+        if self.deferred is None:
+            transport = visual_layout(
+                self._base_layout, self.objects, replace(self.config, mode="pixels")
+            )
+            self.deferred = FeatureSpec(
+                transport=transport,
+                layout=self.state_layout,
+                image_size=self.config.image_size,
+                weights=pin_weights(self.encoder.weights_used),
+                dim=self.encoder.dim,
+                seed=self.encoder.seed,
+                device=self.config.device,
+                threads=self.config.encoder_threads,
+            )
+            self.observation_space = self._space(self.env.observation_space, transport, True)
+        return self.deferred
+
+    def _space(self, base: spaces.Space[Any], layout: StateLayout, raw_images: bool) -> spaces.Box:
         low = np.full(layout.size, -np.inf, dtype=np.float32)
         high = np.full(layout.size, np.inf, dtype=np.float32)
         for group in layout.groups:
             if group.name.startswith("box/"):
                 low[group.slice], high[group.slice] = 0.0, 1.0
-            elif self.config.pixels and group.name in ("image_env", "image_ego"):
+            elif raw_images and group.name in ("image_env", "image_ego"):
                 low[group.slice], high[group.slice] = 0.0, 255.0
         if isinstance(base, spaces.Box):
             start = layout.size - sum(s.stop - s.start for s in self._keep)
@@ -359,9 +407,9 @@ class VisualObservation(
                     seg_boxes.append(
                         segmentation_boxes(seg, self._geom_map, self._site_map, len(self.objects))
                     )
-            if self.encoder is not None:
+            if self.encoder is not None and self.deferred is None:
                 parts.append(self.encoder(np.stack(features_in)).ravel())
-            else:  # pixels: the raw images, flattened (H, W, 3) per camera
+            else:  # pixels or deferred: the raw images, flattened (H, W, 3) per camera
                 parts.extend(image.ravel().astype(np.float32) for image in features_in)
             boxes = np.stack(seg_boxes) if seg_boxes else self.boxes()
         else:

@@ -22,6 +22,10 @@ at construction), but what is slow in a construction, compiling the MuJoCo model
 per distinct model in a process (:mod:`transmask_gym.scenes.model_cache`): the ``n_envs``
 environments of a split and every split with the same model (all but ``ood-lookalike``, and on
 robosuite those with the same declared tables) take a private copy of one compiled model.
+
+On a visual scene the image features of all ``n_envs`` environments (both cameras) come from one
+encoder forward per step (:func:`~transmask_gym.training.vec_env.make_vec_env`); the states are
+those of the single env to float rounding.
 """
 
 from __future__ import annotations
@@ -35,12 +39,13 @@ from typing import Any, Protocol
 import gymnasium
 import numpy as np
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from stable_baselines3.common.vec_env import VecEnv
 from tqdm.auto import tqdm
 
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
 from transmask_gym.progress import bars_enabled, phase_done
+from transmask_gym.training.vec_env import VEC_ENVS, make_vec_env
 
 __all__ = [
     "VEC_ENVS",
@@ -51,8 +56,6 @@ __all__ = [
     "evaluate_splits",
     "pin_visual_weights",
 ]
-
-VEC_ENVS = ("dummy", "subproc")
 
 
 def pin_visual_weights(scene: SceneConfig, visual: Mapping[str, Any] | None) -> SceneConfig:
@@ -220,7 +223,7 @@ def evaluate_policy_success(
     n_envs = max(1, min(int(n_envs), n_rollouts))
     queues = [seeds[j::n_envs] for j in range(n_envs)]
     factories = [_env_factory(scene, split, queue) for queue in queues]
-    venv: VecEnv = DummyVecEnv(factories) if vec_env == "dummy" else SubprocVecEnv(factories)
+    venv: VecEnv = make_vec_env(factories, vec_env)
     try:
         check_policy_fits_scene(policy, venv.observation_space, scene.scene)
         outcomes = _run_episodes(policy, venv, queues, progress, desc=f"eval {split}")

@@ -17,13 +17,19 @@ hits all alike):
   same run;
 - per camera: RGB renders/s (also multisampled, ``rgb_<camera>_msaa``), segmentation renders/s;
   the encoder alone (batch of 2; also with the NCHW trunk, ``encoder_batch2_nchw``);
-- projected boxes alone (both cameras, every object).
+- projected boxes alone (both cameras, every object);
+- ``vec_before`` / ``vec_after``: one step of ``--n-envs`` visual scenes in one ``DummyVecEnv``,
+  per environment: before, each environment runs its own encoder forward (``batched=False``);
+  after, one forward for every environment and camera
+  (:func:`transmask_gym.training.vec_env.make_vec_env`). Their floor is the four renders of one
+  environment alone (``rgb_env + rgb_ego + segmentation_env + segmentation_ego``), and the goal
+  is ``vec_after`` within 1.35x of it and under 40 ms.
 
 Each step figure is also given as a ratio to the privileged step. Goals on the 2-core CPU: full
 visual step <= 40 ms at 84 x 84, projected boxes <= 0.2 ms. ``--threads`` sets torch's threads
-(0 keeps torch's default). Results go to ``benchmarks/out/visual_overhead.json`` (one section
-per scene and device, merged, written atomically). On a GPU machine run it with
-``MUJOCO_GL=egl`` and ``--device cuda`` for the encoder.
+(0 keeps torch's default). Results go to ``benchmarks/results/speed/visual_overhead.json`` (one
+section per scene and device, merged, written atomically), with the machine's load average. On a
+GPU machine run it with ``MUJOCO_GL=egl`` and ``--device cuda`` for the encoder.
 """
 
 from __future__ import annotations
@@ -41,17 +47,27 @@ import numpy as np
 import transmask_gym
 from benchmarks._timing import interleaved, time_call, write_results
 from transmask_gym.observations import CameraRig, ImageEncoder, find_visual_wrapper
+from transmask_gym.training.vec_env import make_vec_env
 
-OUT = Path(__file__).parent / "out" / "visual_overhead.json"
+OUT = Path(__file__).parent / "results" / "speed" / "visual_overhead.json"
 SCENES = ("TransMask/metaworld-pick-place-v0", "TransMask/robosuite-lift-v0")
 VISUAL_STEP_GOAL_MS = 40.0
 PROJECTED_GOAL_MS = 0.2
+RENDER_FLOOR_GOAL = 1.35
 
 
 def step_batch(env: Any, actions: np.ndarray) -> list[float]:
     """Resets ``env`` (untimed, fixed seed) and times one step per action."""
     env.reset(seed=0)
     return [time_call(partial(env.step, action)) for action in actions]
+
+
+def vec_step_batch(venv: Any, actions: np.ndarray) -> list[float]:
+    """Resets ``venv`` (untimed, fixed seed) and times one step per action, per environment."""
+    venv.seed(0)
+    venv.reset()
+    n_envs = venv.num_envs
+    return [time_call(partial(venv.step, np.stack([a] * n_envs))) / n_envs for a in actions]
 
 
 def call_batch(function: Any, count: int) -> list[float]:
@@ -96,6 +112,15 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     before.encoder = nchw
     msaa_rig = CameraRig(args.size, multisample=True)  # its own context on the visual model
     operations = {name: partial(step_batch, env, actions) for name, env in envs.items()}
+
+    def make_visual() -> Any:
+        return transmask_gym.make_scene(scene_id, obs_mode="visual", **common, **visual)
+
+    venvs = {
+        "vec_before": make_vec_env([make_visual] * args.n_envs, "dummy", batched=False),
+        "vec_after": make_vec_env([make_visual] * args.n_envs, "dummy"),
+    }
+    operations |= {name: partial(vec_step_batch, venv, actions) for name, venv in venvs.items()}
     for role, camera in wrapper.cameras.items():
         operations[f"rgb_{role}"] = partial(
             call_batch, lambda c=camera: rig.rgb(scene.model, scene.data, c), args.steps
@@ -116,6 +141,8 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     del projected_scene
     for env in envs.values():
         env.close()
+    for venv in venvs.values():
+        venv.close()
     msaa_rig.close()
     base = timings["privileged"].median_ms
     out: dict[str, Any] = {name: t.to_dict() for name, t in timings.items()}
@@ -143,6 +170,24 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
         "projected_boxes_ms": PROJECTED_GOAL_MS,
         "projected_boxes_met": timings["projected_boxes"].median_ms <= PROJECTED_GOAL_MS,
     }
+    floor = sum(
+        timings[f"{kind}_{role}"].median_ms
+        for kind in ("rgb", "segmentation")
+        for role in ("env", "ego")
+    )
+    after = timings["vec_after"].median_ms
+    out["vec"] = {
+        "n_envs": args.n_envs,
+        "before_per_env_ms": round(timings["vec_before"].median_ms, 2),
+        "after_per_env_ms": round(after, 2),
+        "render_floor_ms": round(floor, 2),
+        "after_to_floor": round(after / floor, 3),
+        "before_to_floor": round(timings["vec_before"].median_ms / floor, 3),
+        "after_to_before": round(after / timings["vec_before"].median_ms, 3),
+        "goal_to_floor": RENDER_FLOOR_GOAL,
+        "goal_ms": VISUAL_STEP_GOAL_MS,
+        "goal_met": after <= RENDER_FLOOR_GOAL * floor and after <= VISUAL_STEP_GOAL_MS,
+    }
     out["weights_used"] = wrapper.weights_used
     return out
 
@@ -155,6 +200,7 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--threads", type=int, default=0)
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--n-envs", type=int, default=4, help="environments of vec_before/after")
     args = parser.parse_args()
     import torch
 
@@ -168,8 +214,14 @@ def main() -> None:
         "load_average": os.getloadavg(),
         "device": args.device,
     }
+    if args.device.startswith("cuda") and os.environ.get("MUJOCO_GL") != "egl":
+        print("note: on a GPU machine render with MUJOCO_GL=egl (the renders stay on the CPU else)")
     for scene_id in args.scenes:
-        result = bench_scene(scene_id, args) | {"machine": machine, "size": args.size}
+        result = bench_scene(scene_id, args) | {
+            "machine": machine,
+            "size": args.size,
+            "load_average_after": os.getloadavg(),
+        }
         ratio = result["ratio_to_privileged"]
         print(f"{scene_id} ({args.size}x{args.size}, weights {result['weights_used']}):")
         for name in ("privileged", "boxes", "boxes_projected", "visual", "visual_before"):
@@ -186,6 +238,7 @@ def main() -> None:
         print(f"  after / before: {result['ratio_to_before']}")
         print(f"  projected boxes       {result['projected_boxes']['median_ms']:8.3f} ms")
         print(f"  goals: {result['goals']}")
+        print(f"  {args.n_envs} envs, per env: {result['vec']}")
         section = f"{scene_id.split('/')[-1]}@{args.device}x{args.size}"
         write_results(OUT, section, result)
     print(f"machine: {machine} (shared: other processes load the CPU)")

@@ -88,3 +88,22 @@ def test_bad_batches_get_clear_errors() -> None:
         env.close()
     with pytest.raises(ValueError, match="Unknown vec_env"):
         make_vec_env([], "threads")
+
+
+@pytest.mark.slow  # two spawned processes that import torch and MuJoCo: about a minute
+def test_subprocess_envs_send_their_images_and_get_the_same_states() -> None:
+    scene = scene_config()
+    factories = [lambda: make_scene_env(scene, "id")] * 2
+    subproc, dummy = make_vec_env(factories, "subproc"), make_vec_env(factories, "dummy")
+    try:
+        assert isinstance(subproc, VecBatchedFeatures)
+        subproc.seed(3)
+        dummy.seed(3)
+        np.testing.assert_allclose(subproc.reset(), dummy.reset(), rtol=1e-5, atol=1e-5)
+        action = np.zeros((2, *subproc.action_space.shape), np.float32)  # type: ignore[misc]
+        np.testing.assert_allclose(
+            subproc.step(action)[0], dummy.step(action)[0], rtol=1e-5, atol=1e-5
+        )
+    finally:
+        subproc.close()
+        dummy.close()

@@ -13,7 +13,9 @@ reports, per scene:
   distractor, table);
 - ``hidden_share``: share of (object, camera) pairs that the projection sees but the render does
   not (fully occluded, or smaller than a pixel); ``steps_with_hidden``: share of steps where at
-  least one object other than the table is hidden so in some camera;
+  least one object other than the table is hidden so in some camera, ``steps_with_hidden_objects``
+  the same for the task's objects alone (target, goal, distractors; the wrist camera sits on the
+  robot, whose projected bound there is seen while its render is not);
 - ``partly_hidden_share``: share of pairs seen by both whose rendered box is less than half the
   projected box's area (partly occluded, or a loose projected bound);
 - ``time_ms``: both sources' median time per step (segmentation renders vs projection).
@@ -100,6 +102,7 @@ def measure(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     diff_px = np.abs(rendered_all[..., :4] - projected_all[..., :4]).mean(axis=-1) * args.size
     partly = both & (area(rendered_all) < 0.5 * area(projected_all))
     not_table = kinds != "table"
+    objects = np.isin(kinds, ("target", "goal", "distractor"))
     per_kind = {}
     for kind in sorted(set(kinds)):
         pick = both & (kinds == kind)[None, None, :]
@@ -118,6 +121,7 @@ def measure(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
         "p90_abs_px": round(float(np.percentile(diff_px[both], 90)), 3),
         "hidden_share": round(float(hidden.mean()), 4),
         "steps_with_hidden": round(float(hidden[..., not_table].any(axis=(1, 2)).mean()), 4),
+        "steps_with_hidden_objects": round(float(hidden[..., objects].any(axis=(1, 2)).mean()), 4),
         "partly_hidden_share": round(float(partly.sum() / max(1, both.sum())), 4),
         "per_kind": per_kind,
         "time_ms": {
@@ -144,7 +148,8 @@ def main() -> None:
         print(f"{scene_id}: {result['steps']} steps")
         for key in ("mean_abs_px", "mean_abs_px_without_table", "median_abs_px", "p90_abs_px"):
             print(f"  {key:26s} {result[key]}")
-        for key in ("hidden_share", "steps_with_hidden", "partly_hidden_share", "time_ms"):
+        shares = ("hidden_share", "steps_with_hidden", "steps_with_hidden_objects")
+        for key in (*shares, "partly_hidden_share", "time_ms"):
             print(f"  {key:26s} {result[key]}")
         for kind, numbers in result["per_kind"].items():
             print(f"  {kind:12s} {numbers}")

@@ -16,7 +16,8 @@ hits all alike):
   ``antialias=True``, and the trunk in NCHW-contiguous memory), for a before/after ratio in the
   same run;
 - per camera: RGB renders/s (also multisampled, ``rgb_<camera>_msaa``), segmentation renders/s;
-  the encoder alone (batch of 2; also with the NCHW trunk, ``encoder_batch2_nchw``);
+  the encoder alone (batch of 2; also with the NCHW trunk, ``encoder_batch2_nchw``; and the
+  ``2 x --n-envs`` images of one batched vector step, ``encoder_batched``);
 - projected boxes alone (both cameras, every object);
 - ``vec_before`` / ``vec_after``: one step of ``--n-envs`` visual scenes in one ``DummyVecEnv``,
   per environment: before, each environment runs its own encoder forward (``batched=False``);
@@ -133,6 +134,8 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
         )
     operations["encoder_batch2"] = partial(call_batch, lambda: encoder(images), args.steps)
     operations["encoder_batch2_nchw"] = partial(call_batch, lambda: nchw(images), args.steps)
+    stacked = np.concatenate([images] * args.n_envs)  # what one batched vector step encodes
+    operations["encoder_batched"] = partial(call_batch, lambda: encoder(stacked), args.steps)
     projected_scene: Any = envs["boxes_projected"].unwrapped
     operations["projected_boxes"] = partial(call_batch, lambda: projected.boxes(), args.steps * 10)
     with warnings.catch_warnings():
@@ -178,6 +181,10 @@ def bench_scene(scene_id: str, args: argparse.Namespace) -> dict[str, Any]:
     after = timings["vec_after"].median_ms
     out["vec"] = {
         "n_envs": args.n_envs,
+        "encoder_ms_per_image_batch2": round(timings["encoder_batch2"].median_ms / 2, 2),
+        "encoder_ms_per_image_batched": round(
+            timings["encoder_batched"].median_ms / len(stacked), 2
+        ),
         "before_per_env_ms": round(timings["vec_before"].median_ms, 2),
         "after_per_env_ms": round(after, 2),
         "render_floor_ms": round(floor, 2),

@@ -4,7 +4,9 @@
 - :func:`evaluate_policy_success`: success rate of one policy on one split of one scene.
 - :func:`check_policy_fits_scene`: a clear error when the policy's ``n`` differs from the scene's.
 - :func:`pin_visual_weights`: the scene with the image weights a policy was trained with.
-- :data:`VEC_ENVS`: ``dummy`` (one process) and ``subproc`` (one process per environment).
+- :data:`VEC_ENVS`: ``dummy`` (one process), ``subproc`` (one process per environment), ``auto``
+  (``subproc`` where its start-up pays off and a core is idle:
+  :func:`~transmask_gym.training.vec_env.choose_vec_env`).
 - :class:`RolloutPolicy`: what the evaluator needs of a policy (an SB3 policy, or the expert).
 
 Episode ``k`` of a split is reset with ``derive_seeds(seed, "eval/<split>", M)[k]``, whatever the
@@ -45,7 +47,7 @@ from tqdm.auto import tqdm
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
 from transmask_gym.progress import bars_enabled, phase_done
-from transmask_gym.training.vec_env import VEC_ENVS, make_vec_env
+from transmask_gym.training.vec_env import VEC_ENVS, choose_vec_env, make_vec_env
 
 __all__ = [
     "VEC_ENVS",
@@ -103,7 +105,7 @@ class EvalConfig:
         splits: Scene splits to evaluate on.
         eval_seed: Seed of the evaluation episodes (the same for every method).
         n_envs: Environments stepped together.
-        vec_env: ``dummy`` (one process) or ``subproc`` (a process per environment).
+        vec_env: ``dummy`` (one process), ``subproc`` (a process per environment) or ``auto``.
         progress: Show progress bars.
     """
 
@@ -112,7 +114,8 @@ class EvalConfig:
     eval_seed: int = field(default=0, metadata={"help": "Seed of the evaluation episodes."})
     n_envs: int = field(default=4, metadata={"help": "Environments stepped together."})
     vec_env: str = field(
-        default="dummy", metadata={"help": "dummy (one process) or subproc (one per env)."}
+        default="dummy",
+        metadata={"help": "dummy (one process), subproc (one per env) or auto (see docs)."},
     )
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})
 
@@ -209,7 +212,9 @@ def evaluate_policy_success(
         n_rollouts: Number of episodes.
         seed: Evaluation seed; episode seeds derive from it and ``split``.
         n_envs: Environments stepped together (capped at ``n_rollouts``).
-        vec_env: ``"dummy"`` or ``"subproc"``.
+        vec_env: ``"dummy"``, ``"subproc"`` or ``"auto"`` (``subproc`` when
+            ``n_rollouts x`` the scene's horizon reaches the measured break-even and a core is
+            idle).
         progress: Show a progress bar.
 
     Returns:
@@ -221,6 +226,8 @@ def evaluate_policy_success(
     start = time.perf_counter()
     seeds = derive_seeds(seed, f"eval/{split}", n_rollouts)
     n_envs = max(1, min(int(n_envs), n_rollouts))
+    if vec_env == "auto":
+        vec_env = choose_vec_env(n_rollouts, _horizon(scene, split), n_envs)
     queues = [seeds[j::n_envs] for j in range(n_envs)]
     factories = [_env_factory(scene, split, queue) for queue in queues]
     venv: VecEnv = make_vec_env(factories, vec_env)
@@ -244,6 +251,17 @@ def evaluate_policy_success(
         "mean_steps": float(np.mean([outcome["steps"] for outcome in ordered])),
         "outcomes": ordered,
     }
+
+
+def _horizon(scene: SceneConfig, split: str) -> int:
+    """The time limit of ``scene`` on ``split``: its ``max_episode_steps`` keyword or its spec's."""
+    given = scene.keywords(split).get("max_episode_steps")
+    if given is not None:
+        return int(given)
+    from transmask_gym.scenes.registry import scene_specs
+
+    spec = scene_specs().get(scene.scene)
+    return 0 if spec is None else int(spec.max_episode_steps)
 
 
 def _run_episodes(

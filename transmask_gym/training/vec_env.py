@@ -1,6 +1,9 @@
 """SB3 vectorised scenes whose image features are computed once per step for all environments.
 
-- :data:`VEC_ENVS`: ``dummy`` (one process) and ``subproc`` (one process per environment).
+- :data:`VEC_ENVS`: ``dummy`` (one process), ``subproc`` (one process per environment) and
+  ``auto`` (:func:`choose_vec_env` picks one of the two).
+- :func:`choose_vec_env`: ``subproc`` where its start-up pays off and a core is idle.
+- :func:`idle_cores`: usable cores minus the one-minute load average.
 - :func:`make_vec_env`: a ``DummyVecEnv`` / ``SubprocVecEnv`` of scene factories; visual scenes
   come wrapped in :class:`VecBatchedFeatures`.
 - :class:`VecBatchedFeatures`: one ResNet-18 forward per vector step, over every environment and
@@ -25,6 +28,7 @@ Example:
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -36,9 +40,58 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvStepReturn
 from transmask_gym.observations.batched import BatchedFeatures, FeatureSpec
 from transmask_gym.observations.wrapper import find_visual_wrapper
 
-__all__ = ["VEC_ENVS", "DeferFeatures", "VecBatchedFeatures", "make_vec_env"]
+__all__ = [
+    "SUBPROC_MIN_STEPS",
+    "VEC_ENVS",
+    "DeferFeatures",
+    "VecBatchedFeatures",
+    "choose_vec_env",
+    "idle_cores",
+    "make_vec_env",
+]
 
-VEC_ENVS = ("dummy", "subproc")
+VEC_ENVS = ("dummy", "subproc", "auto")
+_KINDS = ("dummy", "subproc")
+SUBPROC_MIN_STEPS = 0  # placeholder, set from benchmarks/eval_vec_env.py below
+"""Environment steps (``n_rollouts x horizon``) from which ``auto`` chooses ``subproc``."""
+
+
+def idle_cores() -> float:
+    """Cores this process may use minus the one-minute load average (this process included)."""
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(0.0, float(usable or 1) - os.getloadavg()[0])
+
+
+def choose_vec_env(
+    n_rollouts: int,
+    horizon: int,
+    n_envs: int,
+    *,
+    idle: float | None = None,
+    min_steps: int = SUBPROC_MIN_STEPS,
+) -> str:
+    """``"subproc"`` when its start-up pays off and a core is idle, else ``"dummy"``.
+
+    Subprocesses pay a start-up (spawning, importing, compiling each model again) that only a
+    long enough evaluation earns back, and only when another core is idle to step them on: the
+    rule is ``n_envs > 1``, ``n_rollouts * horizon >= min_steps`` (the most steps the
+    evaluation can take) and ``idle >= 1``.
+
+    Args:
+        n_rollouts: Episodes to run.
+        horizon: The scene's time limit.
+        n_envs: Environments stepped together.
+        idle: Idle cores (``None``: :func:`idle_cores` now).
+        min_steps: The break-even number of environment steps.
+
+    >>> choose_vec_env(20, 500, 4, idle=1.2, min_steps=4000)
+    'subproc'
+    >>> choose_vec_env(20, 500, 4, idle=0.3, min_steps=4000)
+    'dummy'
+    """
+    if n_envs <= 1 or int(n_rollouts) * int(horizon) < min_steps:
+        return "dummy"
+    return "subproc" if (idle_cores() if idle is None else idle) >= 1.0 else "dummy"
 
 
 class DeferFeatures(gymnasium.Wrapper):
@@ -112,15 +165,19 @@ def make_vec_env(
 
     Args:
         factories: One callable per environment that builds it.
-        kind: ``"dummy"`` (one process) or ``"subproc"`` (one process per environment).
+        kind: ``"dummy"`` (one process) or ``"subproc"`` (one process per environment); resolve
+            ``"auto"`` with :func:`choose_vec_env` first.
         batched: Compute image features in one forward per step (``False``: each environment
             encodes its own images, as a single env does).
 
     Raises:
         ValueError: For an unknown ``kind`` or no factories.
     """
-    if kind not in VEC_ENVS:
-        raise ValueError(f"Unknown vec_env {kind!r}; choose one of {list(VEC_ENVS)}.")
+    if kind not in _KINDS:
+        raise ValueError(
+            f"Unknown vec_env {kind!r} here; choose one of {list(_KINDS)} (resolve 'auto' with "
+            "choose_vec_env)."
+        )
     if not factories:
         raise ValueError("make_vec_env needs at least one environment factory.")
     wrapped = [_deferring(f) for f in factories] if batched else list(factories)

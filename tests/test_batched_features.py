@@ -11,7 +11,8 @@ import transmask_gym
 from transmask_gym.data import SceneConfig, make_scene_env
 from transmask_gym.observations import find_visual_wrapper
 from transmask_gym.observations.batched import BatchedFeatures
-from transmask_gym.training.vec_env import VecBatchedFeatures, make_vec_env
+from transmask_gym.training.evaluate import evaluate_policy_success
+from transmask_gym.training.vec_env import VecBatchedFeatures, choose_vec_env, make_vec_env
 
 MW = "TransMask/metaworld-pick-place-v0"
 KWARGS: dict[str, Any] = {"image_size": 32, "image_weights": "random", "max_episode_steps": 3}
@@ -107,3 +108,35 @@ def test_subprocess_envs_send_their_images_and_get_the_same_states() -> None:
     finally:
         subproc.close()
         dummy.close()
+
+
+class ZeroPolicy:
+    """Zero actions, for evaluation plumbing."""
+
+    def __init__(self, env: Any) -> None:
+        self.observation_space = env.observation_space
+        self.shape = env.action_space.shape
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = False,
+    ) -> tuple[np.ndarray, None]:
+        return np.zeros((len(observation), *self.shape), np.float32), None
+
+
+def test_auto_vec_env_evaluates_and_the_rule_needs_steps_and_an_idle_core() -> None:
+    scene = SceneConfig(MW, distractors=1, scene_kwargs={"max_episode_steps": 3})
+    env = make_scene_env(scene, "id")
+    policy = ZeroPolicy(env)
+    env.close()
+    result = evaluate_policy_success(
+        policy, scene, "id", 2, n_envs=2, vec_env="auto", progress=False
+    )
+    assert [o["steps"] for o in result["outcomes"]] == [3, 3]  # 6 steps: dummy, whatever the load
+    assert choose_vec_env(2, 3, 2, idle=2.0, min_steps=100) == "dummy"
+    assert choose_vec_env(100, 500, 4, idle=1.5, min_steps=100) == "subproc"
+    assert choose_vec_env(100, 500, 4, idle=0.5, min_steps=100) == "dummy"
+    assert choose_vec_env(100, 500, 1, idle=2.0, min_steps=100) == "dummy"

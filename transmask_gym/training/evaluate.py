@@ -47,7 +47,13 @@ from tqdm.auto import tqdm
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
 from transmask_gym.progress import bars_enabled, phase_done
-from transmask_gym.training.vec_env import VEC_ENVS, choose_vec_env, make_vec_env
+from transmask_gym.training.vec_env import (
+    DEFAULT_MIN_STEPS,
+    SUBPROC_MIN_STEPS,
+    VEC_ENVS,
+    choose_vec_env,
+    make_vec_env,
+)
 
 __all__ = [
     "VEC_ENVS",
@@ -227,7 +233,9 @@ def evaluate_policy_success(
     seeds = derive_seeds(seed, f"eval/{split}", n_rollouts)
     n_envs = max(1, min(int(n_envs), n_rollouts))
     if vec_env == "auto":
-        vec_env = choose_vec_env(n_rollouts, _horizon(scene, split), n_envs)
+        horizon, simulator = _horizon(scene, split)
+        threshold = SUBPROC_MIN_STEPS.get(simulator, DEFAULT_MIN_STEPS)
+        vec_env = choose_vec_env(n_rollouts, horizon, n_envs, min_steps=threshold)
     queues = [seeds[j::n_envs] for j in range(n_envs)]
     factories = [_env_factory(scene, split, queue) for queue in queues]
     venv: VecEnv = make_vec_env(factories, vec_env)
@@ -253,15 +261,14 @@ def evaluate_policy_success(
     }
 
 
-def _horizon(scene: SceneConfig, split: str) -> int:
-    """The time limit of ``scene`` on ``split``: its ``max_episode_steps`` keyword or its spec's."""
-    given = scene.keywords(split).get("max_episode_steps")
-    if given is not None:
-        return int(given)
+def _horizon(scene: SceneConfig, split: str) -> tuple[int, str]:
+    """The time limit of ``scene`` on ``split`` (its keyword, else its spec's) and its simulator."""
     from transmask_gym.scenes.registry import scene_specs
 
     spec = scene_specs().get(scene.scene)
-    return 0 if spec is None else int(spec.max_episode_steps)
+    given = scene.keywords(split).get("max_episode_steps")
+    horizon = int(given) if given is not None else (0 if spec is None else spec.max_episode_steps)
+    return horizon, "" if spec is None else spec.simulator
 
 
 def _run_episodes(

@@ -41,6 +41,7 @@ from transmask_gym.observations.batched import BatchedFeatures, FeatureSpec
 from transmask_gym.observations.wrapper import find_visual_wrapper
 
 __all__ = [
+    "DEFAULT_MIN_STEPS",
     "SUBPROC_MIN_STEPS",
     "VEC_ENVS",
     "DeferFeatures",
@@ -52,8 +53,13 @@ __all__ = [
 
 VEC_ENVS = ("dummy", "subproc", "auto")
 _KINDS = ("dummy", "subproc")
-SUBPROC_MIN_STEPS = 0  # placeholder, set from benchmarks/eval_vec_env.py below
-"""Environment steps (``n_rollouts x horizon``) from which ``auto`` chooses ``subproc``."""
+SUBPROC_MIN_STEPS: dict[str, int] = {"metaworld": 26_000, "robosuite": 3_600}
+"""Environment steps (``n_rollouts x horizon``) from which ``auto`` chooses ``subproc``, per
+simulator: the break-even of 4 subprocesses against 4 environments in one process (their extra
+start-up over the step time they save), from ``benchmarks/eval_vec_env.py``
+(``docs/guide/states.md``). A robosuite step costs several times a Meta-World step, so its
+subprocesses pay off sooner."""
+DEFAULT_MIN_STEPS = max(SUBPROC_MIN_STEPS.values())
 
 
 def idle_cores() -> float:
@@ -68,7 +74,7 @@ def choose_vec_env(
     n_envs: int,
     *,
     idle: float | None = None,
-    min_steps: int = SUBPROC_MIN_STEPS,
+    min_steps: int = DEFAULT_MIN_STEPS,
 ) -> str:
     """``"subproc"`` when its start-up pays off and a core is idle, else ``"dummy"``.
 
@@ -82,7 +88,8 @@ def choose_vec_env(
         horizon: The scene's time limit.
         n_envs: Environments stepped together.
         idle: Idle cores (``None``: :func:`idle_cores` now).
-        min_steps: The break-even number of environment steps.
+        min_steps: The break-even number of environment steps (the scene's simulator's
+            :data:`SUBPROC_MIN_STEPS`).
 
     >>> choose_vec_env(20, 500, 4, idle=1.2, min_steps=4000)
     'subproc'

@@ -4,7 +4,9 @@
 - :func:`evaluate_policy_success`: success rate of one policy on one split of one scene.
 - :func:`check_policy_fits_scene`: a clear error when the policy's ``n`` differs from the scene's.
 - :func:`pin_visual_weights`: the scene with the image weights a policy was trained with.
-- :data:`VEC_ENVS`: ``dummy`` (one process) and ``subproc`` (one process per environment).
+- :data:`VEC_ENVS`: ``dummy`` (one process), ``subproc`` (one process per environment), ``auto``
+  (``subproc`` where its start-up pays off and a core is idle:
+  :func:`~transmask_gym.training.vec_env.choose_vec_env`).
 - :class:`RolloutPolicy`: what the evaluator needs of a policy (an SB3 policy, or the expert).
 
 Episode ``k`` of a split is reset with ``derive_seeds(seed, "eval/<split>", M)[k]``, whatever the
@@ -22,6 +24,10 @@ at construction), but what is slow in a construction, compiling the MuJoCo model
 per distinct model in a process (:mod:`transmask_gym.scenes.model_cache`): the ``n_envs``
 environments of a split and every split with the same model (all but ``ood-lookalike``, and on
 robosuite those with the same declared tables) take a private copy of one compiled model.
+
+On a visual scene the image features of all ``n_envs`` environments (both cameras) come from one
+encoder forward per step (:func:`~transmask_gym.training.vec_env.make_vec_env`); the states are
+those of the single env to float rounding.
 """
 
 from __future__ import annotations
@@ -35,12 +41,19 @@ from typing import Any, Protocol
 import gymnasium
 import numpy as np
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from stable_baselines3.common.vec_env import VecEnv
 from tqdm.auto import tqdm
 
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
 from transmask_gym.progress import bars_enabled, phase_done
+from transmask_gym.training.vec_env import (
+    DEFAULT_MIN_STEPS,
+    SUBPROC_MIN_STEPS,
+    VEC_ENVS,
+    choose_vec_env,
+    make_vec_env,
+)
 
 __all__ = [
     "VEC_ENVS",
@@ -51,8 +64,6 @@ __all__ = [
     "evaluate_splits",
     "pin_visual_weights",
 ]
-
-VEC_ENVS = ("dummy", "subproc")
 
 
 def pin_visual_weights(scene: SceneConfig, visual: Mapping[str, Any] | None) -> SceneConfig:
@@ -100,7 +111,7 @@ class EvalConfig:
         splits: Scene splits to evaluate on.
         eval_seed: Seed of the evaluation episodes (the same for every method).
         n_envs: Environments stepped together.
-        vec_env: ``dummy`` (one process) or ``subproc`` (a process per environment).
+        vec_env: ``dummy`` (one process), ``subproc`` (a process per environment) or ``auto``.
         progress: Show progress bars.
     """
 
@@ -109,7 +120,8 @@ class EvalConfig:
     eval_seed: int = field(default=0, metadata={"help": "Seed of the evaluation episodes."})
     n_envs: int = field(default=4, metadata={"help": "Environments stepped together."})
     vec_env: str = field(
-        default="dummy", metadata={"help": "dummy (one process) or subproc (one per env)."}
+        default="dummy",
+        metadata={"help": "dummy (one process), subproc (one per env) or auto (see docs)."},
     )
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})
 
@@ -206,7 +218,9 @@ def evaluate_policy_success(
         n_rollouts: Number of episodes.
         seed: Evaluation seed; episode seeds derive from it and ``split``.
         n_envs: Environments stepped together (capped at ``n_rollouts``).
-        vec_env: ``"dummy"`` or ``"subproc"``.
+        vec_env: ``"dummy"``, ``"subproc"`` or ``"auto"`` (``subproc`` when
+            ``n_rollouts x`` the scene's horizon reaches the measured break-even and a core is
+            idle).
         progress: Show a progress bar.
 
     Returns:
@@ -218,9 +232,13 @@ def evaluate_policy_success(
     start = time.perf_counter()
     seeds = derive_seeds(seed, f"eval/{split}", n_rollouts)
     n_envs = max(1, min(int(n_envs), n_rollouts))
+    if vec_env == "auto":
+        horizon, simulator = _horizon(scene, split)
+        threshold = SUBPROC_MIN_STEPS.get(simulator, DEFAULT_MIN_STEPS)
+        vec_env = choose_vec_env(n_rollouts, horizon, n_envs, min_steps=threshold)
     queues = [seeds[j::n_envs] for j in range(n_envs)]
     factories = [_env_factory(scene, split, queue) for queue in queues]
-    venv: VecEnv = DummyVecEnv(factories) if vec_env == "dummy" else SubprocVecEnv(factories)
+    venv: VecEnv = make_vec_env(factories, vec_env)
     try:
         check_policy_fits_scene(policy, venv.observation_space, scene.scene)
         outcomes = _run_episodes(policy, venv, queues, progress, desc=f"eval {split}")
@@ -241,6 +259,16 @@ def evaluate_policy_success(
         "mean_steps": float(np.mean([outcome["steps"] for outcome in ordered])),
         "outcomes": ordered,
     }
+
+
+def _horizon(scene: SceneConfig, split: str) -> tuple[int, str]:
+    """The time limit of ``scene`` on ``split`` (its keyword, else its spec's) and its simulator."""
+    from transmask_gym.scenes.registry import scene_specs
+
+    spec = scene_specs().get(scene.scene)
+    given = scene.keywords(split).get("max_episode_steps")
+    horizon = int(given) if given is not None else (0 if spec is None else spec.max_episode_steps)
+    return horizon, "" if spec is None else spec.simulator
 
 
 def _run_episodes(

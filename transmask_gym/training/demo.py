@@ -43,7 +43,8 @@ class DemoConfig:
         n_rollouts: Evaluation episodes per split.
         seeds: Seeds (one cell per method and seed).
         n_envs: Evaluation environments stepped together.
-        vec_env: ``dummy`` or ``subproc``.
+        vec_env: ``dummy``, ``subproc`` or ``auto`` (subproc where it pays off; see
+            :func:`~transmask_gym.training.vec_env.choose_vec_env`).
         out_dir: Output directory.
         cache_dir: Demonstration cache.
         progress: Show progress bars.
@@ -62,7 +63,9 @@ class DemoConfig:
     n_rollouts: int = field(default=50, metadata={"help": "Evaluation episodes per split."})
     seeds: tuple[int, ...] = field(default=(0,), metadata={"help": "Seeds, one cell per seed."})
     n_envs: int = field(default=4, metadata={"help": "Evaluation environments stepped together."})
-    vec_env: str = field(default="dummy", metadata={"help": "dummy or subproc environments."})
+    vec_env: str = field(
+        default="dummy", metadata={"help": "dummy, subproc or auto (subproc where it pays off)."}
+    )
     out_dir: str = field(default="results/demo", metadata={"help": "Output directory."})
     cache_dir: str | None = field(default=None, metadata={"help": "Demonstration cache directory."})
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})

@@ -80,7 +80,8 @@ class ExperimentConfig(SceneConfig):
         loss: ``mse`` or ``nll``.
         net_arch: Hidden widths of the policy MLP.
         n_envs: Evaluation environments stepped together.
-        vec_env: ``dummy`` or ``subproc``.
+        vec_env: ``dummy``, ``subproc`` or ``auto`` (subproc where it pays off; see
+            :func:`~transmask_gym.training.vec_env.choose_vec_env`).
         cache_dir: Demonstration cache (default ``$TRANSMASK_GYM_CACHE`` or ``~/.cache/...``).
         progress: Show progress bars.
         head_kwargs: Options of the head (``dp``: ``DiffusionConfig`` fields).
@@ -117,7 +118,9 @@ class ExperimentConfig(SceneConfig):
         default=DEFAULT_NET_ARCH, metadata={"help": "Hidden widths of the policy MLP."}
     )
     n_envs: int = field(default=4, metadata={"help": "Evaluation environments stepped together."})
-    vec_env: str = field(default="dummy", metadata={"help": "dummy or subproc environments."})
+    vec_env: str = field(
+        default="dummy", metadata={"help": "dummy, subproc or auto (subproc where it pays off)."}
+    )
     cache_dir: str | None = field(default=None, metadata={"help": "Demonstration cache directory."})
     progress: bool = field(default=True, metadata={"help": "Show progress bars."})
     head_kwargs: dict[str, Any] = field(

@@ -9,6 +9,7 @@ import torch
 from entmax import sparsemax as entmax_sparsemax
 
 from transmask_gym import TransMask
+from transmask_gym.masking import sparse_product
 from transmask_gym.masking.sparsemax import sparsemax, sparsemax_with_threshold
 
 
@@ -107,3 +108,35 @@ def test_eval_mask_is_a_constant_until_the_parameters_change_or_train_is_called(
         cached = extractor.mask()
         extractor.mask_logits.weight.add_(0.1)
         assert extractor.mask() is not cached  # a parameter change dropped it
+
+
+def _regression_losses(monkeypatch: pytest.MonkeyPatch, min_size: int) -> tuple[list[float], int]:
+    """Behaviour cloning of a fixed linear expert with the default mask (n = 200, 40 steps)."""
+    monkeypatch.setattr(sparse_product, "MIN_SIZE", min_size)
+    n = 200
+    extractor = _default_extractor(n)
+    head = torch.nn.Sequential(
+        torch.nn.Linear(extractor.features_dim, 64), torch.nn.ReLU(), torch.nn.Linear(64, 4)
+    )
+    model = torch.nn.Sequential(extractor, head)
+    optimizer = torch.optim.Adam(model.parameters(), lr=3e-3)
+    generator = torch.Generator().manual_seed(1)
+    states = torch.randn(8, 32, n, generator=generator) * 2 + 1
+    actions = torch.tanh(states[..., :4] - states[..., 4:8])  # the expert reads 8 elements
+    losses, sparse_steps = [], 0
+    for step in range(40):
+        optimizer.zero_grad()
+        loss = (model(states[step % 8]) - actions[step % 8]).pow(2).mean()
+        loss.backward()
+        optimizer.step()
+        losses.append(float(loss.detach()))
+        sparse_steps += extractor._support_cache is not None
+    return losses, sparse_steps
+
+
+def test_training_on_the_support_gives_the_dense_paths_loss_curve(monkeypatch):
+    dense, dense_sparse_steps = _regression_losses(monkeypatch, min_size=10**12)
+    sparse, sparse_steps = _regression_losses(monkeypatch, min_size=0)
+    assert dense_sparse_steps == 0 and sparse_steps > 20, "the sparse path was not taken"
+    np.testing.assert_allclose(sparse, dense, rtol=1e-4, atol=1e-6)
+    assert sparse[-1] < 0.5 * sparse[0]  # it trains

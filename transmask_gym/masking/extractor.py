@@ -53,6 +53,7 @@ from transmask_gym.masking.readout import (
 )
 from transmask_gym.masking.scaled_product import column_factors, row_factors, scaled_product
 from transmask_gym.masking.spaces import flat_layout_of_space, flatten_observation
+from transmask_gym.masking.sparse_product import SparseSupport, find_support, sparse_scaled_product
 from transmask_gym.masking.sparsemax import sparsemax_with_threshold
 from transmask_gym.masking.standardize import Standardizer
 
@@ -162,6 +163,8 @@ class TransMask(BaseFeaturesExtractor):
         # The rows' sparsemax thresholds of the last mask: Newton's start for the next one (the
         # logits move little per optimiser step); the mask does not depend on it.
         self._threshold_hint: torch.Tensor | None = None
+        # The sparsemax support of the last training forward, until the parameters change.
+        self._support_cache: tuple[tuple[tuple[int, int], ...], SparseSupport] | None = None
         self.mask_logits = build_mask_logits(
             config.parameterization,
             n,
@@ -189,24 +192,45 @@ class TransMask(BaseFeaturesExtractor):
         """
         if torch.is_grad_enabled():
             return self._normalized_logits()
-        key = tuple((p.data_ptr(), p._version) for p in self._mask_parameters)
+        key = self._parameters_key()
         if self._mask_cache is None or key != self._mask_cache[0]:
             self._mask_cache = (key, self._normalized_logits())
         return self._mask_cache[1]
 
-    def _normalized_logits(self) -> torch.Tensor:
+    def _parameters_key(self) -> tuple[tuple[int, int], ...]:
+        # Changes with every in-place update of the mask's parameters (optimiser step, load).
+        return tuple((p.data_ptr(), p._version) for p in self._mask_parameters)
+
+    def _logits(self) -> torch.Tensor:
         logits = self.mask_logits()
+        return logits if self.temperature == 1.0 else logits / self.temperature
+
+    def _normalized_logits(self) -> torch.Tensor:
         if self.normalization != "sparsemax":
-            return row_normalize(logits, self.normalization, self.temperature)
-        if self.temperature != 1.0:
-            logits = logits / self.temperature
-        mask, self._threshold_hint = sparsemax_with_threshold(logits, self._threshold_hint)
+            return row_normalize(self.mask_logits(), self.normalization, self.temperature)
+        mask, self._threshold_hint = sparsemax_with_threshold(self._logits(), self._threshold_hint)
         return mask
+
+    def _support(self, logits: torch.Tensor) -> SparseSupport | None:
+        """The sparsemax support of ``logits`` (these parameters' logits), or ``None``.
+
+        Found once per value of the parameters (reused by later forwards until an optimiser
+        step), from the previous thresholds; ``None`` sends the caller to the dense path.
+        """
+        key = self._parameters_key()
+        if self._support_cache is not None and self._support_cache[0] == key:
+            return self._support_cache[1]
+        support = find_support(logits, self._threshold_hint)
+        self._support_cache = None if support is None else (key, support)
+        if support is not None:
+            self._threshold_hint = support.threshold()
+        return support
 
     def train(self, mode: bool = True) -> TransMask:
         """Sets training mode (see ``nn.Module.train``) and drops the cached constant mask."""
         self._mask_cache = None
         self._affine_cache = None
+        self._support_cache = None
         return super().train(mode)
 
     def forward(self, observations: torch.Tensor | Mapping[str, torch.Tensor]) -> torch.Tensor:
@@ -217,15 +241,25 @@ class TransMask(BaseFeaturesExtractor):
         multiply ``z`` and ``s`` instead of the ``m x n`` matrix
         (:func:`~transmask_gym.masking.scaled_product.scaled_product`: the same
         :meth:`weights`, with fewer operations). Without autograd the cached constant matrix
-        is used.
+        is used. With autograd and sparsemax rows that have become sparse, only the mask's
+        support is computed, multiplied and differentiated
+        (:func:`~transmask_gym.masking.sparse_product.sparse_scaled_product`: the same values
+        and gradients).
         """
         state = flatten_observation(observations, self._keys)
         if self._can_fuse() and self.standardizer.check_finite(state) is None:
             weight, bias = self._fused_affine()
             return torch.nn.functional.linear(state, weight, bias)
         state = self.standardizer(state)
+        row_scale = self.row_scale == "l2"
+        if torch.is_grad_enabled() and self.normalization == "sparsemax":
+            logits = self._logits()
+            support = self._support(logits)
+            if support is not None:
+                exponent = self._column_exponent_of_row_max(support.row_max())
+                return sparse_scaled_product(state, logits, support, row_scale, exponent)
         mask = self.mask()
-        return scaled_product(state, mask, self.row_scale == "l2", self._column_exponent(mask))
+        return scaled_product(state, mask, row_scale, self._column_exponent(mask))
 
     def weights(self) -> torch.Tensor:
         """The ``(m, n)`` matrix that multiplies the standardised state (differentiable).
@@ -249,14 +283,23 @@ class TransMask(BaseFeaturesExtractor):
         """The exponent of the column scale (``None``: no column scale)."""
         if self.column_scale == "none":
             return None
-        return 0.5 if self.column_scale == "count" else 0.5 * self._settledness(mask)
+        return self._column_exponent_of_row_max(mask.detach().amax(dim=1))
 
-    def _settledness(self, mask: torch.Tensor) -> torch.Tensor:
+    def _column_exponent_of_row_max(self, row_max: torch.Tensor) -> torch.Tensor | float | None:
+        """The column scale's exponent from each row's largest weight (``None``: no scale)."""
+        if self.column_scale == "none":
+            return None
+        return 0.5 if self.column_scale == "count" else 0.5 * self._settledness(row_max)
+
+    def _settledness(self, row_max: torch.Tensor) -> torch.Tensor:
         """How far the rows have left the uniform start: 0 uniform, 1 one-hot (no gradient).
+
+        Args:
+            row_max: Each row's largest weight.
 
         With one element every row is one-hot from the start.
         """
-        mean_row_max = mask.detach().amax(dim=1).mean()
+        mean_row_max = row_max.detach().mean()
         if self.n == 1:
             return torch.ones_like(mean_row_max)
         return ((mean_row_max - 1.0 / self.n) / (1.0 - 1.0 / self.n)).clamp(0.0, 1.0)

@@ -30,14 +30,49 @@ from typing import Any
 
 import torch
 
-__all__ = ["column_factors", "row_factors", "scaled_product"]
+__all__ = [
+    "column_factors",
+    "column_slopes",
+    "column_weights",
+    "inverse_norms",
+    "row_factors",
+    "row_terms",
+    "scaled_product",
+]
 
 _MIN_NORM = 1e-12
 
 
+def inverse_norms(norms: torch.Tensor) -> torch.Tensor:
+    """``1 / max(norm, 1e-12)``: the row factors from the rows' L2 norms."""
+    return norms.clamp_min(_MIN_NORM).reciprocal()
+
+
 def row_factors(mask: torch.Tensor) -> torch.Tensor:
     """``1 / max(||M_i||, 1e-12)`` for each row of the ``(m, n)`` mask, shape ``(m,)``."""
-    return torch.linalg.vector_norm(mask, dim=1).clamp_min(_MIN_NORM).reciprocal()
+    return inverse_norms(torch.linalg.vector_norm(mask, dim=1))
+
+
+def row_terms(grad: torch.Tensor, z: torch.Tensor, row: torch.Tensor) -> torch.Tensor:
+    """``a_i = -r_i^2 sum_b (dL/dz * z)_bi`` (0 at the norm floor): ``dL/dM_ij = a_i M_ij``.
+
+    Args:
+        grad: ``dL/dz``, ``(batch, m)``.
+        z: The features after the row scale, ``(batch, m)``.
+        row: The row factors ``r``, ``(m,)``.
+    """
+    norm_above_floor = row < 1.0 / _MIN_NORM
+    return -(grad * z).sum(dim=0) * row.square() * norm_above_floor
+
+
+def column_weights(sums: torch.Tensor, exponent: torch.Tensor | float) -> torch.Tensor:
+    """``max(column sum, 1) ** -exponent``: the column factors from the columns' sums."""
+    return sums.clamp_min(1.0).pow(-exponent)
+
+
+def column_slopes(sums: torch.Tensor, exponent: torch.Tensor | float) -> torch.Tensor:
+    """``d column_weights / d sum``, with clamp's convention at a sum of 1 (the gradient passes)."""
+    return (sums >= 1.0) * (-exponent) * sums.clamp_min(1.0).pow(-exponent - 1)
 
 
 def column_factors(mask: torch.Tensor, exponent: torch.Tensor | float) -> torch.Tensor:
@@ -45,7 +80,7 @@ def column_factors(mask: torch.Tensor, exponent: torch.Tensor | float) -> torch.
 
     Only columns with more than one row's weight are scaled: a faint column is not amplified.
     """
-    return mask.sum(dim=0).clamp_min(1.0).pow(-exponent)
+    return column_weights(mask.sum(dim=0), exponent)
 
 
 class _ScaledProduct(torch.autograd.Function):
@@ -84,17 +119,12 @@ class _ScaledProduct(torch.autograd.Function):
         if ctx.needs_input_grad[1]:
             grad_mask = h.T @ state  # (m, n): dL/dM before the column factors
             if column is not None:
-                exponent = ctx.column_exponent
-                weight = mask.sum(dim=0)
-                # d max(w, 1)^-e / dw, with clamp's convention at w = 1 (the gradient passes).
-                slope = (weight >= 1.0) * (-exponent) * weight.clamp_min(1.0).pow(-exponent - 1)
+                slope = column_slopes(mask.sum(dim=0), ctx.column_exponent)
                 grad_column = (mask * grad_mask).sum(dim=0)
                 grad_mask.mul_(column).add_(grad_column * slope)
             if row is not None:
                 # z / r is M s' (row by row); d r_i / d M_ij = -r_i^3 M_ij above the norm floor.
-                norm_above_floor = row < 1.0 / _MIN_NORM
-                rows = -(grad * z).sum(dim=0) * row.square() * norm_above_floor
-                grad_mask.addcmul_(rows.unsqueeze(1), mask)
+                grad_mask.addcmul_(row_terms(grad, z, row).unsqueeze(1), mask)
         return grad_state, grad_mask, None, None
 
 

@@ -6,7 +6,10 @@
 Both sparse normalisers can put exactly zero weight on a column, which is how irrelevant state
 elements drop out of ``z = M s``. Sparsemax is :func:`~transmask_gym.masking.sparsemax.sparsemax`
 (the ``entmax`` package's values and gradients without its per-row sort, several times faster on
-the mask's ``3n x n`` logits); 1.5-entmax comes from the ``entmax`` package.
+the mask's ``3n x n`` logits); 1.5-entmax is the ``entmax`` package's on rows of fewer than
+:data:`SORT_FREE_ENTMAX15_FROM` elements (a sort of a short row is cheap) and
+:func:`~transmask_gym.masking.entmax15.entmax15` (the same values and gradients, no sort) on
+longer rows.
 
 Example:
     >>> import torch
@@ -22,11 +25,15 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import torch
-from entmax import entmax15
+from entmax import entmax15 as sorted_entmax15
 
+from transmask_gym.masking.entmax15 import entmax15
 from transmask_gym.masking.sparsemax import sparsemax
 
-__all__ = ["ROW_NORMALIZERS", "row_normalize"]
+__all__ = ["ROW_NORMALIZERS", "SORT_FREE_ENTMAX15_FROM", "row_normalize"]
+
+SORT_FREE_ENTMAX15_FROM = 128
+"""Row length from which 1.5-entmax takes Newton's threshold search instead of a sort."""
 
 
 def _softmax(logits: torch.Tensor) -> torch.Tensor:
@@ -34,7 +41,9 @@ def _softmax(logits: torch.Tensor) -> torch.Tensor:
 
 
 def _entmax15(logits: torch.Tensor) -> torch.Tensor:
-    return entmax15(logits, dim=-1)
+    if logits.shape[-1] < SORT_FREE_ENTMAX15_FROM:
+        return sorted_entmax15(logits, dim=-1)
+    return entmax15(logits)
 
 
 ROW_NORMALIZERS: dict[str, Callable[[torch.Tensor], torch.Tensor]] = {

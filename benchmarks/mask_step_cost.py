@@ -5,15 +5,20 @@ Usage:
 
 For each state size n (batch 64, MLP head 256 x 256 -> 4 actions, MSE, Adam, one torch thread)
 it times, in alternating rounds so that load from other processes hits all alike:
-- one optimiser step with no mask (SB3's ``FlattenExtractor``), the paper's square softmax mask
+- one optimiser step with no mask (SB3's ``FlattenExtractor``), a plain trainable ``3n x n``
+  linear layer (``linear-3n``: the floor of any mask of the default's shape, its Adam update over
+  ``3n^2`` parameters and the head's ``3n`` inputs included), the paper's square softmax mask
   (``normalization="softmax", rows_per_element=1, row_scale="none", column_scale="none"``) and
   the default mask (sparsemax, 3 rows per element, unit-L2 rows, phased column scale), and the
   ratio of each to no mask;
 - each operation of the default mask's forward and backward pass: the row normaliser
   (``TransMask.mask``, and for comparison the ``entmax`` package's sort-based sparsemax and
   softmax on the same logits), the product with the state with the L2 row scale, with the phased
-  column scale and with both, and the standardisation (running statistics, forward only:
-  nothing upstream needs its gradient).
+  column scale and with both, the standardisation (running statistics, forward only:
+  nothing upstream needs its gradient), the MLP head on ``z``, and, where the package has the
+  sparse path (``transmask_gym.masking.sparse_product``), its support search and its product on
+  the support (forced on, whatever the size), all at the default mask's state after the
+  warm-up steps (``mask_density``: the fraction of its entries that are nonzero).
 Every time is reported twice: wall clock and the thread's CPU time (``time.thread_time``; on a
 shared machine the CPU time is the steadier figure, and the ratios use it).
 
@@ -53,7 +58,7 @@ OUT = Path(__file__).parent / "results" / "speed" / "mask_step_cost.json"
 BATCH = 64
 HIDDEN = 256
 ACTIONS = 4
-STEP_KINDS = ("flatten", "square-softmax", "default")
+STEP_KINDS = ("flatten", "linear-3n", "square-softmax", "default")
 SQUARE_SOFTMAX: dict[str, Any] = {
     "normalization": "softmax",
     "rows_per_element": 1,
@@ -67,10 +72,23 @@ def _space(n: int) -> gym.spaces.Box:
     return gym.spaces.Box(-np.inf, np.inf, (n,), np.float32)
 
 
+class _Linear(BaseFeaturesExtractor):
+    """A plain trainable ``3n x n`` matrix: the floor of any mask of the default's shape."""
+
+    def __init__(self, n: int) -> None:
+        super().__init__(_space(n), features_dim=3 * n)
+        self.linear = nn.Linear(n, 3 * n, bias=False)
+
+    def forward(self, observations: torch.Tensor) -> torch.Tensor:
+        return self.linear(observations)
+
+
 def _extractor(kind: str, n: int) -> BaseFeaturesExtractor:
     torch.manual_seed(0)
     if kind == "flatten":
         return FlattenExtractor(_space(n))
+    if kind == "linear-3n":
+        return _Linear(n)
     return TransMask(_space(n), **(SQUARE_SOFTMAX if kind == "square-softmax" else {}))
 
 
@@ -119,18 +137,24 @@ def _forward_backward(
     return lambda: make().backward(upstream)
 
 
-def _operations(n: int) -> dict[str, Callable[[], Any]]:
-    """The default mask's operations on its initial logits, each with its backward pass."""
-    extractor = _extractor("default", n)
+def _operations(n: int, workload: _StepWorkload) -> dict[str, Callable[[], Any]]:
+    """The default mask's operations at its state after the warm-up steps, with backward.
+
+    ``workload`` is the default mask's step workload (its extractor and head, after the
+    warm-up steps: the rows have begun to settle, as in training).
+    """
+    extractor, head = workload.model[0], workload.model[1]
     assert isinstance(extractor, TransMask)
     generator = torch.Generator().manual_seed(n)
     states = torch.randn(BATCH, n, generator=generator) * 2 + 1
     with torch.no_grad():
         mask = extractor.mask().clone()
+        features = extractor(states).clone()
     logits_leaf = extractor.mask_logits().detach().clone().requires_grad_()
     mask_leaf = mask.clone().requires_grad_()
     upstream_mask = torch.randn(mask.shape, generator=generator)
     upstream_z = torch.randn(BATCH, extractor.rows, generator=generator)
+    upstream_head = torch.randn(BATCH, ACTIONS, generator=generator)
     operations: dict[str, Callable[[], Any]] = {
         "row normaliser (TransMask.mask)": lambda: extractor.mask().sum().backward(),
         "sparsemax, entmax package (sort)": _forward_backward(
@@ -143,6 +167,7 @@ def _operations(n: int) -> dict[str, Callable[[], Any]]:
             lambda: nn.functional.linear(states, mask_leaf), upstream_z
         ),
         "standardisation (running, forward)": lambda: extractor.standardizer(states),
+        "head (MLP on z)": _forward_backward(lambda: head(features), upstream_head),
     }
     if hasattr(extractor, "_column_exponent"):  # factors applied to s and z, fused backward
         from transmask_gym.masking.scaled_product import scaled_product
@@ -161,7 +186,31 @@ def _operations(n: int) -> dict[str, Callable[[], Any]]:
         operations["phased column scale"] = _scaled_operation(
             extractor, mask_leaf, upstream_mask, "column"
         )
+    operations.update(_support_operations(extractor, logits_leaf, states, upstream_z))
     return operations
+
+
+def _support_operations(
+    extractor: TransMask, logits: torch.Tensor, states: torch.Tensor, upstream: torch.Tensor
+) -> dict[str, Callable[[], Any]]:
+    """The sparse path's operations (where the installed package has it), forced on."""
+    try:
+        from transmask_gym.masking.sparse_product import find_support, sparse_scaled_product
+    except ImportError:  # the version before
+        return {}
+    hint = extractor._threshold_hint
+    support = find_support(logits, hint, min_size=0, max_density=1.0)
+    if support is None:
+        return {}
+    exponent = extractor._column_exponent_of_row_max(support.row_max())
+    return {
+        "support search (find_support)": partial(
+            find_support, logits, hint, min_size=0, max_density=1.0
+        ),
+        "support product, both scales (sparse path)": _forward_backward(
+            partial(sparse_scaled_product, states, logits, support, True, exponent), upstream
+        ),
+    }
 
 
 def _scaled_operation(
@@ -210,25 +259,29 @@ def bench(sizes: list[int], rounds: int) -> dict[str, Any]:
         calls = 20 if n <= 256 else 3
         workloads = {kind: _StepWorkload(kind, n) for kind in STEP_KINDS}
         steps = _rounds(rounds, calls, {kind: w.step for kind, w in workloads.items()})
-        operations = _rounds(rounds, calls, _operations(n))
+        operations = _rounds(rounds, calls, _operations(n, workloads["default"]))
         flat = {clock: steps["flatten"][clock]["median_ms"] for clock in ("cpu", "wall")}
         ratios = {
             kind: {clock: steps[kind][clock]["median_ms"] / flat[clock] for clock in flat}
             for kind in STEP_KINDS
         }
+        with torch.no_grad():
+            density = float((workloads["default"].model[0].mask() > 0).float().mean())
         results["sizes"][str(n)] = {
+            "mask_density": density,
             "step_ms": steps,
             "step_ratio_to_no_mask": ratios,
             "operation_ms": operations,
         }
         print(f"n = {n}: one optimiser step, median ms (thread CPU / wall), x no mask (CPU)")
+        print(f"  mask density after the warm-up: {density:.3f}")
         for kind in STEP_KINDS:
             cpu, wall = (steps[kind][clock]["median_ms"] for clock in ("cpu", "wall"))
             print(f"  {kind:<16}{cpu:9.3f}{wall:9.3f}{ratios[kind]['cpu']:8.2f}x")
         print("  operations of the default mask (forward + backward), median ms (CPU / wall)")
         for name, timing in operations.items():
             print(
-                f"    {name:<38}{timing['cpu']['median_ms']:9.3f}{timing['wall']['median_ms']:9.3f}"
+                f"    {name:<44}{timing['cpu']['median_ms']:9.3f}{timing['wall']['median_ms']:9.3f}"
             )
     return results
 

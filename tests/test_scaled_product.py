@@ -71,8 +71,10 @@ def test_the_sparse_path_equals_the_dense_path(kind, n, row_scale, exponent, dty
     mask, tau = sparsemax_with_threshold(logits)
     dense = scaled_product(state, mask, row_scale, exponent)
     dense_grads = torch.autograd.grad(dense, (state, logits), upstream)
-    for start in (tau, tau + 0.3 * torch.randn(rows, 1, generator=generator, dtype=dtype), tau - 2):
-        support = find_support(logits, start, min_size=0, max_density=1.0)
+    noise = torch.randn(rows, 1, generator=generator, dtype=dtype)
+    starts = ((tau, 0.05), (tau + 0.02 * noise, 0.1), (tau - 2, 0.05), (tau + 0.5 * noise, 4.0))
+    for start, slack in starts:
+        support = find_support(logits, start, min_size=0, max_density=1.0, slack=slack)
         assert support is not None
         sparse = sparse_scaled_product(state, logits, support, row_scale, exponent)
         torch.testing.assert_close(sparse, dense, **tolerance)
@@ -100,6 +102,9 @@ def test_the_support_search_leaves_the_dense_path_what_it_should():
     _, tau = sparsemax_with_threshold(logits)
     assert find_support(logits, None) is None  # no previous thresholds: the first step
     assert find_support(logits, tau, min_size=10**9) is None  # a small mask
-    assert find_support(logits * 1e-3, tau, max_density=0.1) is None  # still dense rows
+    assert find_support(logits * 1e-3, tau * 1e-3, max_density=0.1) is None  # still dense rows
+    # A threshold that fell by more than the slack: an element left out could be above it.
+    assert find_support(logits, tau + 0.2, slack=0.05) is None
+    assert find_support(logits, tau + 0.2, slack=0.3) is not None
     support = find_support(logits, tau)
     assert support is not None and support.nnz < 0.1 * logits.numel()

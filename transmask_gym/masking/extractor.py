@@ -53,7 +53,12 @@ from transmask_gym.masking.readout import (
 )
 from transmask_gym.masking.scaled_product import column_factors, row_factors, scaled_product
 from transmask_gym.masking.spaces import flat_layout_of_space, flatten_observation
-from transmask_gym.masking.sparse_product import SparseSupport, find_support, sparse_scaled_product
+from transmask_gym.masking.sparse_product import (
+    SLACK,
+    SparseSupport,
+    find_support,
+    sparse_scaled_product,
+)
 from transmask_gym.masking.sparsemax import sparsemax_with_threshold
 from transmask_gym.masking.standardize import Standardizer
 
@@ -165,6 +170,7 @@ class TransMask(BaseFeaturesExtractor):
         self._threshold_hint: torch.Tensor | None = None
         # The sparsemax support of the last training forward, until the parameters change.
         self._support_cache: tuple[tuple[tuple[int, int], ...], SparseSupport] | None = None
+        self._threshold_shift = 0.0  # how far the thresholds moved in the last support search
         self.mask_logits = build_mask_logits(
             config.parameterization,
             n,
@@ -220,10 +226,12 @@ class TransMask(BaseFeaturesExtractor):
         key = self._parameters_key()
         if self._support_cache is not None and self._support_cache[0] == key:
             return self._support_cache[1]
-        support = find_support(logits, self._threshold_hint)
+        slack = max(SLACK, 2.0 * self._threshold_shift)
+        support = find_support(logits, self._threshold_hint, slack=slack)
         self._support_cache = None if support is None else (key, support)
         if support is not None:
             self._threshold_hint = support.threshold()
+            self._threshold_shift = support.shift
         return support
 
     def train(self, mode: bool = True) -> TransMask:

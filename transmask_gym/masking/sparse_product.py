@@ -12,10 +12,12 @@ support. The gradient of the logits is zero off the support (``grad = support * 
 over the support)``), and every term of ``dL/dM`` that survives, ``c_j * (h^T s)_ij``, the row
 term ``a_i M_ij`` and the column term ``b_j``, is needed only there. So this path:
 
-1. takes one Newton step from the previous optimiser step's thresholds over the dense logits:
-   the threshold of the elements above any guess is a lower bound of the root (a top-k
-   threshold), so the elements above it (less a rounding margin) hold the support;
-2. finishes Newton's method on those candidates alone and keeps the support;
+1. takes as candidates the elements above the previous optimiser step's thresholds less a
+   slack (three passes over the dense logits: a comparison, a count and ``nonzero``);
+2. runs Newton's method on those candidates alone (from below: the threshold of the elements
+   above any guess is a top-k threshold, at most the root) and keeps the support, after
+   checking that the threshold is above every element that was left out (then it solves the
+   whole row's equation; else the dense path takes this step);
 3. multiplies with a CSR matrix (``z = W s^T``, ``W = diag(r) M diag(c)`` on the support) and,
    backwards, samples ``h^T s`` on the support (``torch.sparse.sampled_addmm``), applies the
    scales' and the sparsemax's terms there, and scatters the result into the logits' gradient.
@@ -58,6 +60,7 @@ from transmask_gym.masking.scaled_product import (
 __all__ = [
     "MAX_DENSITY",
     "MIN_SIZE",
+    "SLACK",
     "SparseSupport",
     "find_support",
     "sparse_scaled_product",
@@ -68,6 +71,9 @@ MIN_SIZE = 100_000
 sparse path's extra operations."""
 MAX_DENSITY = 0.1
 """Candidate sets denser than this fraction of the mask take the dense path."""
+SLACK = 0.05
+"""How far below the previous thresholds the candidates start, by default (the thresholds move
+by a few thousandths per optimiser step at a learning rate of 1e-3 and ``logit_scale`` 30)."""
 
 with warnings.catch_warnings():  # torch warns once per process that CSR support is in beta
     warnings.simplefilter("ignore")
@@ -89,6 +95,7 @@ class SparseSupport:
         largest: ``(m,)`` each row's largest logit.
         tau: ``(m,)`` each row's threshold, relative to ``largest``.
         sizes: ``(m,)`` each row's support size, as floats.
+        shift: How far the thresholds moved from the search's start (the largest change).
     """
 
     shape: tuple[int, int]
@@ -99,6 +106,7 @@ class SparseSupport:
     largest: torch.Tensor
     tau: torch.Tensor
     sizes: torch.Tensor
+    shift: float = 0.0
 
     @property
     def nnz(self) -> int:
@@ -139,6 +147,7 @@ def find_support(
     *,
     min_size: int | None = None,
     max_density: float | None = None,
+    slack: float | None = None,
 ) -> SparseSupport | None:
     """The support of ``sparsemax(logits)`` (rows of the last dimension), or ``None``.
 
@@ -150,10 +159,12 @@ def find_support(
             :data:`MIN_SIZE`).
         max_density: ``None`` when more than this fraction of the entries are candidates
             (default :data:`MAX_DENSITY`).
+        slack: How far below ``start`` candidates are taken (default :data:`SLACK`): more
+            than the thresholds fall between the calls, or the search gives ``None``.
 
     Returns:
         The support, or ``None`` when the dense path should compute the mask (no ``start``, a
-        small or still dense mask, or a candidate set that rounding left too small).
+        small or still dense mask, or a threshold that fell by more than ``slack``).
     """
     if logits.ndim != 2 or start is None or start.shape != (logits.shape[0], 1):
         return None
@@ -163,37 +174,47 @@ def find_support(
     if max_density is None:
         max_density = MAX_DENSITY
     x = logits.detach()
-    largest = x.amax(dim=1)
-    # The root lies in [largest - 1, largest - 1/n]; the elements above any guess give a top-k
-    # threshold, at most the root (sum over them of (x - root) <= 1).
-    guess = torch.minimum(torch.maximum(start.reshape(-1).to(x), largest - 1.0), largest - 1.0 / n)
-    excess = torch.sub(x, guess.unsqueeze(1)).clamp_min_(0.0)
-    above = torch.sign(excess)  # 0 / 1 floats: counting bools costs a conversion on the CPU
-    excess_sum = excess.sum(dim=1)
-    bound = guess + (excess_sum - 1.0) / above.sum(dim=1)
-    # Rounding in the dense sums: a margin keeps every support element among the candidates.
-    floor = bound - 1e-5 * (1.0 + excess_sum + largest.abs())
-    torch.sub(x, floor.unsqueeze(1), out=excess).clamp_min_(0.0)
-    if float(torch.sign(excess, out=above).sum()) > max_density * m * n:
+    # Candidates: the elements above the start less a slack. Whatever the slack, the result is
+    # exact: it is checked below, and a row whose threshold fell by more goes back to the
+    # dense path.
+    floor = start.reshape(-1).to(x) - (SLACK if slack is None else slack)
+    candidates = x > floor.unsqueeze(1)
+    if int(torch.count_nonzero(candidates)) > max_density * m * n:
         return None
-    flat = excess.view(-1).nonzero().squeeze(1)
+    flat = candidates.view(-1).nonzero().squeeze(1)
     rows = torch.div(flat, n, rounding_mode="floor")
-    relative = x.view(-1).index_select(0, flat) - largest.index_select(0, rows)
+    values = x.view(-1).index_select(0, flat)
+    # A row's largest logit is among its candidates whenever it has any.
+    largest = torch.full((m,), -torch.inf, dtype=x.dtype).scatter_reduce_(0, rows, values, "amax")
+    if not bool(torch.isfinite(largest).all()):
+        return None  # a row without candidates: its threshold fell by more than the slack
+    relative = values - largest.index_select(0, rows)
     floor = floor - largest
-    inside = torch.ones_like(relative)
-    sizes = _segment_sum(rows, inside, m)
-    tau = floor
+    offsets = torch.zeros(m + 1, dtype=torch.long)
+    torch.cumsum(torch.bincount(rows, minlength=m), dim=0, out=offsets[1:])
+
+    def row_sums(per_entry: torch.Tensor) -> torch.Tensor:
+        return torch.segment_reduce(per_entry, "sum", offsets=offsets)
+
+    # Newton's step from any tau, the threshold of the elements above it, is a top-k threshold
+    # and so at most the root; from the start (at most largest - 1/n: the largest is above it)
+    # it lands just below the root, and the steps after rise to it. The sets above two
+    # thresholds are nested, so equal sizes mean equal sets: then tau is the root.
+    guess = (start.reshape(-1).to(x) - largest).clamp(-1.0, -1.0 / n)
+    inside = (relative > guess.index_select(0, rows)).to(relative)
+    sizes = row_sums(inside)
+    tau = guess
     for _ in range(n + 1):
-        # Newton's step on the candidates: the threshold of those above tau (a lower bound
-        # that rises to the root); equal sizes mean equal (nested) supports: tau is the root.
-        tau = (_segment_sum(rows, relative * inside, m) - 1.0) / sizes
+        tau = (row_sums(relative * inside) - 1.0) / sizes
         inside = (relative > tau.index_select(0, rows)).to(relative)
-        new_sizes = _segment_sum(rows, inside, m)
+        new_sizes = row_sums(inside)
         if torch.equal(new_sizes, sizes):
             break
         sizes = new_sizes
+    # The candidates' threshold solves the whole row's equation when no other element is above
+    # it: those are all at or below the floor.
     if not bool((tau >= floor).all()):
-        return None  # an element outside the candidates could be above the threshold
+        return None
     keep = inside.nonzero().squeeze(1)
     flat, rows = flat.index_select(0, keep), rows.index_select(0, keep)
     crow = torch.zeros(m + 1, dtype=torch.long)
@@ -207,6 +228,7 @@ def find_support(
         largest=largest,
         tau=tau,
         sizes=sizes,
+        shift=float((tau + largest - start.reshape(-1).to(x)).abs().max()),
     )
 
 

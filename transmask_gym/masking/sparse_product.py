@@ -185,12 +185,12 @@ def find_support(
     rows = torch.div(flat, n, rounding_mode="floor")
     values = x.view(-1).index_select(0, flat)
     # A row's largest logit is among its candidates whenever it has any.
-    largest = torch.full((m,), -torch.inf, dtype=x.dtype).scatter_reduce_(0, rows, values, "amax")
+    largest = x.new_full((m,), -torch.inf).scatter_reduce_(0, rows, values, "amax")
     if not bool(torch.isfinite(largest).all()):
         return None  # a row without candidates: its threshold fell by more than the slack
     relative = values - largest.index_select(0, rows)
     floor = floor - largest
-    offsets = torch.zeros(m + 1, dtype=torch.long)
+    offsets = rows.new_zeros(m + 1)
     torch.cumsum(torch.bincount(rows, minlength=m), dim=0, out=offsets[1:])
 
     def row_sums(per_entry: torch.Tensor) -> torch.Tensor:
@@ -217,7 +217,7 @@ def find_support(
         return None
     keep = inside.nonzero().squeeze(1)
     flat, rows = flat.index_select(0, keep), rows.index_select(0, keep)
-    crow = torch.zeros(m + 1, dtype=torch.long)
+    crow = rows.new_zeros(m + 1)
     crow[1:] = torch.cumsum(torch.bincount(rows, minlength=m), dim=0)
     return SparseSupport(
         shape=(m, n),

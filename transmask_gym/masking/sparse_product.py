@@ -204,13 +204,15 @@ def find_support(
     inside = (relative > guess.index_select(0, rows)).to(relative)
     sizes = row_sums(inside)
     tau = guess
-    for _ in range(n + 1):
+    for step in range(n + 1):
         tau = (row_sums(relative * inside) - 1.0) / sizes
-        inside = (relative > tau.index_select(0, rows)).to(relative)
-        new_sizes = row_sums(inside)
-        if torch.equal(new_sizes, sizes):
+        new_inside = (relative > tau.index_select(0, rows)).to(relative)
+        new_sizes = row_sums(new_inside)
+        # After the first step the sets only shrink in exact arithmetic; one that grows has met
+        # an element within rounding of its threshold (it would flip back and forth): done.
+        if torch.equal(new_sizes, sizes) or (step > 0 and not bool((new_sizes < sizes).any())):
             break
-        sizes = new_sizes
+        inside, sizes = new_inside, new_sizes
     # The candidates' threshold solves the whole row's equation when no other element is above
     # it: those are all at or below the floor.
     if not bool((tau >= floor).all()):

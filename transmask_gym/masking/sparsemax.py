@@ -62,17 +62,20 @@ def sparsemax_threshold(
     excess = (x - tau).clamp_min_(0.0)
     above = torch.sign(excess)  # 0 / 1 as floats: bool tensors cost conversions on the CPU
     size = above.sum(dim=-1, keepdim=True)
-    for _ in range(n + 1):
+    for step in range(n + 1):
         # The threshold of the elements above tau: a top-k threshold, so at most the root, and
         # Newton's step from tau. It depends only on the support, not on the path to it.
         tau = (torch.mul(x, above, out=excess).sum(dim=-1, keepdim=True) - 1.0) / size
         torch.sub(x, tau, out=excess).clamp_min_(0.0)
         new_size = torch.sign(excess, out=above).sum(dim=-1, keepdim=True)
         # Equal sizes mean equal supports (they are nested), so tau solves its own support's
-        # equation: it is the root.
-        if torch.equal(new_size, size):
+        # equation: it is the root. After the first step the supports only shrink in exact
+        # arithmetic; one that grows has met an element within rounding of its threshold (it
+        # would flip back and forth).
+        converged = torch.equal(new_size, size) or (step > 0 and not (new_size < size).any())
+        size = new_size  # the count of the returned probabilities' support
+        if converged:
             break
-        size = new_size
     return tau + largest, size, excess
 
 

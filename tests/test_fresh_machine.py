@@ -40,8 +40,8 @@ print("ok", image.shape, float(image.mean()) > 0)
 
 SIMULATE_WITHOUT_GL = """
 import gymnasium as gym, os, transmask_gym
-print("backend", os.environ.get("MUJOCO_GL"))
 env = gym.make("TransMask/metaworld-pick-place-v0", distractors=1, render_mode="rgb_array")
+print("backend", os.environ.get("MUJOCO_GL"))
 obs, _ = env.reset(seed=0)
 env.step(env.action_space.sample())
 try:
@@ -129,10 +129,12 @@ def test_render_then_train_in_one_process(tmp_path, backend, order):
     assert result.stdout.strip().splitlines()[-1] == "ok (32, 32, 3) True"
 
 
-def test_triton_is_not_importable_without_cuda():
+def test_triton_is_not_importable_without_cuda_once_a_scene_is_built():
     code = (
-        "import importlib.util, torch, transmask_gym\n"
+        "import importlib.util, sys, gymnasium, torch, transmask_gym\n"
         "if torch.cuda.is_available(): print('cuda'); raise SystemExit\n"
+        "assert 'triton' not in sys.modules, 'importing the package touched Triton'\n"
+        "gymnasium.make('TransMask/metaworld-pick-place-v0').close()\n"
         "try:\n    import triton\nexcept ImportError:\n    print('blocked', "
         "importlib.util.find_spec('triton'))\n"
     )

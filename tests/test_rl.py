@@ -13,6 +13,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3 import SAC
 
+from transmask_gym._optional import MissingExtraError
 from transmask_gym.cli import main
 from transmask_gym.data import CollectConfig, SceneConfig, load_or_collect
 from transmask_gym.masking import TransMask
@@ -243,7 +244,7 @@ def test_tensorboard_without_the_package_is_a_clear_error() -> None:
     try:
         import tensorboard  # noqa: F401
     except ImportError:
-        with pytest.raises(ValueError, match="needs the tensorboard package"):
+        with pytest.raises(MissingExtraError, match=r"transmask-gym\[tensorboard\]"):
             train_rl(SCENE, tiny(tensorboard=True, standardize_steps=1), TINY_EVAL, progress=False)
     else:
         pytest.skip("tensorboard is installed")

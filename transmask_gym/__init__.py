@@ -10,23 +10,18 @@
 - :func:`register_method` / :func:`register_head`: plug a method or a head in from your own
   package (imported on first use, so ``import transmask_gym`` does not load the trainers).
 
-Importing the package registers the scenes with gymnasium; the simulators themselves are imported
-only when a scene is made. It also picks a headless OpenGL back end that loads (or switches
-rendering off, with the reason, where none does) and, on a machine without CUDA, keeps Triton from
-being imported (its LLVM crashes beside Mesa's): see :mod:`transmask_gym._gl`.
+Importing the package registers the scenes' names with gymnasium and nothing else: no simulator
+is imported and neither ``MUJOCO_GL`` nor Triton is touched. When a scene is built, the module
+that imports its simulator first picks a headless OpenGL back end that loads (or switches
+rendering off, with the reason) and, on a machine without CUDA, keeps Triton from being imported
+(its LLVM crashes beside Mesa's): see :mod:`transmask_gym._gl`. The simulators are extras
+(``pip install "transmask-gym[metaworld]"``); a scene whose extra is missing says which.
 """
 
-from transmask_gym._gl import block_triton_without_cuda, configure_default_gl
-
-# Before anything imports MuJoCo or torch's compiler: keep Mesa's LLVM and Triton's apart, and
-# make sure `import mujoco` cannot fail on a missing GL library (see transmask_gym/_gl.py).
-block_triton_without_cuda()
-configure_default_gl()
-
-from transmask_gym.experts import Expert, make_expert  # noqa: E402
-from transmask_gym.layout import StateGroup, StateLayout  # noqa: E402
-from transmask_gym.masking import TransMask, TransMaskConfig  # noqa: E402
-from transmask_gym.scenes import make_scene, register_scenes, scene_specs  # noqa: E402
+from transmask_gym.experts import Expert, make_expert
+from transmask_gym.layout import StateGroup, StateLayout
+from transmask_gym.masking import TransMask, TransMaskConfig
+from transmask_gym.scenes import make_scene, register_scenes, scene_specs
 
 register_scenes()
 

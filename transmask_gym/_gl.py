@@ -1,5 +1,7 @@
 """Chooses MuJoCo's OpenGL back end before MuJoCo is imported, and keeps Triton out of the way.
 
+- :func:`prepare_simulator`: what a module calls before it imports a simulator: checks that the
+  simulator's extra is installed, blocks Triton without CUDA and picks the GL back end.
 - :func:`configure_default_gl`: picks a headless back end where none was chosen, and checks that
   the chosen one can load; when it cannot, rendering is switched off with a clear reason.
 - :func:`gl_unavailable_reason`: why rendering is off (``None`` when it is available).
@@ -18,9 +20,16 @@ variable ``TRANSMASK_GYM_GL_UNAVAILABLE``, so worker processes know it too.
 Why Triton is blocked. Mesa's OSMesa and software EGL load Mesa's LLVM; Triton, which torch
 imports with ``torch._dynamo`` (on the first optimiser step), loads its own LLVM. In one process
 the second to load crashes with a segmentation fault, whichever comes first. Triton is of no use
-without a CUDA device, so there ``sys.modules["triton"]`` is set to ``None``: ``import triton``
+without a CUDA device, so there (once a scene is built, or a scene's demonstrations are loaded)
+``sys.modules["triton"]`` is set to ``None``: ``import triton``
 raises ``ImportError`` and ``importlib.util.find_spec("triton")`` returns ``None``, which torch
 treats as "Triton is not installed". ``TRANSMASK_GYM_ALLOW_TRITON=1`` keeps Triton importable.
+
+When. Nothing here runs on ``import transmask_gym``: a process that never builds a scene keeps
+its ``MUJOCO_GL`` and its Triton. :func:`prepare_simulator` runs at the top of each module that
+imports a simulator (so before MuJoCo, whichever scene is built first), and
+:func:`block_triton_without_cuda` also where demonstrations are loaded from the cache (a run
+that trains on cached demonstrations would otherwise import Triton before its first scene).
 """
 
 from __future__ import annotations
@@ -30,14 +39,24 @@ import ctypes.util
 import os
 import sys
 
+from transmask_gym._optional import require_extra
+from transmask_gym.noise import quiet_robosuite
+
 __all__ = [
     "GL_UNAVAILABLE_VARIABLE",
     "RenderingUnavailableError",
     "block_triton_without_cuda",
     "configure_default_gl",
     "gl_unavailable_reason",
+    "prepare_simulator",
     "require_gl",
 ]
+
+_SIMULATOR_MODULES: dict[str, tuple[str, ...]] = {
+    "metaworld": ("mujoco", "metaworld"),
+    "robosuite": ("mujoco", "robosuite", "h5py"),
+}
+"""The modules each simulator extra must provide before its scenes can be built."""
 
 GL_UNAVAILABLE_VARIABLE = "TRANSMASK_GYM_GL_UNAVAILABLE"
 """Environment variable with the reason rendering is off (set by :func:`configure_default_gl`)."""
@@ -188,3 +207,29 @@ def block_triton_without_cuda() -> bool:
         return False
     sys.modules["triton"] = None  # type: ignore[assignment]
     return True
+
+
+def prepare_simulator(extra: str) -> None:
+    """Readies this process for the simulator of ``extra`` (``"metaworld"`` or ``"robosuite"``).
+
+    Called at the top of every module that imports a simulator, before the import: raises
+    :class:`~transmask_gym._optional.MissingExtraError` when the extra is not installed, then
+    (robosuite) drops robosuite's import-time warnings,
+    :func:`block_triton_without_cuda` and :func:`configure_default_gl`. Calling it again costs
+    nothing once MuJoCo is imported.
+
+    Args:
+        extra: The simulator's extra.
+
+    Raises:
+        ValueError: When ``extra`` is not a simulator extra.
+        MissingExtraError: Naming ``pip install "transmask-gym[<extra>]"``.
+    """
+    if extra not in _SIMULATOR_MODULES:
+        known = sorted(_SIMULATOR_MODULES)
+        raise ValueError(f"{extra!r} is not a simulator extra: one of {known}.")
+    require_extra(extra, *_SIMULATOR_MODULES[extra])
+    if extra == "robosuite":
+        quiet_robosuite()  # its import-time warnings are noise
+    block_triton_without_cuda()
+    configure_default_gl()

@@ -2,6 +2,7 @@
 
 - :func:`import_optional`: imports a module of an extra, or raises :class:`MissingExtraError`
   naming ``pip install "transmask-gym[<extra>]"``.
+- :func:`require_extra`: checks, without importing them, that an extra's modules are installed.
 - :class:`MissingExtraError`: an :class:`ImportError` that says which extra provides the module.
 - :data:`EXTRAS`: what each extra of ``pyproject.toml`` gives, for the messages and the docs.
 
@@ -18,16 +19,18 @@ Example:
     >>> try:
     ...     import_optional("no_such_module_anywhere", extra="metaworld", purpose="Meta-World")
     ... except MissingExtraError as error:
-    ...     print(error)
-    Meta-World needs the optional module 'no_such_module_anywhere', which this install lacks: pip install "transmask-gym[metaworld]" (or, in a checkout, uv sync --extra metaworld).
+    ...     print(error.extra, "|", str(error).split(": ", 1)[1].split(" (")[0])
+    metaworld | pip install "transmask-gym[metaworld]"
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.util
+import sys
 from types import ModuleType
 
-__all__ = ["EXTRAS", "MissingExtraError", "import_optional"]
+__all__ = ["EXTRAS", "MissingExtraError", "import_optional", "require_extra"]
 
 EXTRAS: dict[str, str] = {
     "metaworld": "the Meta-World scenes and their scripted experts (Meta-World, MuJoCo)",
@@ -72,16 +75,44 @@ def import_optional(module: str, *, extra: str, purpose: str | None = None) -> M
         MissingExtraError: When the module (or a module it needs) is not installed, naming
             ``pip install "transmask-gym[<extra>]"``.
     """
-    if extra not in EXTRAS:
-        raise ValueError(f"unknown extra {extra!r}; the extras are {sorted(EXTRAS)}.")
+    _check_extra(extra)
     try:
         return importlib.import_module(module)
     except ModuleNotFoundError as error:
-        what = purpose or EXTRAS[extra][0].upper() + EXTRAS[extra][1:]
-        missing = error.name or module
-        raise MissingExtraError(
-            f"{what} needs the optional module {missing!r}, which this install lacks: "
-            f'pip install "transmask-gym[{extra}]" (or, in a checkout, uv sync --extra {extra}).',
-            name=missing,
-            extra=extra,
-        ) from error
+        raise _missing(error.name or module, extra, purpose) from error
+
+
+def require_extra(extra: str, *modules: str, purpose: str | None = None) -> None:
+    """Checks that the top-level ``modules`` of ``extra`` are installed, without importing them.
+
+    For a module that must not be imported yet (a simulator, before its GL back end is chosen).
+
+    Args:
+        extra: The extra of ``transmask-gym`` that provides them (a key of :data:`EXTRAS`).
+        *modules: Top-level module names (``"mujoco"``, ``"metaworld"``).
+        purpose: What needs them, for the message (default: the extra's description).
+
+    Raises:
+        ValueError: When ``extra`` is not one of the package's extras (a bug in the caller).
+        MissingExtraError: For the first module that is not installed.
+    """
+    _check_extra(extra)
+    for module in modules:
+        blocked = module in sys.modules and sys.modules[module] is None  # Python's "not here"
+        if blocked or importlib.util.find_spec(module) is None:
+            raise _missing(module, extra, purpose)
+
+
+def _check_extra(extra: str) -> None:
+    if extra not in EXTRAS:
+        raise ValueError(f"unknown extra {extra!r}; the extras are {sorted(EXTRAS)}.")
+
+
+def _missing(module: str, extra: str, purpose: str | None) -> MissingExtraError:
+    what = purpose or EXTRAS[extra][0].upper() + EXTRAS[extra][1:]
+    return MissingExtraError(
+        f"{what} needs the optional module {module!r}, which this install lacks: "
+        f'pip install "transmask-gym[{extra}]" (or, in a checkout, uv sync --extra {extra}).',
+        name=module,
+        extra=extra,
+    )

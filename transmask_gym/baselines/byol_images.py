@@ -32,6 +32,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from transmask_gym._optional import import_optional
 from transmask_gym.baselines.byol import BYOLConfig
 from transmask_gym.layout import StateLayout
 
@@ -55,7 +56,7 @@ _STD = (0.229, 0.224, 0.225)
 
 def vinn_augmentation(image_size: int) -> nn.Module:
     """VINN's BYOL augmentation of ``(B, 3, H, W)`` float images in ``[0, 1]``."""
-    from torchvision import transforms as T
+    T = import_optional("torchvision.transforms", extra="baselines", purpose="VINN's augmentation")
 
     return nn.Sequential(
         T.RandomResizedCrop((image_size, image_size), scale=(0.6, 1.0), antialias=True),
@@ -68,8 +69,7 @@ def vinn_augmentation(image_size: int) -> nn.Module:
 
 def resnet18_trunk(seed: int = 0) -> nn.Module:
     """A seeded, randomly initialised torchvision ResNet-18 with ``fc = Identity`` (512-d)."""
-    from torchvision.models import resnet18
-
+    resnet18 = import_optional("torchvision.models", extra="baselines").resnet18
     torch.manual_seed(seed)
     trunk = resnet18(weights=None)
     trunk.fc = nn.Identity()
@@ -100,7 +100,7 @@ def train_image_byol(
     Returns:
         The trunk (eval mode) and the mean loss of every epoch.
     """
-    from byol_pytorch import BYOL
+    BYOL = import_optional("byol_pytorch", extra="baselines", purpose="VINN's BYOL").BYOL
 
     data = _to_float(images)
     size = int(data.shape[-1])

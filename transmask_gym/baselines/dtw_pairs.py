@@ -29,6 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from transmask_gym._optional import import_optional
+
 __all__ = ["PairWeights", "dtw_distances", "future_action_chunks", "pair_weights", "rank_weights"]
 
 
@@ -79,7 +81,7 @@ def dtw_distances(chunks: np.ndarray) -> np.ndarray:
     Returns:
         ``N (N - 1) / 2`` float64 distances in scipy's condensed order (row-major upper triangle).
     """
-    from dtaidistance import dtw_ndim
+    dtw_ndim = import_optional("dtaidistance.dtw_ndim", extra="baselines", purpose="DTW pairs")
 
     array = np.ascontiguousarray(np.asarray(chunks, dtype=np.float64))
     if array.ndim != 3 or len(array) < 2:

@@ -32,7 +32,7 @@ import torch
 from gymnasium import spaces
 from torch import nn
 
-from transmask_gym.baselines.common import check_number
+from transmask_gym.checks import check_number
 from transmask_gym.masking.flatten import StandardizedStateExtractor
 from transmask_gym.masking.spaces import flat_layout_of_space
 

@@ -21,6 +21,7 @@ import json
 import os
 from pathlib import Path
 
+from transmask_gym._gl import block_triton_without_cuda
 from transmask_gym.data.collect import CollectConfig, collect_demonstrations, visual_identity
 from transmask_gym.data.storage import (
     FORMAT_VERSION,
@@ -82,6 +83,9 @@ def load_or_collect(config: CollectConfig) -> tuple[DemoSet, bool]:
     Raises:
         DemoFileError: If the cached set exists but is damaged (and ``refresh`` is false).
     """
+    # The scene is built later (evaluation) or now (collection): on a machine without CUDA, keep
+    # Triton out before training can import it, as building the scene would (transmask_gym._gl).
+    block_triton_without_cuda()
     root = Path(config.cache_dir) if config.cache_dir else default_cache_dir()
     directory = root / cache_key(config)
     if directory.exists() and not config.refresh:

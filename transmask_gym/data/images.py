@@ -49,12 +49,17 @@ from __future__ import annotations
 import zipfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-if TYPE_CHECKING:
-    from transmask_gym.data.storage import DemoSet
+from transmask_gym.data.storage import (
+    IMAGES_FILE,
+    DemoFileError,
+    DemoSet,
+    check_file,
+    load_demoset,
+)
 
 __all__ = [
     "IMAGES_FILE",
@@ -64,7 +69,6 @@ __all__ = [
     "load_demo_images",
 ]
 
-IMAGES_FILE = "images.npz"
 IMAGES_LAYOUT = "episode_<i>: uint8 (T_i + 1, n_cameras, H, W, 3), frame t = observation t"
 
 
@@ -193,8 +197,6 @@ def load_demo_images(demos: DemoSet | Path | str) -> DemoImages:
         DemoImagesMissingError: When the set was collected without ``store_images=True``.
         DemoFileError: When the archive is missing, truncated or corrupt.
     """
-    from transmask_gym.data.storage import DemoFileError, check_file, load_demoset
-
     demoset = demos if not isinstance(demos, (str, Path)) else load_demoset(demos)
     if demoset.path is None:
         raise ValueError("Save the demonstration set first (its images live beside it).")

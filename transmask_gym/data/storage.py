@@ -3,7 +3,7 @@
 - :class:`DemoSet`: successful demonstrations (imitation ``Trajectory`` objects) and manifest.
 - :class:`DemoFileError`: a missing, partial, corrupt or mismatching demonstration file.
 - :func:`save_demoset` / :func:`load_demoset`: write / read one demonstration directory.
-- :data:`FORMAT_VERSION`, :data:`DATA_FILE`, :data:`MANIFEST_FILE`.
+- :data:`FORMAT_VERSION`, :data:`DATA_FILE`, :data:`MANIFEST_FILE`, :data:`IMAGES_FILE`.
 
 Format (version 1). A demonstration set is a directory with two files:
 
@@ -53,6 +53,7 @@ from transmask_gym.layout import StateLayout
 __all__ = [
     "DATA_FILE",
     "FORMAT_VERSION",
+    "IMAGES_FILE",
     "MANIFEST_FILE",
     "DemoFileError",
     "DemoSet",
@@ -65,6 +66,8 @@ __all__ = [
 FORMAT_VERSION = 2
 DATA_FILE = "demos.npz"
 MANIFEST_FILE = "manifest.json"
+IMAGES_FILE = "images.npz"
+"""The camera frames' archive beside the data (written by :mod:`transmask_gym.data.images`)."""
 _ARRAYS = ("obs", "acts", "lengths", "terminal", "seeds")
 
 
@@ -187,8 +190,6 @@ def save_demoset(demos: DemoSet, directory: Path | str) -> Path:
 
 def _stage_images(demos: DemoSet, staging: Path) -> dict[str, Any]:
     """Moves (fresh) or copies (loaded) the set's image archive into ``staging``."""
-    from transmask_gym.data.images import IMAGES_FILE
-
     entry = dict(demos.manifest["images"])
     target = staging / IMAGES_FILE
     if demos.pending_images is not None:

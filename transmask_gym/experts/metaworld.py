@@ -29,6 +29,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
+from transmask_gym._optional import import_optional
 from transmask_gym.layout import StateLayout
 from transmask_gym.noise import quiet_metaworld_policies
 from transmask_gym.scenes.metaworld.state import (
@@ -121,12 +122,14 @@ def make_metaworld_expert(env: gymnasium.Env) -> MetaWorldExpert:
             f"make_metaworld_expert needs a Meta-World TransMask scene, got {env!r}."
         ) from error
     quiet_metaworld_policies()  # its policies warn on every saturated action
-    import metaworld.policies
+    policies = import_optional(
+        "metaworld.policies", extra="metaworld", purpose="The Meta-World experts"
+    )
 
     policy_class: Any = (
-        metaworld.policies.ENV_POLICY_MAP[task.name]
+        policies.ENV_POLICY_MAP[task.name]
         if task.policy is None
-        else getattr(metaworld.policies, task.policy)
+        else getattr(policies, task.policy)
     )
     policy = policy_class()
     action_space = env.action_space

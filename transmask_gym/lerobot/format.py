@@ -27,6 +27,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from transmask_gym._optional import import_optional
+
 __all__ = [
     "ACTION_KEY",
     "CHUNK_FILE",
@@ -73,14 +75,8 @@ def require_pyarrow() -> tuple[Any, Any]:
     """``(pyarrow, pyarrow.parquet)``, imported here so that the package stays light.
 
     Raises:
-        ImportError: Naming the ``lerobot`` extra, when pyarrow is not installed.
+        MissingExtraError: Naming the ``lerobot`` extra, when pyarrow is not installed.
     """
-    try:
-        import pyarrow
-        import pyarrow.parquet
-    except ImportError as error:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "Reading and writing LeRobot datasets needs pyarrow: "
-            "pip install 'transmask-gym[lerobot]' (or `uv sync --extra lerobot`)."
-        ) from error
-    return pyarrow, pyarrow.parquet
+    purpose = "Reading and writing LeRobot datasets"
+    parquet = import_optional("pyarrow.parquet", extra="lerobot", purpose=purpose)
+    return import_optional("pyarrow", extra="lerobot", purpose=purpose), parquet

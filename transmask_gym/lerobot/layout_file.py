@@ -33,8 +33,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from transmask_gym._optional import import_optional
 from transmask_gym.layout import StateLayout
 
 __all__ = ["layout_from_mapping", "layout_from_yaml", "named_elements_layout"]
@@ -105,6 +104,7 @@ def layout_from_yaml(path: Path | str, n: int) -> StateLayout:
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"No layout file at {path}.")
+    yaml = import_optional("yaml", extra="lerobot", purpose="Reading a layout file")
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as error:

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from transmask_gym._optional import import_optional
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.lerobot.format import VIDEO_PATH
 
@@ -36,15 +37,10 @@ def video_key(role: str) -> str:
 
 
 def _writer(path: Path, fps: int, height: int, width: int) -> Any:
-    try:
-        import cv2
-    except ImportError as error:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "Writing camera frames as videos needs OpenCV (opencv-python), which robosuite "
-            "installs; or export without the images (images=False)."
-        ) from error
+    purpose = "Writing camera frames as videos (or export without them, images=False)"
+    cv2 = import_optional("cv2", extra="lerobot", purpose=purpose)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fourcc = cv2.VideoWriter_fourcc(*"mp4v")  # type: ignore[attr-defined]
+    fourcc = cv2.VideoWriter_fourcc(*"mp4v")
     writer = cv2.VideoWriter(str(path), fourcc, fps, (width, height))
     if not writer.isOpened():  # pragma: no cover - depends on OpenCV's build
         raise RuntimeError(f"OpenCV cannot write an mp4v video to {path}.")

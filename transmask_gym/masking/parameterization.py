@@ -29,7 +29,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
-from transmask_gym.baselines.common import check_positive_int
+from transmask_gym.checks import check_positive_int
 
 __all__ = [
     "MAX_MASK_PARAMETERS",

@@ -48,6 +48,12 @@ from transmask_gym.layout import StateLayout
 from transmask_gym.masking.extractor import TransMask
 from transmask_gym.masking.spaces import flat_layout_of_space
 from transmask_gym.masking.standardize import Standardizer
+from transmask_gym.observations.features import (
+    RESNET_DIM,
+    build_trunk,
+    image_normalizer,
+    projection_matrix,
+)
 
 __all__ = [
     "IMAGE_GROUPS",
@@ -121,13 +127,6 @@ class PixelStateEncoder(torch.nn.Module):
         input_mean: Sequence[float] | None = None,
         input_std: Sequence[float] | None = None,
     ) -> None:
-        from transmask_gym.observations.features import (
-            RESNET_DIM,
-            build_trunk,
-            image_normalizer,
-            projection_matrix,
-        )
-
         super().__init__()
         layout = StateLayout.from_dict(state_layout)
         if isinstance(image_dim, bool) or not 1 <= int(image_dim) <= RESNET_DIM:

@@ -45,6 +45,8 @@ from typing import Any
 
 import numpy as np
 
+from transmask_gym._optional import import_optional
+
 __all__ = [
     "DEFAULT_IMAGE_DIM",
     "RESNET_DIM",
@@ -68,9 +70,9 @@ _WARNED_RANDOM = False
 def imagenet_weights_file() -> Path:
     """Where torchvision's loader caches ResNet-18's ImageNet weights (``$TORCH_HOME``)."""
     import torch
-    from torchvision.models import ResNet18_Weights
 
-    name = os.path.basename(ResNet18_Weights.IMAGENET1K_V1.url)
+    weights = import_optional("torchvision.models", extra="visual").ResNet18_Weights
+    name = os.path.basename(weights.IMAGENET1K_V1.url)
     return Path(torch.hub.get_dir()) / "checkpoints" / name
 
 
@@ -293,8 +295,8 @@ def build_trunk(weights: str, seed: int, *, resolved: str | None = None) -> Any:
         ValueError: As :func:`resolve_weights`, or for a file that does not load.
     """
     import torch
-    from torchvision.models import resnet18
 
+    resnet18 = import_optional("torchvision.models", extra="visual").resnet18
     used = resolved or resolve_weights(weights)
     with torch.random.fork_rng(devices=[]):
         torch.manual_seed(int(seed))

@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import inspect
 import json
-from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
 
@@ -48,8 +47,7 @@ from stable_baselines3.common.utils import get_device
 
 from transmask_gym.atomic import atomic_path, atomic_write_json
 from transmask_gym.masking import TransMask
-from transmask_gym.masking.config import TransMaskConfig
-from transmask_gym.policies.serialization import decode_data, encode_data
+from transmask_gym.policies.serialization import decode_data, encode_data, with_whole_config
 from transmask_gym.registries import class_name, registered_class
 
 __all__ = [
@@ -274,17 +272,3 @@ def _constructor_data(model: Any) -> dict[str, Any]:
             type(extractor), kwargs, extractor.config
         )
     return data
-
-
-def with_whole_config(
-    extractor_class: type, kwargs: Mapping[str, Any], config: TransMaskConfig
-) -> dict[str, Any]:
-    """A TransMask extractor's keywords with its options replaced by ``config.to_dict()``.
-
-    Keywords that the extractor class takes itself (a subclass's own ``standardize``, say)
-    stay; the mask's options go into ``"config"``, so the saved config is whole.
-    """
-    own = set(inspect.signature(extractor_class).parameters) - {"config"}
-    options = (set(TransMaskConfig.field_names()) | {"config"}) - own
-    kept = {key: value for key, value in kwargs.items() if key not in options}
-    return {**kept, "config": config.to_dict()}

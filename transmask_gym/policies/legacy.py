@@ -40,8 +40,12 @@ from transmask_gym.masking.legacy import (
     rows_per_element_from_state_dict,
 )
 from transmask_gym.masking.spaces import flat_layout_of_space
-from transmask_gym.policies.checkpoint import with_whole_config
-from transmask_gym.policies.serialization import _unused_schedule, decode_data, encode_data
+from transmask_gym.policies.serialization import (
+    _unused_schedule,
+    decode_data,
+    encode_data,
+    with_whole_config,
+)
 from transmask_gym.registries import CLASSES, registered_class, resolve
 
 __all__ = ["read_legacy_checkpoint"]

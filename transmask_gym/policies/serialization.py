@@ -4,6 +4,8 @@
   JSON-ready data; a value with no JSON form is a clear error naming its key.
 - :func:`decode_data`: the inverse; classes come back only by registered name
   (:data:`~transmask_gym.registries.CLASSES`), so a crafted file cannot name a module to import.
+- :func:`with_whole_config`: a TransMask extractor's keywords with its whole config in them (what
+  a checkpoint saves, and what an old checkpoint is converted to).
 
 Tagged values (a dict with one ``"$..."`` key): ``{"$class": name}``, ``{"$space": ...}``
 (``Box``, ``Dict``, ``Discrete``), ``{"$array": ...}``, ``{"$tuple": [...]}``,
@@ -23,6 +25,7 @@ Example:
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -30,9 +33,10 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from transmask_gym.masking.config import TransMaskConfig
 from transmask_gym.registries import class_name, registered_class
 
-__all__ = ["decode_data", "encode_data"]
+__all__ = ["decode_data", "encode_data", "with_whole_config"]
 
 _FLOATS = {"inf": math.inf, "-inf": -math.inf, "nan": math.nan}
 _MAX_ARRAY_SIZE = 50_000_000
@@ -178,3 +182,17 @@ def _decode_array(body: Mapping[str, Any], key: str) -> np.ndarray:
         return np.full(shape, decode_data(body["fill"], key), dtype=dtype)
     values = [decode_data(v, key) for v in body["data"]]
     return np.asarray(values, dtype=dtype).reshape(shape)
+
+
+def with_whole_config(
+    extractor_class: type, kwargs: Mapping[str, Any], config: TransMaskConfig
+) -> dict[str, Any]:
+    """A TransMask extractor's keywords with its options replaced by ``config.to_dict()``.
+
+    Keywords that the extractor class takes itself (a subclass's own ``standardize``, say)
+    stay; the mask's options go into ``"config"``, so the saved config is whole.
+    """
+    own = set(inspect.signature(extractor_class).parameters) - {"config"}
+    options = (set(TransMaskConfig.field_names()) | {"config"}) - own
+    kept = {key: value for key, value in kwargs.items() if key not in options}
+    return {**kept, "config": config.to_dict()}

@@ -36,6 +36,7 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
+from transmask_gym._optional import require_extra
 from transmask_gym.atomic import atomic_path, atomic_write_json, atomic_write_text
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig
@@ -223,13 +224,7 @@ def _extractor(
 def _tensorboard_dir(config: RLConfig, out_dir: Path | None) -> str | None:
     if not config.tensorboard:
         return None
-    try:
-        import tensorboard  # noqa: F401
-    except ImportError as error:
-        raise ValueError(
-            "tensorboard=True needs the tensorboard package, an optional extra: "
-            '`pip install "transmask-gym[tensorboard]"` (or `uv sync --extra tensorboard`).'
-        ) from error
+    require_extra("tensorboard", "tensorboard", purpose="tensorboard=True")
     return str((out_dir or Path(".")) / "tensorboard")
 
 

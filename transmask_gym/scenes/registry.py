@@ -1,6 +1,7 @@
 """The scene registry: gymnasium ids of every TransMask scene, registered on import.
 
-- :class:`SceneSpec`: one scene id, its entry point and fixed keywords (data).
+- :class:`~transmask_gym.scenes.spec.SceneSpec`: one scene (defined in ``spec.py``, which the
+  catalogues import, so that they and this registry do not import each other).
 - :func:`scene_specs`: every known scene, by id.
 - :func:`register_scenes`: registers them with gymnasium (idempotent; imports no simulator).
 - :func:`make_scene`: ``gymnasium.make`` with an error that lists the known ids.
@@ -11,40 +12,23 @@ Each simulator lists its scenes in its own ``catalog.py``, which imports nothing
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium
 
+from transmask_gym.scenes.metaworld.catalog import (
+    METAWORLD_SCENES,
+    METAWORLD_TASK_SCENES,
+    unknown_scene_hint,
+)
+from transmask_gym.scenes.robosuite.catalog import ROBOSUITE_SCENES
+from transmask_gym.scenes.spec import SceneSpec
+
 __all__ = ["SceneSpec", "make_scene", "register_scenes", "scene_specs"]
-
-
-@dataclass(frozen=True)
-class SceneSpec:
-    """One registered scene.
-
-    Attributes:
-        id: The gymnasium id, e.g. ``"TransMask/metaworld-pick-place-v0"``.
-        entry_point: ``"module:Class"`` of the environment, imported on ``make``.
-        simulator: ``"metaworld"`` or ``"robosuite"``.
-        task: The simulator's task name.
-        max_episode_steps: Time limit applied by gymnasium.
-        kwargs: Fixed constructor keywords (the task).
-    """
-
-    id: str
-    entry_point: str
-    simulator: str
-    task: str
-    max_episode_steps: int
-    kwargs: dict[str, Any] = field(default_factory=dict)
 
 
 def scene_specs() -> dict[str, SceneSpec]:
     """Every known scene, by gymnasium id."""
-    from transmask_gym.scenes.metaworld.catalog import METAWORLD_SCENES, METAWORLD_TASK_SCENES
-    from transmask_gym.scenes.robosuite.catalog import ROBOSUITE_SCENES
-
     return {
         spec.id: spec for spec in (*METAWORLD_SCENES, *METAWORLD_TASK_SCENES, *ROBOSUITE_SCENES)
     }
@@ -80,8 +64,6 @@ def make_scene(scene_id: str, **kwargs: Any) -> gymnasium.Env:
     """
     specs = scene_specs()
     if scene_id not in specs:
-        from transmask_gym.scenes.metaworld.catalog import unknown_scene_hint
-
         raise ValueError(
             f"Unknown scene {scene_id!r}; known scenes: {sorted(specs)}."
             f"{unknown_scene_hint(scene_id)}"

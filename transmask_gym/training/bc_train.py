@@ -32,6 +32,7 @@ from imitation.data import rollout, types
 from imitation.util import logger as imitation_logger
 from stable_baselines3.common.policies import ActorCriticPolicy, BasePolicy
 
+from transmask_gym._optional import import_optional, require_extra
 from transmask_gym.atomic import atomic_write_text
 from transmask_gym.baselines.protocol import auxiliary_loss, training_extractor
 from transmask_gym.data.provenance import package_versions
@@ -184,13 +185,9 @@ class _LossRecorder:
 
 
 def _tensorboard_writer(directory: Path | None) -> Any:
-    try:
-        from torch.utils.tensorboard import SummaryWriter
-    except ImportError as error:  # pragma: no cover - depends on the environment
-        raise ImportError(
-            "tensorboard=True needs the tensorboard package: `uv pip install tensorboard`."
-        ) from error
-    return SummaryWriter(log_dir=str(directory / "tensorboard") if directory else None)
+    require_extra("tensorboard", "tensorboard", purpose="tensorboard=True")
+    writer = import_optional("torch.utils.tensorboard", extra="tensorboard").SummaryWriter
+    return writer(log_dir=str(directory / "tensorboard") if directory else None)
 
 
 def training_metadata(

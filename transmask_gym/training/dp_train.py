@@ -31,6 +31,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from transmask_gym._optional import import_optional
 from transmask_gym.atomic import atomic_write_text
 from transmask_gym.baselines.protocol import auxiliary_loss
 from transmask_gym.data.storage import DemoSet
@@ -95,8 +96,8 @@ class DiffusionOptimizer:
     def __init__(
         self, policy: DiffusionPolicy, options: DiffusionConfig, lr: float, total_steps: int
     ) -> None:
-        from diffusers.optimization import get_cosine_schedule_with_warmup
-        from diffusers.training_utils import EMAModel
+        optimization = import_optional("diffusers.optimization", extra="dp")
+        EMAModel = import_optional("diffusers.training_utils", extra="dp").EMAModel
 
         self.policy = policy
         self.grad_clip = options.grad_clip
@@ -104,7 +105,7 @@ class DiffusionOptimizer:
         self.optimizer = torch.optim.AdamW(
             self.parameters, lr=lr, betas=options.betas, weight_decay=options.weight_decay
         )
-        self.schedule = get_cosine_schedule_with_warmup(
+        self.schedule = optimization.get_cosine_schedule_with_warmup(
             self.optimizer, min(options.warmup_steps, total_steps), max(total_steps, 1)
         )
         self.ema = EMAModel(

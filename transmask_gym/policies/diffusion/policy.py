@@ -46,13 +46,12 @@ from typing import Any, cast
 
 import numpy as np
 import torch
-from diffusers.schedulers.scheduling_ddim import DDIMScheduler
-from diffusers.schedulers.scheduling_ddpm import DDPMScheduler
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from transmask_gym._optional import import_optional
 from transmask_gym.policies.checkpoint import HeadCheckpointMixin
 from transmask_gym.policies.diffusion.config import DiffusionConfig
 from transmask_gym.policies.diffusion.unet import ConditionalUnet1D
@@ -159,8 +158,11 @@ class DiffusionPolicy(HeadCheckpointMixin, BasePolicy):
             "clip_sample": config.clip_sample,
             "prediction_type": "epsilon",
         }
-        self.train_scheduler = DDPMScheduler(**schedule)
-        self.inference_scheduler = DDIMScheduler(**schedule, set_alpha_to_one=True)
+        purpose = "The diffusion-policy head"
+        ddpm = import_optional("diffusers.schedulers.scheduling_ddpm", extra="dp", purpose=purpose)
+        ddim = import_optional("diffusers.schedulers.scheduling_ddim", extra="dp", purpose=purpose)
+        self.train_scheduler = ddpm.DDPMScheduler(**schedule)
+        self.inference_scheduler = ddim.DDIMScheduler(**schedule, set_alpha_to_one=True)
         self.inference_scheduler.set_timesteps(config.inference_steps)
         self._histories: list[deque[np.ndarray]] = []
         self._plans: list[deque[np.ndarray]] = []

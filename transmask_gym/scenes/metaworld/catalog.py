@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from transmask_gym.scenes.metaworld.coverage import coverage_message, covered_tasks
 from transmask_gym.scenes.metaworld.mt50 import MT50_TASKS
-from transmask_gym.scenes.registry import SceneSpec
+from transmask_gym.scenes.spec import SceneSpec
 
 __all__ = [
     "METAWORLD_SCENES",

@@ -33,11 +33,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import mujoco
 import numpy as np
 
-from transmask_gym.scenes.colors import distractor_rgba
-from transmask_gym.scenes.metaworld.tasks import METAWORLD_TABLES, WORKSPACE_CENTER
+from transmask_gym._gl import prepare_simulator
+
+prepare_simulator("metaworld")  # the extra is there, the GL back end chosen: then MuJoCo
+
+import mujoco  # noqa: E402
+
+from transmask_gym.scenes.colors import distractor_rgba  # noqa: E402
+from transmask_gym.scenes.metaworld.tasks import METAWORLD_TABLES, WORKSPACE_CENTER  # noqa: E402
 
 __all__ = [
     "BLOCK_HALF_SIZE",

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from transmask_gym._optional import import_optional
 from transmask_gym.scenes.metaworld.model import (
     SceneEdit,
     calibrate_wrist_camera,
@@ -41,15 +42,8 @@ _UNBOUNDED_PATH_LENGTH = 2**62
 
 
 def _import_metaworld() -> Any:
-    try:
-        import metaworld
-        import metaworld.env_dict
-    except ImportError as error:  # pragma: no cover - metaworld is a declared dependency
-        raise ImportError(
-            "The Meta-World scenes need Meta-World 3.1.1: run `uv sync` or "
-            '`pip install "metaworld==3.1.1"`.'
-        ) from error
-    return metaworld
+    import_optional("metaworld.env_dict", extra="metaworld", purpose="The Meta-World scenes")
+    return import_optional("metaworld", extra="metaworld", purpose="The Meta-World scenes")
 
 
 def metaworld_textures_dir() -> Path:

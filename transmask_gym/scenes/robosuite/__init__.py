@@ -5,9 +5,7 @@
 - :mod:`.placement`: the spawn-disc placement sampler (robosuite).
 - :mod:`.tasks`: robosuite's Lift and Stack, and a Push task, with distractors and textures.
 - :mod:`.scene`: :class:`~transmask_gym.scenes.robosuite.scene.RobosuiteScene`, the gymnasium env.
+
+Every module here that imports robosuite calls :func:`transmask_gym._gl.prepare_simulator`
+first, which also drops robosuite's five import-time warnings.
 """
-
-from transmask_gym.noise import quiet_robosuite
-
-# Before any module of this package imports robosuite: its five import-time warnings are noise.
-quiet_robosuite()

@@ -6,7 +6,7 @@ Horizons at 20 Hz control: Lift 200 steps (10 s), Stack and Push 300 (15 s; a pu
 
 from __future__ import annotations
 
-from transmask_gym.scenes.registry import SceneSpec
+from transmask_gym.scenes.spec import SceneSpec
 
 __all__ = ["ROBOSUITE_SCENES"]
 

@@ -21,9 +21,14 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from robosuite.utils.placement_samplers import ObjectPositionSampler
 
-from transmask_gym.scenes.sampling import SpawnError
+from transmask_gym._gl import prepare_simulator
+
+prepare_simulator("robosuite")  # the extra is there, the GL back end chosen: then robosuite
+
+from robosuite.utils.placement_samplers import ObjectPositionSampler  # noqa: E402
+
+from transmask_gym.scenes.sampling import SpawnError  # noqa: E402
 
 __all__ = ["DEFAULT_CLEARANCE", "DiscSampler"]
 

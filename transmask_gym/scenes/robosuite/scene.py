@@ -43,7 +43,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from transmask_gym._gl import require_gl
+from transmask_gym._gl import prepare_simulator, require_gl
 from transmask_gym.layout import StateLayout
 from transmask_gym.observations.objects import (
     CameraRoles,
@@ -62,16 +62,13 @@ from transmask_gym.scenes.randomization import (
 from transmask_gym.scenes.robosuite.catalog import ROBOSUITE_SCENES
 from transmask_gym.scenes.robosuite.presets import ROBOSUITE_PRESETS, TABLE_TEXTURES, TASKS
 
-try:
-    import robosuite
-    from robosuite.controllers import load_composite_controller_config
-except ImportError as _error:  # pragma: no cover - robosuite is a declared dependency
-    raise ImportError(
-        "The robosuite scenes need robosuite 1.5: run `pip install robosuite==1.5.2 h5py`."
-    ) from _error
+prepare_simulator("robosuite")  # the extra is there, the GL back end chosen: then robosuite
 
-from transmask_gym.scenes.robosuite.randomize import RobosuiteRandomizer
-from transmask_gym.scenes.robosuite.tasks import TASK_CLASSES
+import robosuite  # noqa: E402
+from robosuite.controllers import load_composite_controller_config  # noqa: E402
+
+from transmask_gym.scenes.robosuite.randomize import RobosuiteRandomizer  # noqa: E402
+from transmask_gym.scenes.robosuite.tasks import TASK_CLASSES  # noqa: E402
 
 __all__ = [
     "EEF_REFERENCE_QUAT",

@@ -25,16 +25,21 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-import robosuite
-from robosuite.environments.manipulation.lift import Lift
-from robosuite.environments.manipulation.stack import Stack
-from robosuite.models.objects import BoxObject, CylinderObject
-from robosuite.utils.mjcf_utils import CustomMaterial
 
-from transmask_gym.scenes.colors import distractor_rgba
-from transmask_gym.scenes.common import set_material_texture
-from transmask_gym.scenes.robosuite.placement import DiscSampler
-from transmask_gym.scenes.robosuite.presets import CUBE_HALF_SIZE, LIFT_HEIGHT, SPAWN_CENTER
+from transmask_gym._gl import prepare_simulator
+
+prepare_simulator("robosuite")  # the extra is there, the GL back end chosen: then robosuite
+
+import robosuite  # noqa: E402
+from robosuite.environments.manipulation.lift import Lift  # noqa: E402
+from robosuite.environments.manipulation.stack import Stack  # noqa: E402
+from robosuite.models.objects import BoxObject, CylinderObject  # noqa: E402
+from robosuite.utils.mjcf_utils import CustomMaterial  # noqa: E402
+
+from transmask_gym.scenes.colors import distractor_rgba  # noqa: E402
+from transmask_gym.scenes.common import set_material_texture  # noqa: E402
+from transmask_gym.scenes.robosuite.placement import DiscSampler  # noqa: E402
+from transmask_gym.scenes.robosuite.presets import CUBE_HALF_SIZE, LIFT_HEIGHT, SPAWN_CENTER  # noqa: E402
 
 __all__ = [
     "CUBE_YAW_SYMMETRY",

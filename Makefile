@@ -28,7 +28,7 @@ test-slow: bootstrap osmesa
 	$(UV) run pytest -m slow
 
 lint: bootstrap
-	$(UV) run ruff check . && $(UV) run ruff format --check . && $(UV) run mypy
+	$(UV) run ruff check . && $(UV) run ruff format --check . && $(UV) run mypy && $(UV) run lint-imports
 
 # The docs site (Sphinx + furo + myst-parser) into docs/_build/html, warnings as errors.
 docs: bootstrap

@@ -55,7 +55,9 @@ from transmask_gym.baselines.knn import (
     knn_over_encoder,
     knn_policy,
 )
+from transmask_gym.data.images import load_demo_images
 from transmask_gym.data.storage import DemoSet
+from transmask_gym.observations.features import ImageEncoder
 
 __all__ = ["TRUNK_FILE", "VINNConfig", "fit_vinn", "uses_images"]
 
@@ -134,8 +136,6 @@ def fit_vinn(
         return _fit_pixels(demos, config, seed)
     if weights_dir is None:
         weights_dir = tempfile.mkdtemp(prefix="vinn_")
-    from transmask_gym.data.images import load_demo_images
-    from transmask_gym.observations.features import ImageEncoder
 
     images = load_demo_images(demos)
     frames = {role: images.stacked(role) for role in images.roles if role in ROLE_GROUPS}

@@ -18,6 +18,8 @@ from typing import Any
 
 import gymnasium
 
+from transmask_gym.scenes import make_scene
+
 __all__ = ["DEFAULT_SCENE", "SceneConfig", "StopOnSuccess", "make_scene_env"]
 
 DEFAULT_SCENE = "TransMask/metaworld-pick-place-v0"
@@ -107,7 +109,4 @@ def make_scene_env(config: SceneConfig, split: str) -> gymnasium.Env:
     Raises:
         ValueError: For an unknown scene id (the message lists the known ones) or bad keywords.
     """
-    import transmask_gym  # noqa: F401  (registers the scenes)
-    from transmask_gym.scenes import make_scene
-
     return StopOnSuccess(make_scene(config.scene, **config.keywords(split)))

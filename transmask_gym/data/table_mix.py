@@ -25,6 +25,8 @@ import importlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from transmask_gym.scenes.registry import scene_specs
+
 __all__ = ["SceneTables", "resolve_table_mix", "scene_tables", "table_counts"]
 
 # simulator -> ("module", "known textures attribute", "split presets attribute")
@@ -55,8 +57,6 @@ def scene_tables(scene: str) -> SceneTables:
     Raises:
         ValueError: For an unknown scene id (the message lists the known ones).
     """
-    from transmask_gym.scenes.registry import scene_specs
-
     specs = scene_specs()
     if scene not in specs:
         raise ValueError(f"Unknown scene {scene!r}; known scenes: {sorted(specs)}.")

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from transmask_gym._optional import import_optional
+from transmask_gym.data.images import load_demo_images
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.lerobot.format import VIDEO_PATH
 
@@ -59,8 +60,6 @@ def write_videos(
     Raises:
         DemoImagesMissingError: If the set holds no images.
     """
-    from transmask_gym.data.images import load_demo_images
-
     images = load_demo_images(demos)
     size = int(demos.manifest["images"]["size"])
     features: dict[str, dict[str, Any]] = {}

@@ -52,6 +52,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
+from transmask_gym._gl import require_gl
 from transmask_gym.layout import StateLayout
 from transmask_gym.observations.boxes import BOX_SIZE, BoxProjector, segmentation_boxes
 from transmask_gym.observations.cameras import (
@@ -222,8 +223,6 @@ class VisualObservation(
         )
         check_cameras(scene.model, [roles.env, roles.ego])
         if config.images or config.pixels or config.box_source == "rendered":
-            from transmask_gym._gl import require_gl
-
             require_gl(f"The {config.mode!r} state ({config.box_source} boxes)")
         if objects is None and not hasattr(scene, "visual_objects"):
             raise ValueError("Pass objects=[VisualObject(...), ...]: this env names none itself.")

@@ -47,6 +47,7 @@ from stable_baselines3.common.utils import get_device
 
 from transmask_gym.atomic import atomic_path, atomic_write_json
 from transmask_gym.masking import TransMask
+from transmask_gym.policies.legacy import read_legacy_checkpoint
 from transmask_gym.policies.serialization import decode_data, encode_data, with_whole_config
 from transmask_gym.registries import class_name, registered_class
 
@@ -140,8 +141,6 @@ def load_policy_checkpoint(
     """
     path = Path(path)
     if path.is_file():
-        from transmask_gym.policies.legacy import read_legacy_checkpoint
-
         saved = read_legacy_checkpoint(path)
         _check_head(path, saved["head"], head)
         policy = build_from_data(saved["policy_class"], saved["data"], path)

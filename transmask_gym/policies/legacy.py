@@ -33,6 +33,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel, BasePolicy
 
+from transmask_gym.layout import StateLayout
 from transmask_gym.masking import TransMask
 from transmask_gym.masking.legacy import (
     config_from_legacy_keywords,
@@ -96,7 +97,6 @@ def _observation_space_of_mask(extractor_class: type, data: dict[str, Any]) -> s
     if extractor_class is TransMask:
         space: spaces.Space = data["observation_space"]
         return space
-    from transmask_gym.layout import StateLayout
 
     layout = data["features_extractor_kwargs"].get("state_layout")
     if layout is None:

@@ -48,6 +48,9 @@ from gymnasium import spaces
 from transmask_gym.layout import StateLayout
 from transmask_gym.masking import TransMask, column_importance
 from transmask_gym.masking.legacy import read_mask_file
+from transmask_gym.rl.algorithms import acting_extractor, get_algorithm
+from transmask_gym.rl.train import MODEL_FILE, RL_FILE
+from transmask_gym.training.bc_train import TRAINING_FILE, TrainedPolicy
 
 __all__ = [
     "MASK_OBSERVATION_MODES",
@@ -136,15 +139,10 @@ def _from_file(path: Path) -> MaskSource:
 
 
 def _from_run(directory: Path) -> MaskSource:
-    from transmask_gym.rl.algorithms import acting_extractor
-    from transmask_gym.rl.train import MODEL_FILE, RL_FILE
-    from transmask_gym.training.bc_train import TRAINING_FILE, TrainedPolicy
 
     if (directory / TRAINING_FILE).is_file():
         extractor: Any = TrainedPolicy.load(directory).policy.features_extractor
     elif (directory / RL_FILE).is_file():
-        from transmask_gym.rl.algorithms import get_algorithm
-
         algorithm = json.loads((directory / RL_FILE).read_text())["config"]["algorithm"]
         model = (
             get_algorithm(algorithm).algorithm_class().load(directory / MODEL_FILE, device="cpu")

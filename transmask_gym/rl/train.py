@@ -41,14 +41,16 @@ from transmask_gym.atomic import atomic_path, atomic_write_json, atomic_write_te
 from transmask_gym.data.provenance import package_versions
 from transmask_gym.data.scene_config import SceneConfig
 from transmask_gym.layout import StateLayout
-from transmask_gym.masking import TransMask, fit_standardization
+from transmask_gym.masking import NormalizedFlattenExtractor, TransMask, fit_standardization
 from transmask_gym.progress import bars_enabled, phase_done
 from transmask_gym.rl.algorithms import acting_extractor, check_action_space, get_algorithm
 from transmask_gym.rl.config import RLConfig
 from transmask_gym.rl.curves import plot_learning_curve
 from transmask_gym.rl.warmstart import apply_warm_start, load_bc_run, warm_extractor_kwargs
+from transmask_gym.scenes import make_scene
 from transmask_gym.training.evaluate import EvalConfig, evaluate_splits
 from transmask_gym.training.methods import get_method
+from transmask_gym.training.readout import mask_summary, write_mask_heatmap
 
 __all__ = [
     "RL_FILE",
@@ -99,9 +101,6 @@ def _train_keywords(scene: SceneConfig, config: RLConfig) -> dict[str, Any]:
 
 def make_train_env(scene: SceneConfig, config: RLConfig) -> VecEnv:
     """``config.train_envs`` training scenes (split ``id`` plus ``randomize``) in a DummyVecEnv."""
-    import transmask_gym  # noqa: F401  (registers the scenes)
-    from transmask_gym.scenes import make_scene
-
     keywords = _train_keywords(scene, config)
 
     def make() -> gymnasium.Env:
@@ -212,8 +211,6 @@ def _extractor(
     config: RLConfig, standardization: dict[str, Any], layout: StateLayout
 ) -> tuple[type, dict[str, Any]]:
     if config.extractor == "flatten":
-        from transmask_gym.masking import NormalizedFlattenExtractor
-
         return NormalizedFlattenExtractor, {"standardize": "fixed", **standardization}
     method = get_method(config.extractor)
     kwargs = {**method.extractor_kwargs, "standardize": "fixed", **standardization}
@@ -360,7 +357,6 @@ def train_rl(
 
 
 def _mask_summary(model: BaseAlgorithm, layout: StateLayout) -> dict[str, Any] | None:
-    from transmask_gym.training.readout import mask_summary
 
     holder = _ActingPolicy(model)
     return mask_summary(holder, layout)  # type: ignore[arg-type]
@@ -374,7 +370,6 @@ class _ActingPolicy:
 
 
 def _write_run(run: RLRun, directory: Path) -> None:
-    from transmask_gym.training.readout import write_mask_heatmap
 
     _save_model(run.model, directory / MODEL_FILE)
     atomic_write_text(directory / CURVE_FILE, _curve_csv(run.curve))

@@ -17,6 +17,7 @@ from typing import Any
 
 import gymnasium
 
+from transmask_gym.observations.wrapper import VisualConfig, VisualObservation
 from transmask_gym.scenes.options import VISUAL_OBS_MODES
 
 __all__ = ["VISUAL_KEYWORDS", "make_scene_instance"]
@@ -58,7 +59,6 @@ def make_scene_instance(
             )
         env: gymnasium.Env[Any, Any] = cls(obs_mode=obs_mode, **kwargs)
         return env
-    from transmask_gym.observations.wrapper import VisualConfig, VisualObservation
 
     config = VisualConfig(mode=obs_mode, **visual)  # validate before the slow scene build
     scene = cls(obs_mode="privileged", **kwargs)

@@ -29,6 +29,7 @@ from transmask_gym.atomic import atomic_write_json
 from transmask_gym.data.cache import default_cache_dir
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.experts import Expert, make_expert
+from transmask_gym.scenes.factory import VISUAL_KEYWORDS
 from transmask_gym.training.evaluate import evaluate_policy_success
 
 __all__ = ["CEILING_DIR", "ExpertPolicy", "evaluate_expert_success", "expert_ceiling"]
@@ -110,8 +111,6 @@ def _privileged_scene(scene: SceneConfig) -> SceneConfig:
     reads the privileged state behind the visual wrapper), so the ceiling of a visual scene is
     its privileged scene's: evaluated there, one stateless expert per environment is exact.
     """
-    from transmask_gym.scenes.factory import VISUAL_KEYWORDS
-
     if scene.obs_mode == "privileged":
         return scene
     kwargs = {k: v for k, v in scene.scene_kwargs.items() if k not in VISUAL_KEYWORDS}

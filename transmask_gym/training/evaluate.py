@@ -40,6 +40,7 @@ from tqdm.auto import tqdm
 
 from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
+from transmask_gym.observations.features import pin_weights
 from transmask_gym.progress import bars_enabled, phase_done
 
 __all__ = [
@@ -69,7 +70,6 @@ def pin_visual_weights(scene: SceneConfig, visual: Mapping[str, Any] | None) -> 
     used = (visual or {}).get("image_weights")
     if used is None:
         return scene
-    from transmask_gym.observations.features import pin_weights
 
     kwargs = dict(scene.scene_kwargs) | {"image_weights": pin_weights(str(used))}
     return dataclasses.replace(scene, scene_kwargs=kwargs)

@@ -31,7 +31,9 @@ from typing import Any
 import numpy as np
 import torch
 
+from transmask_gym.baselines.class_baseline import fit_class_knn
 from transmask_gym.baselines.knn import KNNFit
+from transmask_gym.baselines.vinn import fit_vinn
 from transmask_gym.data.storage import DemoSet
 from transmask_gym.progress import phase_done
 from transmask_gym.training.bc_train import TrainConfig, TrainedPolicy, training_metadata
@@ -94,8 +96,6 @@ def train_vinn(
     Raises:
         ValueError: For a ``k`` larger than the demonstration set, and other bad options.
     """
-    from transmask_gym.baselines.vinn import fit_vinn
-
     return _train_knn(config, demos, out_dir, fit_vinn, _per_epoch)
 
 
@@ -107,6 +107,4 @@ def train_class_knn(
     Raises:
         ValueError: For a ``k`` larger than the demonstration set, and other bad options.
     """
-    from transmask_gym.baselines.class_baseline import fit_class_knn
-
     return _train_knn(config, demos, out_dir, fit_class_knn, _per_block)

@@ -30,6 +30,7 @@ from transmask_gym.masking import (
     importance_by_group,
 )
 from transmask_gym.masking.informative import informative_scores
+from transmask_gym.masking.plotting import plot_importance, plot_mask
 
 __all__ = ["mask_extractor", "mask_summary", "write_mask_heatmap"]
 
@@ -131,8 +132,6 @@ def write_mask_heatmap(
     Returns:
         The path, or ``None`` for a policy whose extractor has no importance.
     """
-    from transmask_gym.masking.plotting import plot_importance, plot_mask
-
     extractor = mask_extractor(policy)
     if extractor is not None:
         layout, _ = _mask_layout(extractor, layout, None)

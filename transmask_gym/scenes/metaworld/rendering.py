@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from transmask_gym._gl import require_gl
 from transmask_gym.observations.cameras import CameraRig
 
 __all__ = ["SceneRenderer"]
@@ -53,8 +54,6 @@ class SceneRenderer:
 
     def _check_gl(self) -> None:
         if not self._gl_checked:
-            from transmask_gym._gl import require_gl
-
             require_gl("Rendering a Meta-World scene")
             self._gl_checked = True
 

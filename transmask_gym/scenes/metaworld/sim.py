@@ -35,6 +35,7 @@ from transmask_gym.scenes.metaworld.model import (
     distractor_name,
     edit_spec,
 )
+from transmask_gym.scenes.model_cache import cached_model
 
 __all__ = ["make_metaworld_env", "metaworld_textures_dir", "scene_env_class"]
 
@@ -86,8 +87,6 @@ class _SceneHooks:
 
     def _initialize_simulation(self) -> tuple[Any, Any]:
         import mujoco
-
-        from transmask_gym.scenes.model_cache import cached_model
 
         textures = metaworld_textures_dir()
 

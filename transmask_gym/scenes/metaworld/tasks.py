@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from transmask_gym.scenes.metaworld.coverage import coverage_message
 from transmask_gym.scenes.metaworld.mt50 import (
     DEFAULT_KEEPOUT,
     IRRELEVANT_TARGET,
@@ -200,7 +201,6 @@ def get_task(name: str) -> MetaWorldTask:
         return METAWORLD_TASKS[name]
     if name in MT50_TASKS:
         return range_task(name)
-    from transmask_gym.scenes.metaworld.coverage import coverage_message
 
     raise ValueError(
         f"Unknown Meta-World task {name!r}; known tasks: the MT50 tasks {list(MT50_TASKS)}. "

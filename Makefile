@@ -1,8 +1,9 @@
 # The two Quickstart commands: `make demo` (the main job) and `make test` (the tests).
 # Both bootstrap what they need: uv (from PyPI, if it is not on PATH), the locked environment
-# (uv sync, from uv.lock), and for the tests OSMesa for CPU rendering (apt, when run as root).
-# The demo renders nothing, so it needs no OpenGL; `import transmask_gym` picks a headless back
-# end that loads (OSMesa, else EGL) or switches rendering off with the reason.
+# (uv sync, from uv.lock, with every extra: the dev group holds transmask-gym[all]), and for the
+# tests OSMesa for CPU rendering (apt, when run as root). The demo renders nothing, so it needs no
+# OpenGL; building a scene picks a headless back end that loads (OSMesa, else EGL) or switches
+# rendering off with the reason. `make lint` also checks the layers (lint-imports).
 
 UV := $(shell command -v uv 2>/dev/null || echo "python3 -m uv")
 

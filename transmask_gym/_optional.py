@@ -109,9 +109,9 @@ def _check_extra(extra: str) -> None:
 
 
 def _missing(module: str, extra: str, purpose: str | None) -> MissingExtraError:
-    what = purpose or EXTRAS[extra][0].upper() + EXTRAS[extra][1:]
+    what = purpose or EXTRAS[extra]
     return MissingExtraError(
-        f"{what} needs the optional module {module!r}, which this install lacks: "
+        f"The optional module {module!r} is not installed (for {what[0].lower()}{what[1:]}): "
         f'pip install "transmask-gym[{extra}]" (or, in a checkout, uv sync --extra {extra}).',
         name=module,
         extra=extra,

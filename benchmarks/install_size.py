@@ -8,8 +8,8 @@ transmask-gym``; ``all``: ``pip install "transmask-gym[all]"``) exports the lock
 (``uv export --no-dev``, with ``--extra all`` for ``all``), makes a fresh virtual environment
 (``uv venv``) in a temporary folder and installs the requirements and the wheel into it with
 ``uv pip install --link-mode copy`` (files copied, so the folder's size is what a new machine
-gets; no byte-compilation). A first, untimed install of ``all`` fills uv's cache (downloading
-what it lacks), so the timed installs run ``--offline`` from the cache: no download is timed.
+gets; no byte-compilation). The timed installs run ``--offline`` from uv's cache, so no download
+is timed; where the cache lacks a locked file, one untimed install of ``all`` fills it first.
 Reported per variant: the seconds of ``uv pip install``, the MB of the environment folder, the
 number of distributions, and what the core environment can do: import the extractor without any
 simulator, and refuse a Meta-World scene with the extra's name. The ratios' baseline is ``all``.
@@ -100,6 +100,7 @@ def _variant(name: str, wheel: Path, work: Path, *, warm: bool = False) -> dict[
     if name == "core":
         check = _run(str(venv / "bin" / "python"), "-c", CORE_CHECK, cwd=work)
         result["check"] = json.loads(check.strip().splitlines()[-1])
+    shutil.rmtree(venv, ignore_errors=True)
     return result
 
 
@@ -111,8 +112,11 @@ def main() -> None:
     try:
         _run("uv", "build", "--wheel", "--quiet", "--out-dir", str(work / "dist"))
         (wheel,) = sorted((work / "dist").glob("transmask_gym-*.whl"))
-        _variant("all", wheel, work, warm=True)
-        variants = {name: _variant(name, wheel, work) for name in ("all", "core")}
+        try:
+            variants = {name: _variant(name, wheel, work) for name in ("all", "core")}
+        except RuntimeError:  # uv's cache lacks a locked file: fill it once, untimed, then time
+            _variant("all", wheel, work, warm=True)
+            variants = {name: _variant(name, wheel, work) for name in ("all", "core")}
     finally:
         shutil.rmtree(work, ignore_errors=True)
     core, everything = variants["core"], variants["all"]

@@ -39,6 +39,8 @@ import ctypes.util
 import os
 import sys
 
+import torch
+
 from transmask_gym._optional import require_extra
 from transmask_gym.noise import quiet_robosuite
 
@@ -183,10 +185,6 @@ def require_gl(what: str = "Rendering") -> None:
 
 
 def _cuda_available() -> bool:
-    try:
-        import torch
-    except ImportError:  # pragma: no cover - torch is a dependency
-        return False
     return bool(torch.cuda.is_available())
 
 

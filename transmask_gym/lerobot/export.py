@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium
 import numpy as np
 
 from transmask_gym.atomic import atomic_write_json
@@ -91,8 +92,6 @@ def scene_fps(scene: str, keywords: Mapping[str, Any] | None = None) -> int:
     Raises:
         ValueError: If the scene cannot be made or declares no rate (pass ``fps`` then).
     """
-    import gymnasium
-
     try:
         env = gymnasium.make(scene, **dict(keywords or {}))
     except gymnasium.error.Error as error:

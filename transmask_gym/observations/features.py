@@ -44,6 +44,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
 from transmask_gym._optional import import_optional
 
@@ -69,8 +70,6 @@ _WARNED_RANDOM = False
 
 def imagenet_weights_file() -> Path:
     """Where torchvision's loader caches ResNet-18's ImageNet weights (``$TORCH_HOME``)."""
-    import torch
-
     weights = import_optional("torchvision.models", extra="visual").ResNet18_Weights
     name = os.path.basename(weights.IMAGENET1K_V1.url)
     return Path(torch.hub.get_dir()) / "checkpoints" / name
@@ -169,7 +168,6 @@ class ImageEncoder:
         device: str = "cpu",
         threads: int = 1,
     ) -> None:
-        import torch
 
         if isinstance(dim, bool) or not 1 <= int(dim) <= RESNET_DIM:
             raise ValueError(f"image_dim must be an int in 1..{RESNET_DIM}, got {dim!r}.")
@@ -200,7 +198,6 @@ class ImageEncoder:
         return self._forward(array)
 
     def _forward(self, array: np.ndarray) -> np.ndarray:
-        import torch
 
         with torch.inference_mode():
             batch = self.normalize(torch.as_tensor(array, device=self.device))
@@ -233,8 +230,6 @@ def _worker(threads: int) -> ThreadPoolExecutor | None:
     that a thread reads when it first uses torch; the worker sets its own count and reads it
     back (which fixes it for that thread), then the process-wide value is put back.
     """
-    import torch
-
     previous = torch.get_num_threads()
     if previous == threads:
         return None
@@ -262,7 +257,6 @@ def image_normalizer() -> Any:
 
 @functools.cache
 def _normalizer_class() -> type:
-    import torch
 
     class ImageNormalizer(torch.nn.Module):
         """``(B, H, W, 3)`` 0..255 -> ImageNet-normalised ``(B, 3, H, W)``."""
@@ -294,8 +288,6 @@ def build_trunk(weights: str, seed: int, *, resolved: str | None = None) -> Any:
     Raises:
         ValueError: As :func:`resolve_weights`, or for a file that does not load.
     """
-    import torch
-
     resnet18 = import_optional("torchvision.models", extra="visual").resnet18
     used = resolved or resolve_weights(weights)
     with torch.random.fork_rng(devices=[]):
@@ -325,7 +317,6 @@ def projection_matrix(dim: int, seed: int) -> np.ndarray | None:
 
 
 def _load(net: Any, path: Path) -> None:
-    import torch
 
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)

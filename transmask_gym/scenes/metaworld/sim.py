@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from gymnasium.spaces import Box
 
 from transmask_gym._optional import import_optional
 from transmask_gym.scenes.metaworld.model import (
@@ -144,7 +145,6 @@ def make_metaworld_env(task: str, edit: SceneEdit, *, goal_space_unbounded: bool
         The Meta-World environment instance.
     """
     _import_metaworld()
-    from gymnasium.spaces import Box
     from metaworld.env_dict import ALL_V3_ENVIRONMENTS
     from metaworld.types import Task
 

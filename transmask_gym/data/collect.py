@@ -49,7 +49,7 @@ from transmask_gym.data.table_mix import resolve_table_mix, table_counts
 from transmask_gym.experts import Expert, make_expert
 from transmask_gym.observations.wrapper import VisualConfig, find_visual_wrapper
 from transmask_gym.progress import bars_enabled, phase_done
-from transmask_gym.scenes.factory import VISUAL_KEYWORDS
+from transmask_gym.scenes.keywords import VISUAL_KEYWORDS
 from transmask_gym.scenes.options import VISUAL_OBS_MODES
 
 __all__ = ["CollectConfig", "CollectionError", "collect_demonstrations"]

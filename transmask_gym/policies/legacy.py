@@ -33,6 +33,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel, BasePolicy
 
+from transmask_gym.layout import StateLayout
 from transmask_gym.masking import TransMask
 from transmask_gym.masking.legacy import (
     config_from_legacy_keywords,
@@ -40,8 +41,12 @@ from transmask_gym.masking.legacy import (
     rows_per_element_from_state_dict,
 )
 from transmask_gym.masking.spaces import flat_layout_of_space
-from transmask_gym.policies.checkpoint import with_whole_config
-from transmask_gym.policies.serialization import _unused_schedule, decode_data, encode_data
+from transmask_gym.policies.serialization import (
+    _unused_schedule,
+    decode_data,
+    encode_data,
+    with_whole_config,
+)
 from transmask_gym.registries import CLASSES, registered_class, resolve
 
 __all__ = ["read_legacy_checkpoint"]
@@ -92,7 +97,6 @@ def _observation_space_of_mask(extractor_class: type, data: dict[str, Any]) -> s
     if extractor_class is TransMask:
         space: spaces.Space = data["observation_space"]
         return space
-    from transmask_gym.layout import StateLayout
 
     layout = data["features_extractor_kwargs"].get("state_layout")
     if layout is None:

@@ -18,6 +18,7 @@ from typing import Any
 
 import gymnasium
 
+from transmask_gym.observations.wrapper import VisualConfig, VisualObservation
 from transmask_gym.scenes.keywords import VISUAL_KEYWORDS, check_class_keywords
 from transmask_gym.scenes.options import VISUAL_OBS_MODES
 
@@ -46,7 +47,6 @@ def make_scene_instance(
             )
         env: gymnasium.Env[Any, Any] = cls(obs_mode=obs_mode, **kwargs)
         return env
-    from transmask_gym.observations.wrapper import VisualConfig, VisualObservation
 
     config = VisualConfig(mode=obs_mode, **visual)  # validate before the slow scene build
     scene = cls(obs_mode="privileged", **kwargs)

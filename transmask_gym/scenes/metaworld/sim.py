@@ -27,13 +27,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from gymnasium.spaces import Box
 
+from transmask_gym._optional import import_optional
 from transmask_gym.scenes.metaworld.model import (
     SceneEdit,
     calibrate_wrist_camera,
     distractor_name,
     edit_spec,
 )
+from transmask_gym.scenes.model_cache import cached_model
 
 __all__ = ["make_metaworld_env", "metaworld_textures_dir", "scene_env_class"]
 
@@ -41,15 +44,8 @@ _UNBOUNDED_PATH_LENGTH = 2**62
 
 
 def _import_metaworld() -> Any:
-    try:
-        import metaworld
-        import metaworld.env_dict
-    except ImportError as error:  # pragma: no cover - metaworld is a declared dependency
-        raise ImportError(
-            "The Meta-World scenes need Meta-World 3.1.1: run `uv sync` or "
-            '`pip install "metaworld==3.1.1"`.'
-        ) from error
-    return metaworld
+    import_optional("metaworld.env_dict", extra="metaworld", purpose="The Meta-World scenes")
+    return import_optional("metaworld", extra="metaworld", purpose="The Meta-World scenes")
 
 
 def metaworld_textures_dir() -> Path:
@@ -92,8 +88,6 @@ class _SceneHooks:
 
     def _initialize_simulation(self) -> tuple[Any, Any]:
         import mujoco
-
-        from transmask_gym.scenes.model_cache import cached_model
 
         textures = metaworld_textures_dir()
 
@@ -151,7 +145,6 @@ def make_metaworld_env(task: str, edit: SceneEdit, *, goal_space_unbounded: bool
         The Meta-World environment instance.
     """
     _import_metaworld()
-    from gymnasium.spaces import Box
     from metaworld.env_dict import ALL_V3_ENVIRONMENTS
     from metaworld.types import Task
 

@@ -5,3 +5,6 @@
 - file: benchmarks/sweeps/test_privileged.yaml
 - file: benchmarks/sweeps/test_privileged_0d.yaml
 - file: benchmarks/sweeps/paper_privileged_powered.yaml
+- file: benchmarks/sweeps/texture_visual.yaml
+- file: benchmarks/sweeps/texture_visual.yaml
+  set: [name=texture_visual_mix, "settings.experiment.table_mix=[mix]"]

@@ -19,7 +19,8 @@ Example:
     >>> options = resolve_scene_options(presets, ("wood", "marble"), split="ood", distractors=2)
     >>> options.tables, options.spawn_radius, options.distractors
     (('marble',), 0.2, 2)
-    >>> factors = factor_presets(id_table="wood", ood_table="marble", id_radius=0.1, ood_radius=0.2)
+    >>> factors = factor_presets(id_table="wood", ood_table="marble", id_radius=0.1, ood_radius=0.2,
+    ...                          unseen_tables=("gen-8",))
     >>> options = resolve_scene_options(factors, ("wood", "marble"), split="ood-distractors")
     >>> options.tables, options.target_radius, options.distractor_radius, options.lookalike
     (('wood',), 0.1, 0.2, False)
@@ -52,19 +53,30 @@ VISUAL_OBS_MODES = ("visual", "boxes", "pixels")
 """Modes built by wrapping the privileged scene (``transmask_gym.observations``)."""
 OBS_MODES = ("privileged", "native", *VISUAL_OBS_MODES)
 # The splits :func:`factor_presets` defines: ID, the combined OOD shift, then one factor each.
-FACTOR_SPLITS = ("id", "ood", "ood-texture", "ood-distractors", "ood-target", "ood-lookalike")
+# ``ood-texture-unseen`` changes the table to held-out ones that no training preset or training
+# mix (:mod:`~transmask_gym.data.table_mix`) draws from, one drawn per reset.
+FACTOR_SPLITS = (
+    "id",
+    "ood",
+    "ood-texture",
+    "ood-distractors",
+    "ood-target",
+    "ood-lookalike",
+    "ood-texture-unseen",
+)
 
 
-_TEXTURE_ONLY_SPLITS = ("ood-texture",)
+_TEXTURE_ONLY_SPLITS = ("ood-texture", "ood-texture-unseen")
 _TEXTURE_BLIND_STATES = ("privileged", "native")
 
 
 def same_as_by_construction(split: str, obs_mode: str) -> str | None:
     """The split whose episodes ``split`` repeats for a state by construction, or ``None``.
 
-    ``ood-texture`` changes only the table, which never reaches the privileged (or native)
-    state: evaluated there, it is the ``id`` split on other episodes. Such a split is not
-    evaluated; reports print "same as id by construction" in its column.
+    ``ood-texture`` (and ``ood-texture-unseen``) changes only the table, which never reaches
+    the privileged (or native) state: evaluated there, it is the ``id`` split on other
+    episodes. Such a split is not evaluated; reports print "same as id by construction" in its
+    column.
 
     Example:
         >>> same_as_by_construction("ood-texture", "privileged"), same_as_by_construction(
@@ -91,7 +103,7 @@ class SplitPreset:
     """What one evaluation split sets.
 
     Attributes:
-        table: Table texture name.
+        table: Table texture name, or several (one is drawn per reset).
         spawn_radius: Radius in metres of the disc in which every object spawns, unless
             ``target_radius`` or ``distractor_radius`` names a role's own.
         target_radius: Spawn radius of the target and the goal; ``None``: ``spawn_radius``.
@@ -99,7 +111,7 @@ class SplitPreset:
         lookalike: Distractors share the target's shape and colour.
     """
 
-    table: str
+    table: str | tuple[str, ...]
     spawn_radius: float
     target_radius: float | None = None
     distractor_radius: float | None = None
@@ -114,7 +126,12 @@ class SplitPreset:
 
 
 def factor_presets(
-    *, id_table: str, ood_table: str, id_radius: float, ood_radius: float
+    *,
+    id_table: str,
+    ood_table: str,
+    id_radius: float,
+    ood_radius: float,
+    unseen_tables: Sequence[str],
 ) -> dict[str, SplitPreset]:
     """The presets of :data:`FACTOR_SPLITS` from a simulator's ID and OOD table and radius.
 
@@ -122,15 +139,27 @@ def factor_presets(
     region; each ``ood-<factor>`` split changes one factor and keeps the others at ID:
     ``ood-texture`` the table, ``ood-distractors`` the distractors' region, ``ood-target`` the
     target's and the goal's region, ``ood-lookalike`` the distractors' look (the target's shape
-    and colour).
+    and colour); ``ood-texture-unseen`` shows one of ``unseen_tables`` per reset (tables the
+    simulator keeps out of every training mix).
+
+    Raises:
+        ValueError: When ``unseen_tables`` is empty or names the ID or the OOD table.
 
     Example:
         >>> presets = factor_presets(id_table="wood", ood_table="marble", id_radius=0.1,
-        ...                          ood_radius=0.2)
+        ...                          ood_radius=0.2, unseen_tables=("gen-8", "gen-9"))
+        >>> presets["ood-texture-unseen"].table
+        ('gen-8', 'gen-9')
         >>> presets["ood-target"]
         SplitPreset(table='wood', spawn_radius=0.1, target_radius=0.2, distractor_radius=None, \
 lookalike=False)
     """
+    unseen = tuple(str(name) for name in unseen_tables)
+    if not unseen or {id_table, ood_table} & set(unseen):
+        raise ValueError(
+            f"unseen_tables must name at least one table other than the ID table {id_table!r} "
+            f"and the OOD table {ood_table!r}, got {list(unseen)}."
+        )
     return {
         "id": SplitPreset(table=id_table, spawn_radius=id_radius),
         "ood": SplitPreset(table=ood_table, spawn_radius=ood_radius),
@@ -140,6 +169,7 @@ lookalike=False)
         ),
         "ood-target": SplitPreset(table=id_table, spawn_radius=id_radius, target_radius=ood_radius),
         "ood-lookalike": SplitPreset(table=id_table, spawn_radius=id_radius, lookalike=True),
+        "ood-texture-unseen": SplitPreset(table=unseen, spawn_radius=id_radius),
     }
 
 
@@ -223,7 +253,7 @@ def resolve_scene_options(
         )
     tables: tuple[str, ...]
     if table is None:
-        tables = (preset.table,)
+        tables = (preset.table,) if isinstance(preset.table, str) else tuple(preset.table)
     elif isinstance(table, str):
         tables = (table,)
     else:

@@ -16,8 +16,10 @@ What the edit does:
   geoms (shape, size, material, colour), with their collision geoms made to collide with the
   table. They are parked off the workspace until the scene places them at reset.
 - Table textures: every texture of :data:`~transmask_gym.scenes.metaworld.tasks.METAWORLD_TABLES`
-  is declared once (Meta-World's ``T_table`` serves ``"wood"``). Switching the table material's
-  ``mat_texid`` then changes the table without re-uploading anything to the GL context.
+  is declared once (Meta-World's ``T_table`` serves ``"wood"``), and every generated one of
+  :data:`~transmask_gym.scenes.generated_tables.GENERATED_TABLES` from its pixels. Switching
+  the table material's ``mat_texid`` then changes the table without re-uploading anything to
+  the GL context.
 - Cameras: Meta-World's ``corner`` camera renders upside down (its y axis points down); its axes
   are negated, which turns the image by 180 degrees into the right orientation. A
   :data:`FRONT_CAMERA` is added that looks at the workspace from across the table, and a
@@ -37,6 +39,7 @@ import mujoco
 import numpy as np
 
 from transmask_gym.scenes.colors import distractor_rgba
+from transmask_gym.scenes.generated_tables import GENERATED_TABLES, generated_table_image
 from transmask_gym.scenes.metaworld.tasks import METAWORLD_TABLES, WORKSPACE_CENTER
 
 __all__ = [
@@ -140,6 +143,16 @@ def _add_table_textures(spec: mujoco.MjSpec, textures_dir: Path) -> None:
         spec.add_texture(
             name=table_texture_name(table), type=mujoco.mjtTexture.mjTEXTURE_CUBE, file=str(path)
         )
+    for table in GENERATED_TABLES:
+        face = generated_table_image(table)
+        texture = spec.add_texture(
+            name=table_texture_name(table),
+            type=mujoco.mjtTexture.mjTEXTURE_CUBE,
+            width=face.shape[1],
+            height=6 * face.shape[0],
+            nchannel=3,
+        )
+        texture.data = np.ascontiguousarray(np.tile(face, (6, 1, 1))).tobytes()
 
 
 def _fix_corner_camera(spec: mujoco.MjSpec) -> None:

@@ -62,7 +62,7 @@ from transmask_gym.scenes.metaworld.state import (
 )
 from transmask_gym.scenes.metaworld.tasks import (
     METAWORLD_PRESETS,
-    METAWORLD_TABLES,
+    METAWORLD_TABLE_NAMES,
     METAWORLD_TASKS,
     get_task,
 )
@@ -186,7 +186,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         reject_visual_mode(obs_mode)
         self.options: SceneOptions = resolve_scene_options(
             METAWORLD_PRESETS,
-            tuple(METAWORLD_TABLES),
+            tuple(METAWORLD_TABLE_NAMES),
             split=split,
             distractors=distractors,
             table=table,
@@ -256,7 +256,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         model = self._mw.model
         self._table_material = model.material(TABLE_MATERIAL).id
         self._table_textures = {
-            name: model.texture(table_texture_name(name)).id for name in METAWORLD_TABLES
+            name: model.texture(table_texture_name(name)).id for name in METAWORLD_TABLE_NAMES
         }
         self._distractor_bodies = [
             model.body(distractor_name(i)).id for i in range(self.options.distractors)

@@ -4,6 +4,11 @@
 - :data:`METAWORLD_TASKS`: the four hand-wired tasks (spawn discs around the workspace centre).
 - :func:`range_task`: the task of any other MT50 task (Meta-World's own spawn ranges).
 - :data:`METAWORLD_TABLES`: table texture name -> file under ``metaworld/assets/textures/``.
+- :data:`METAWORLD_TABLE_NAMES`: every table texture a scene offers: those files and the
+  generated ones (:mod:`~transmask_gym.scenes.generated_tables`).
+- :data:`METAWORLD_MIX_TABLES`: the tables of the ``"mix"`` training mix
+  (:mod:`~transmask_gym.data.table_mix`); :data:`METAWORLD_UNSEEN_TABLES`: the held-out
+  tables of the ``"ood-texture-unseen"`` split, which no preset or mix trains on.
 - :data:`METAWORLD_PRESETS`: the split presets: ``"id"``, the combined ``"ood"`` and one split
   per OOD factor (:func:`~transmask_gym.scenes.options.factor_presets`).
 - :data:`WORKSPACE_CENTER`: xy centre of every spawn disc.
@@ -30,12 +35,15 @@ Example:
     'SawyerPickPlaceV3Policy'
     >>> sorted(METAWORLD_TABLES)
     ['darkwood', 'granite', 'marble', 'wood']
+    >>> METAWORLD_PRESETS["ood-texture-unseen"].table
+    ('gen-8', 'gen-9', 'gen-10', 'gen-11')
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from transmask_gym.scenes.generated_tables import GENERATED_TABLES
 from transmask_gym.scenes.metaworld.mt50 import (
     DEFAULT_KEEPOUT,
     IRRELEVANT_TARGET,
@@ -46,9 +54,12 @@ from transmask_gym.scenes.metaworld.mt50 import (
 from transmask_gym.scenes.options import SplitPreset, factor_presets
 
 __all__ = [
+    "METAWORLD_MIX_TABLES",
     "METAWORLD_PRESETS",
     "METAWORLD_TABLES",
+    "METAWORLD_TABLE_NAMES",
     "METAWORLD_TASKS",
+    "METAWORLD_UNSEEN_TABLES",
     "REACH_RADIUS",
     "WORKSPACE_CENTER",
     "MetaWorldTask",
@@ -160,8 +171,19 @@ METAWORLD_TABLES: dict[str, str] = {
     "darkwood": "darkwood.png",
 }
 
+METAWORLD_TABLE_NAMES: tuple[str, ...] = (*METAWORLD_TABLES, *GENERATED_TABLES)
+
+# The training mix: the ID table, two of the shipped textures and eight generated ones; the
+# ``ood`` table (marble) and the last four generated tables stay out of every training mix.
+METAWORLD_MIX_TABLES: tuple[str, ...] = ("wood", "granite", "darkwood", *GENERATED_TABLES[:8])
+METAWORLD_UNSEEN_TABLES: tuple[str, ...] = GENERATED_TABLES[8:]
+
 METAWORLD_PRESETS: dict[str, SplitPreset] = factor_presets(
-    id_table="wood", ood_table="marble", id_radius=0.1, ood_radius=0.2
+    id_table="wood",
+    ood_table="marble",
+    id_radius=0.1,
+    ood_radius=0.2,
+    unseen_tables=METAWORLD_UNSEEN_TABLES,
 )
 
 

@@ -27,6 +27,9 @@ def test_every_simulator_offers_every_factor_split(presets) -> None:
         "ood-target": (ident.table, (0.2, 0.1), False),
         "ood-lookalike": (ident.table, (0.1, 0.1), True),
     }
+    unseen = presets["ood-texture-unseen"]
+    assert (unseen.radii, unseen.lookalike) == ((0.1, 0.1), False)
+    assert {ident.table, ood.table}.isdisjoint(unseen.table)
     for split, (table, radii, lookalike) in expected.items():
         preset = presets[split]
         assert (preset.table, preset.radii, preset.lookalike) == (table, radii, lookalike), split

@@ -11,8 +11,14 @@ the script resumes): success per split, importance per group and the group-level
 and the AUROC of the relevant boxes' groups over the image-feature groups). The policy and the
 demonstration cache stay in ``--work`` (untracked).
 
+``--feature-shift`` trains nothing: on the mix's demonstrations (cached by a mix run) it scores
+how far a table left out of the normaliser's fit moves the image features (:func:`feature_shift`)
+and writes ``<task>__feature_shift__s<seed>.json``.
+
     OMP_NUM_THREADS=1 uv run python benchmarks/texture_pilot.py --runs mix-bc mix-transmask \
         --n-demos 30 --epochs 150 --n-rollouts 20 --horizon 150 --seed 0
+    OMP_NUM_THREADS=1 uv run python benchmarks/texture_pilot.py --feature-shift --n-demos 30 \
+        --horizon 150 --seed 0
 """
 
 from __future__ import annotations
@@ -78,15 +84,71 @@ def group_readout(importance: dict[str, float], relevant: set[str]) -> dict[str,
     }
 
 
+def feature_shift(demos: Any) -> dict[str, Any]:
+    """How far a table the normaliser did not see moves the image features, in standard units.
+
+    For each table of a mixed demonstration set but the first (the ID table): the features'
+    standardisation is fitted on the ID table's demonstrations alone (one-table training) or on
+    every other table's (a mix that leaves this table out), and the table's own demonstrations
+    are scored by the mean over feature columns of ``|mean shift| / std``. The same is reported
+    for the relevant boxes (they move only with the episodes' placements). Columns constant in
+    the fitted demonstrations are left out.
+
+    Args:
+        demos: A :class:`~transmask_gym.data.storage.DemoSet` collected with a table mix.
+
+    Returns:
+        ``{"tables": {table: {"one_table": ..., "leave_one_out": ..., "boxes_one_table": ...}}}``
+        and the means over tables.
+    """
+    observations = np.concatenate([np.asarray(t.obs) for t in demos.trajectories])
+    tables = np.concatenate(
+        [
+            [table] * len(t.obs)
+            for table, t in zip(demos.manifest["tables"], demos.trajectories, strict=True)
+        ]
+    )
+    layout = demos.layout
+    image = np.zeros(layout.size, dtype=bool)
+    boxes = np.zeros(layout.size, dtype=bool)
+    for group in layout.groups:
+        if group.name.startswith(IMAGE_GROUP_PREFIX):
+            image[group.slice] = True
+        elif group.relevant and group.name != "robot":
+            boxes[group.slice] = True
+
+    def shift(fit: np.ndarray, scored: np.ndarray, columns: np.ndarray) -> float:
+        reference = observations[fit][:, columns]
+        mean, std = reference.mean(axis=0), reference.std(axis=0)
+        varies = std > 1e-6  # a column constant in the fit has no standard unit
+        moved = np.abs(observations[scored][:, columns].mean(axis=0) - mean)
+        return float(np.mean(moved[varies] / std[varies]))
+
+    names = list(dict.fromkeys(demos.manifest["tables"]))
+    first = tables == names[0]
+    per_table = {
+        name: {
+            "one_table": shift(first, tables == name, image),
+            "leave_one_out": shift(tables != name, tables == name, image),
+            "boxes_one_table": shift(first, tables == name, boxes),
+        }
+        for name in names[1:]
+    }
+    means = {
+        key: float(np.mean([v[key] for v in per_table.values()]))
+        for key in next(iter(per_table.values()))
+    }
+    return {"id_table": names[0], "tables": per_table, "mean": means}
+
+
 def _relevant_groups(config: ExperimentConfig) -> set[str]:
     demos, _ = load_or_collect(config.collect_config())  # cached by the run
     return {group.name for group in demos.layout.groups if group.relevant}
 
 
-def run_one(name: str, args: argparse.Namespace) -> dict[str, Any]:
-    """Trains and evaluates run ``name``; returns its small JSON record."""
+def _config(name: str, args: argparse.Namespace) -> ExperimentConfig:
     method, state, table_mix = RUNS[name]
-    config = ExperimentConfig(
+    return ExperimentConfig(
         scene=f"TransMask/metaworld-{args.task}-v0",
         obs_mode=state,
         distractors=4,
@@ -102,6 +164,12 @@ def run_one(name: str, args: argparse.Namespace) -> dict[str, Any]:
         progress=False,
         expert_ceiling=False,
     )
+
+
+def run_one(name: str, args: argparse.Namespace) -> dict[str, Any]:
+    """Trains and evaluates run ``name``; returns its small JSON record."""
+    method, state, table_mix = RUNS[name]
+    config = _config(name, args)
     started = time.monotonic()
     result = run_experiment(config, args.work / f"{args.task}__{name}__s{args.seed}")
     importance = result.get("importance")
@@ -141,7 +209,19 @@ def main() -> None:
         "--n-splits", type=int, choices=(2, 3), default=2, help="2: id, unseen; 3: also marble"
     )
     parser.add_argument("--work", type=Path, default=WORK)
+    parser.add_argument(
+        "--feature-shift",
+        action="store_true",
+        help="only score the image features' shift per table on the mix's cached demos",
+    )
     args = parser.parse_args()
+    if args.feature_shift:
+        demos, _ = load_or_collect(_config("mix-bc", args).collect_config())
+        record = {"task": args.task, "n_demos": args.n_demos, "seed": args.seed}
+        record |= feature_shift(demos)
+        atomic_write_json(RESULTS / f"{args.task}__feature_shift__s{args.seed}.json", record)
+        print(json.dumps(record["mean"]), flush=True)
+        return
     for name in args.runs:
         path = RESULTS / f"{args.task}__{name}__s{args.seed}.json"
         if path.exists():

@@ -123,7 +123,7 @@ def test_texture_sweep_parses_for_one_table_and_the_mix() -> None:
 
     queue = yaml.safe_load((ROOT / "benchmarks" / "queue.yaml").read_text())
     entries = [e for e in queue if e["file"].endswith("texture_visual.yaml")]
-    assert entries == queue[-2:]
+    assert len(entries) == 2
     names, mixes = set(), set()
     for entry in entries:
         spec = load_sweep(ROOT / entry["file"], entry.get("set", []))

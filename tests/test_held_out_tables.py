@@ -135,3 +135,12 @@ def test_texture_sweep_parses_for_one_table_and_the_mix() -> None:
         mixes |= {config.resolved_table_mix() for config in configs}
     assert names == {"texture_visual", "texture_visual_mix"}
     assert mixes == {(), ("mix",)}
+
+
+def test_robosuite_unseen_split_draws_its_held_out_textures() -> None:
+    from transmask_gym.scenes.robosuite.scene import RobosuiteScene
+
+    env = RobosuiteScene("Lift", distractors=1, split="ood-texture-unseen")
+    drawn = {env.reset(seed=seed)[1]["table"] for seed in range(8)}
+    assert drawn <= set(UNSEEN_TABLES) and len(drawn) >= 3
+    env.close()

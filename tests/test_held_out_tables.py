@@ -22,8 +22,7 @@ from transmask_gym.scenes.robosuite.presets import (
     TABLE_TEXTURES,
     UNSEEN_TABLES,
 )
-from transmask_gym.sweep.cells import expand_cells
-from transmask_gym.sweep.spec import load_sweep
+from transmask_gym.sweep.spec import expand_cells, load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENES = ("TransMask/metaworld-pick-place-v0", "TransMask/robosuite-lift-v0")

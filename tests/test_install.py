@@ -154,3 +154,18 @@ def test_the_extras_cover_every_optional_import():
         for d in project["project"]["dependencies"]
     }
     assert not core & {"metaworld", "mujoco", "robosuite", "diffusers", "torchvision", "pandas"}
+
+
+def test_the_console_script_names_the_extra_when_the_cli_cannot_import():
+    code = (
+        "import sys\n"
+        "sys.modules['pandas'] = None  # as on a core-only install\n"
+        "from transmask_gym.console import main\n"
+        "sys.exit(main())\n"
+    )
+    completed = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=300
+    )
+    assert completed.returncode == 2, completed.stderr
+    assert "Traceback" not in completed.stderr
+    assert 'pip install "transmask-gym[all]"' in completed.stderr

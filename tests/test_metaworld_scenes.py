@@ -254,3 +254,19 @@ def test_expert_mostly_succeeds_ood(task: str) -> None:
     successes = [run_expert(env, seed=seed, max_steps=500) for seed in range(20)]
     assert np.mean(successes) >= 0.85
     env.close()
+
+
+def test_a_range_task_draws_its_objects_again_where_the_distractors_do_not_fit() -> None:
+    # On this seed box-close's first draw crowds the near-path region: a SpawnError used to end
+    # the whole sweep cell; the reset now draws the objects again.
+    env = gymnasium.make(
+        "TransMask/metaworld-box-close-v0",
+        split="ood-target",
+        distractors=4,
+        distractor_placement="near-path",
+    )
+    try:
+        obs, info = env.reset(seed=635498064)
+    finally:
+        env.close()
+    assert np.isfinite(obs).all() and info["success"] is False

@@ -77,6 +77,7 @@ from transmask_gym.scenes.sampling import SpawnError
 __all__ = ["MetaWorldScene"]
 
 _RGB_ROLE = 1  # mjtTextureRole.mjTEXROLE_RGB
+_RANGE_RESET_ATTEMPTS = 10  # object draws per reset of a range task before a SpawnError
 
 
 class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
@@ -422,7 +423,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
                 self._draw = self.randomization.draw(self.np_random, self._randomizer.n_lights)
                 self._randomizer.apply(self._draw)
             self._rng = self.np_random
-            native, _ = self._mw.reset()
+            native = self._reset_range_task()
             return self._observe(native), self._info({"success": False})
         placement = self._plan.sample(self.np_random)
         self._placement = placement
@@ -507,6 +508,23 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
             for index in set(range(len(xy))) - set(self._draw.active):
                 xy[index] = parked_xy(index)
         return np.column_stack((xy, np.full(len(xy), self._rest_z)))
+
+    def _reset_range_task(self) -> np.ndarray:
+        """Resets a range task, drawing its objects again where their distractors do not fit.
+
+        Meta-World draws the objects, then the hook places the distractors around them; a rare
+        draw (objects and goal crowding the distractors' region) leaves no room for them. The
+        episode's objects are then drawn again from the same generators (so the same seed gives
+        the same episode), at most :data:`_RANGE_RESET_ATTEMPTS` times.
+        """
+        for _ in range(_RANGE_RESET_ATTEMPTS - 1):
+            try:
+                native, _ = self._mw.reset()
+                return np.asarray(native)
+            except SpawnError:
+                continue
+        native, _ = self._mw.reset()  # the last draw: its SpawnError reaches the caller
+        return np.asarray(native)
 
     def _place_in_regions(self, keepout: KeepOut) -> np.ndarray:
         """Distractor xy in the placement's rectangle; widened once where the keep-out crowds it."""

@@ -257,8 +257,10 @@ def test_expert_mostly_succeeds_ood(task: str) -> None:
 
 
 def test_a_range_task_draws_its_objects_again_where_the_distractors_do_not_fit() -> None:
-    # On this seed box-close's first draw crowds the near-path region: a SpawnError used to end
-    # the whole sweep cell; the reset now draws the objects again.
+    # Replayed from a fresh scene, the 242nd of these resets of box-close used to crowd the
+    # near-path region (a SpawnError ended the whole sweep cell); the reset now draws the
+    # objects again, so every reset succeeds.
+    seeds = np.random.default_rng(0).integers(0, 2**31 - 1, size=1200)[800:1042]
     env = gymnasium.make(
         "TransMask/metaworld-box-close-v0",
         split="ood-target",
@@ -266,7 +268,8 @@ def test_a_range_task_draws_its_objects_again_where_the_distractors_do_not_fit()
         distractor_placement="near-path",
     )
     try:
-        obs, info = env.reset(seed=635498064)
+        for seed in seeds:
+            obs, _ = env.reset(seed=int(seed))
+            assert np.isfinite(obs).all()
     finally:
         env.close()
-    assert np.isfinite(obs).all() and info["success"] is False

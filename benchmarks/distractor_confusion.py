@@ -7,6 +7,18 @@ One small JSON per run goes to ``benchmarks/results/confusion/<task>__<placement
 (written atomically; runs already there are skipped, so the script resumes); the policy and the
 demonstration cache stay in ``--work`` (untracked). A table of all stored runs is printed last.
 
+Placements: the range tasks' ``distractor_placement`` values (``region``, ``near-target``,
+``near-path``, or ``preset``, which runs the task's preset placement and count of
+:func:`~transmask_gym.scenes.metaworld.placement.distractor_preset`, and stores the record under
+the placement it resolved to); ``disc`` for the hand-wired tasks (pick-place, push, dial-turn,
+reach), which draw their distractors in the target's own disc. A pair that does not apply
+(``disc`` on a range task or the reverse) is skipped with a note.
+
+Variations: ``--distractors``, ``--n-demos`` and ``--lookalike`` (hand-wired tasks only) away
+from the defaults (4, 50, off) add a suffix to the record's name, e.g.
+``handle-press-v3__near-target__d8__n10.json`` (``variation_suffix``); the defaults keep the
+plain name.
+
 ``--shift-only`` trains nothing: per task and placement it resets the ``ood-distractors`` scene
 ``--resets`` times and prints the share of distractor starts outside the ID rectangle (how far
 the split really moves them out of what the demonstrations saw).
@@ -14,6 +26,10 @@ the split really moves them out of what the demonstrations saw).
     OMP_NUM_THREADS=1 uv run python benchmarks/distractor_confusion.py \
         --tasks push-back-v3 sweep-v3 --placements region near-target \
         --epochs 100 --n-rollouts 20 --seed 0
+    OMP_NUM_THREADS=1 uv run python benchmarks/distractor_confusion.py \
+        --tasks handle-press-v3 --placements near-target --distractors 8 --n-demos 10
+    OMP_NUM_THREADS=1 uv run python benchmarks/distractor_confusion.py \
+        --tasks push-v3 --placements disc --lookalike
     OMP_NUM_THREADS=1 uv run python benchmarks/distractor_confusion.py --shift-only
 """
 
@@ -29,13 +45,19 @@ import numpy as np
 
 from transmask_gym.atomic import atomic_write_json
 from transmask_gym.scenes.keepout import DistractorRegion
+from transmask_gym.scenes.metaworld.placement import distractor_preset
 from transmask_gym.scenes.metaworld.scene import MetaWorldScene
+from transmask_gym.scenes.metaworld.tasks import get_task
 from transmask_gym.scenes.sampling import SpawnError
 from transmask_gym.training.experiment import ExperimentConfig, run_experiment
 
 RESULTS = Path(__file__).parent / "results" / "confusion"
 WORK = Path(__file__).parent / "out" / "confusion"
 SPLITS = ("id", "ood-distractors")
+DISC = "disc"
+"""The placement name of the hand-wired tasks (no ``distractor_placement`` option)."""
+DEFAULT_DISTRACTORS = 4
+DEFAULT_N_DEMOS = 50
 TASKS = (
     "push-back-v3",
     "sweep-v3",
@@ -48,17 +70,52 @@ TASKS = (
 )
 
 
-def record_path(results: Path, task: str, placement: str) -> Path:
-    """Where the record of one (task, placement) run is stored."""
-    return results / f"{task}__{placement}.json"
+def variation_suffix(distractors: int, n_demos: int, lookalike: bool) -> str:
+    """The record name's suffix for settings away from the defaults (``""`` at the defaults).
+
+    Example:
+        >>> variation_suffix(8, 10, False), variation_suffix(4, 50, True)
+        ('__d8__n10', '__lookalike')
+        >>> variation_suffix(4, 50, False) == ""
+        True
+    """
+    parts = []
+    if distractors != DEFAULT_DISTRACTORS:
+        parts.append(f"d{distractors}")
+    if n_demos != DEFAULT_N_DEMOS:
+        parts.append(f"n{n_demos}")
+    if lookalike:
+        parts.append("lookalike")
+    return "".join(f"__{part}" for part in parts)
 
 
-def cell_config(task: str, placement: str, args: argparse.Namespace) -> ExperimentConfig:
-    """The experiment cell of one (task, placement) run."""
+def record_path(
+    results: Path,
+    task: str,
+    placement: str,
+    distractors: int = DEFAULT_DISTRACTORS,
+    n_demos: int = DEFAULT_N_DEMOS,
+    lookalike: bool = False,
+) -> Path:
+    """Where the record of one (task, placement, variation) run is stored."""
+    suffix = variation_suffix(distractors, n_demos, lookalike)
+    return results / f"{task}__{placement}{suffix}.json"
+
+
+def applies(task: str, placement: str) -> bool:
+    """Whether ``placement`` is one ``task`` offers (``disc`` for the hand-wired tasks only)."""
+    return (get_task(task).spawn == "range") == (placement != DISC)
+
+
+def cell_config(
+    task: str, placement: str, args: argparse.Namespace, distractors: int
+) -> ExperimentConfig:
+    """The experiment cell of one (task, placement) run with ``distractors`` distractors."""
     return ExperimentConfig(
         scene=f"TransMask/metaworld-{task.removesuffix('-v3')}-v0",
-        distractors=args.distractors,
-        scene_kwargs={"distractor_placement": placement},
+        distractors=distractors,
+        lookalike=args.lookalike,
+        scene_kwargs={} if placement == DISC else {"distractor_placement": placement},
         method="bc",
         head="mlp",
         n_demos=args.n_demos,
@@ -76,10 +133,16 @@ def cell_config(task: str, placement: str, args: argparse.Namespace) -> Experime
 def compact(task: str, placement: str, result: dict[str, Any]) -> dict[str, Any]:
     """The stored record: config, per-split BC and expert success, outcomes and timings."""
     expert = result.get("expert") or {}
+    config = result["config"]
     return {
         "task": task,
         "placement": placement,
-        "config": result["config"],
+        "variation": {
+            "distractors": config["distractors"],
+            "n_demos": config["n_demos"],
+            "lookalike": config["lookalike"],
+        },
+        "config": config,
         "bc": {
             split: {
                 "success_rate": value["success_rate"],
@@ -100,15 +163,20 @@ def compact(task: str, placement: str, result: dict[str, Any]) -> dict[str, Any]
 def table(results: Path) -> str:
     """A markdown table of every stored record: expert id, BC id / ood-distractors, drop."""
     lines = [
-        "| task | placement | expert id | expert ood-d | bc id | bc ood-d | drop |",
-        "|---|---|---|---|---|---|---|",
+        "| task | placement | variation | expert id | expert ood-d | bc id | bc ood-d | drop |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for path in sorted(results.glob("*.json")):
         record = json.loads(path.read_text())
         bc, expert = record["bc"], record["expert"]
         bc_id, bc_ood = bc["id"]["success_rate"], bc["ood-distractors"]["success_rate"]
+        config = record["config"]
+        varied = variation_suffix(
+            config["distractors"], config["n_demos"], config["lookalike"]
+        ).strip("_")
         lines.append(
-            f"| {record['task']} | {record['placement']} | {expert.get('id', float('nan')):.2f} "
+            f"| {record['task']} | {record['placement']} | {varied.replace('__', ' ') or '-'} "
+            f"| {expert.get('id', float('nan')):.2f} "
             f"| {expert.get('ood-distractors', float('nan')):.2f} | {bc_id:.2f} | {bc_ood:.2f} "
             f"| {bc_id - bc_ood:+.2f} |"
         )
@@ -160,8 +228,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--tasks", nargs="+", default=list(TASKS))
     parser.add_argument("--placements", nargs="+", default=["region", "near-target"])
-    parser.add_argument("--distractors", type=int, default=4)
-    parser.add_argument("--n-demos", type=int, default=50)
+    parser.add_argument("--distractors", type=int, default=None, help="default: 4 (preset: its)")
+    parser.add_argument("--n-demos", type=int, default=DEFAULT_N_DEMOS)
+    parser.add_argument("--lookalike", action="store_true", help="hand-wired tasks only")
     parser.add_argument("--epochs", type=int, default=100)
     parser.add_argument("--n-rollouts", type=int, default=20)
     parser.add_argument("--n-envs", type=int, default=4)
@@ -188,13 +257,24 @@ def main() -> None:
                 )
         return
     for task in args.tasks:
-        for placement in args.placements:
-            path = record_path(args.results, task, placement)
+        for asked in args.placements:
+            placement, distractors = asked, args.distractors
+            if asked == "preset":
+                preset = distractor_preset(task)
+                placement = preset.placement if get_task(task).spawn == "range" else DISC
+                distractors = distractors if distractors is not None else preset.distractors
+            distractors = DEFAULT_DISTRACTORS if distractors is None else distractors
+            if not applies(task, placement):
+                print(f"{task} {placement}: skipped (disc is for the hand-wired tasks only)")
+                continue
+            path = record_path(
+                args.results, task, placement, distractors, args.n_demos, args.lookalike
+            )
             if path.exists():
                 continue
             started = time.perf_counter()
-            config = cell_config(task, placement, args)
-            result = run_experiment(config, args.work / f"{task}__{placement}")
+            config = cell_config(task, placement, args, distractors)
+            result = run_experiment(config, args.work / path.stem)
             record = compact(task, placement, result)
             atomic_write_json(path, record)
             rates = {split: value["success_rate"] for split, value in record["bc"].items()}

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import gymnasium
 import numpy as np
 import pytest
@@ -11,10 +14,16 @@ from transmask_gym.scenes.metaworld.model import BLOCK_HALF_SIZE
 from transmask_gym.scenes.metaworld.placement import (
     CROWDED_WIDENING,
     DISTRACTOR_PLACEMENTS,
+    DISTRACTOR_PRESETS,
+    FALLBACK_PRESET,
     NEAR_TARGET_MARGIN,
+    distractor_preset,
     placement_region,
 )
 from transmask_gym.scenes.metaworld.scene import MetaWorldScene
+from transmask_gym.sweep.tables import CONFUSION_DEMOS, confused_bc
+
+RECORDS = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "confusion"
 
 pytestmark = pytest.mark.filterwarnings("ignore:Constant\\(s\\) may be too high")
 
@@ -104,10 +113,51 @@ def test_expert_still_succeeds_with_confusing_distractors(task: str, placement: 
 
 
 def test_bad_placements_give_a_clear_error() -> None:
-    with pytest.raises(ValueError, match=r"Unknown distractor_placement 'nearby'.*near-target"):
+    with pytest.raises(
+        ValueError, match=r"Unknown distractor_placement 'nearby'.*near-target.*'preset'"
+    ):
         MetaWorldScene("sweep-v3", distractor_placement="nearby")
     with pytest.raises(ValueError, match="distractor_placement applies to range tasks"):
         MetaWorldScene("push-v3", distractor_placement="near-target")
     with pytest.raises(ValueError, match="needs the hand's start"):
         placement_region("near-path", (0.0, 0.6), (0.1, 0.7), 1.0)
     assert set(DISTRACTOR_PLACEMENTS) == {"region", "near-target", "near-path"}
+
+
+@pytest.mark.parametrize(
+    ("task", "placement"),
+    [("hammer-v3", "near-target"), ("door-open-v3", "near-path"), ("pick-place-v3", None)],
+)
+def test_a_preset_task_builds_with_its_placement(task: str, placement: str | None) -> None:
+    env = MetaWorldScene(task, distractors=2, distractor_placement="preset")
+    assert env.distractor_placement == placement  # None: a hand-wired task keeps its disc
+    if placement is not None:
+        assert placement == DISTRACTOR_PRESETS[task].placement
+        same = MetaWorldScene(task, distractors=2, distractor_placement=placement)
+        assert env.distractor_region == same.distractor_region
+        same.close()
+    env.reset(seed=0)
+    env.close()
+    # A range task without a record falls back to near-target, marked as not measured.
+    assert distractor_preset("window-open-v3") == FALLBACK_PRESET
+    assert FALLBACK_PRESET.confuses is None
+
+
+def test_presets_are_what_the_confusion_records_say() -> None:
+    records: dict[str, list[dict]] = {}
+    for path in RECORDS.glob("*.json"):
+        record = json.loads(path.read_text())
+        if record["config"]["n_demos"] == CONFUSION_DEMOS and not record["config"]["lookalike"]:
+            records.setdefault(record["task"], []).append(record)
+    for task, preset in DISTRACTOR_PRESETS.items():
+        assert task in records, f"{task} has a preset but no confusion record"
+        chosen = [
+            record
+            for record in records[task]
+            if record["placement"] == preset.placement
+            and record["config"]["distractors"] == preset.distractors
+        ]
+        assert chosen, f"no record of {task}'s preset {preset}"
+        assert confused_bc(chosen[0]) is preset.confuses, (task, preset)
+        if not preset.confuses:
+            assert not any(confused_bc(record) for record in records[task]), task

@@ -19,6 +19,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
@@ -32,7 +33,9 @@ __all__ = [
     "HEADLINE_STORES",
     "README_MARKERS",
     "StoreStatus",
+    "confused_bc",
     "confusion_markdown",
+    "confusion_variation",
     "headline_markdown",
     "replace_block",
     "results_page",
@@ -199,46 +202,101 @@ def results_page(store: str | Path) -> str:
     return "\n".join(lines)
 
 
-def confusion_markdown(records: str | Path) -> str:
-    """Per task and placement, BC's (and the expert's) success on ``id`` / ``ood-distractors``.
+CONFUSION_LOSS = 0.2
+"""BC's loss (``id`` - ``ood-distractors``) from which a confusion record counts as confused."""
+CONFUSION_EXPERT = 0.9
+"""The expert's success it must keep on both splits meanwhile."""
+CONFUSION_DEMOS = 50
+"""The demonstrations of the records that count (others are variations, shown only)."""
 
-    Reads ``benchmarks/distractor_confusion.py``'s records (``<task>__<placement>.json``). A task
-    counts as confusing BC where BC loses at least 0.2 under ``ood-distractors`` while the expert
-    keeps at least 0.9.
+
+def confusion_variation(config: dict[str, Any]) -> str:
+    """A confusion record's settings away from 4 distractors, 50 demos, no look-alikes.
+
+    Example:
+        >>> confusion_variation({"distractors": 8, "n_demos": 10, "lookalike": False})
+        '8 distractors, 10 demos'
+        >>> confusion_variation({"distractors": 4, "n_demos": 50, "lookalike": False})
+        '-'
+    """
+    parts = []
+    if int(config["distractors"]) != 4:
+        parts.append(f"{int(config['distractors'])} distractors")
+    if int(config["n_demos"]) != CONFUSION_DEMOS:
+        parts.append(f"{int(config['n_demos'])} demos")
+    if config.get("lookalike"):
+        parts.append("look-alikes")
+    return ", ".join(parts) or "-"
+
+
+def confused_bc(record: dict[str, Any]) -> bool:
+    """Whether a confusion record counts as BC confused by the distractors.
+
+    It does where BC (50 demos, no look-alikes) loses at least :data:`CONFUSION_LOSS` under
+    ``ood-distractors`` while the expert keeps :data:`CONFUSION_EXPERT` on both splits.
+    """
+    bc = {split: float(scores["success_rate"]) for split, scores in record["bc"].items()}
+    expert = [float(rate) for rate in (record.get("expert") or {}).values()]
+    config = record["config"]
+    counts = int(config["n_demos"]) == CONFUSION_DEMOS and not config.get("lookalike")
+    loss = bc["id"] - bc["ood-distractors"]
+    return counts and loss >= CONFUSION_LOSS - 1e-9 and min(expert, default=0.0) >= CONFUSION_EXPERT
+
+
+def confusion_markdown(records: str | Path) -> str:
+    """Per task, placement and variation: BC's and the expert's ``id`` / ``ood-distractors``.
+
+    Reads ``benchmarks/distractor_confusion.py``'s records (``<task>__<placement>.json``, with a
+    suffix such as ``__d8__n10`` for a variation). A task counts as confusing BC where a record
+    at 50 demonstrations without look-alikes does (:func:`confused_bc`); the ``preset`` column
+    marks the record of the task's
+    :func:`~transmask_gym.scenes.metaworld.placement.distractor_preset`.
     """
     import json
 
     from transmask_gym.scenes.benchmark_split import scene_role
     from transmask_gym.scenes.metaworld.mt50 import task_family
+    from transmask_gym.scenes.metaworld.placement import distractor_preset
 
-    rows, confused = [], set()
+    rows, tasks, confused = [], set(), set()
     for path in sorted(Path(records).glob("*.json")):
         record = json.loads(path.read_text())
         task, placement = str(record["task"]), str(record["placement"])
+        config = record["config"]
         bc = {split: float(scores["success_rate"]) for split, scores in record["bc"].items()}
         expert = {split: float(rate) for split, rate in (record.get("expert") or {}).items()}
         drop = bc["id"] - bc["ood-distractors"]
-        keeps = min(expert.values(), default=0.0) >= 0.9
-        if drop >= 0.2 and keeps:
+        tasks.add(task)
+        if confused_bc(record):
             confused.add(task)
+        preset = distractor_preset(task)
+        is_preset = (
+            placement in (preset.placement, "disc")
+            and int(config["distractors"]) == preset.distractors
+            and int(config["n_demos"]) == CONFUSION_DEMOS
+            and not config.get("lookalike")
+        )
         role = scene_role(f"TransMask/metaworld-{task.removesuffix('-v3')}-v0")
         nan = float("nan")
         ceiling = f"{expert.get('id', nan):.2f} / {expert.get('ood-distractors', nan):.2f}"
         rows.append(
-            f"| {task} | {task_family(task)} | {role} | {placement} | {ceiling} | "
+            f"| {task} | {task_family(task)} | {role} | {placement} | "
+            f"{confusion_variation(config)} | {'yes' if is_preset else ''} | {ceiling} | "
             f"{bc['id']:.2f} | {bc['ood-distractors']:.2f} | {drop:+.2f} |"
         )
     if not rows:
         return "No confusion record yet (`benchmarks/distractor_confusion.py`)."
-    tasks = {row.split(" | ")[0].removeprefix("| ") for row in rows}
     header = [
-        f"BC confused (loses >= 0.2 under `ood-distractors`, expert >= 0.9) on {len(confused)} "
-        f"of the {len(tasks)} tasks measured, with some placement. Plain BC, the settings of each "
-        f"record (`benchmarks/results/confusion/`; one seed).",
+        f"BC confused (loses >= {CONFUSION_LOSS} under `ood-distractors`, expert >= "
+        f"{CONFUSION_EXPERT}) on {len(confused)} of the {len(tasks)} tasks measured, with some "
+        f"placement at {CONFUSION_DEMOS} demos. Plain BC, the settings of each record "
+        "(`benchmarks/results/confusion/`; one seed); `variation`: settings away from 4 "
+        f"distractors and {CONFUSION_DEMOS} demos; `preset`: the task's "
+        '`distractor_placement="preset"`.',
         "",
-        "| task | family | role | placement | expert id / ood-distractors | BC id | "
-        "BC ood-distractors | loss (id - ood-distractors) |",
-        "|---|---|---|---|---|---|---|---|",
+        "| task | family | role | placement | variation | preset | expert id / ood-distractors "
+        "| BC id | BC ood-distractors | loss (id - ood-distractors) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     return "\n".join([*header, *rows])
 

@@ -4,7 +4,12 @@
 - :data:`DEFAULT_PLACEMENT`: the placement when none is asked for (today's rectangle).
 - :data:`NEAR_TARGET_MARGIN`: how far beyond the target's spawn range ``near-target`` reaches.
 - :data:`CROWDED_WIDENING`: how much a crowded ``near-*`` rectangle is widened in one episode.
+- :data:`PRESET`: the ``distractor_placement`` value that picks the task's preset.
+- :class:`DistractorPreset` / :data:`DISTRACTOR_PRESETS`: per task, the placement (and count)
+  under which plain BC was measured to be confused by the distractors.
+- :func:`distractor_preset`: one task's preset (a fallback for a task not measured).
 - :func:`check_placement`: validates a placement name (a clear error lists the known ones).
+- :func:`resolve_placement`: a placement name with ``"preset"`` resolved for one task.
 - :func:`placement_region`: the rectangle of one placement at one scale.
 
 ``"region"`` is the fixed table rectangle of
@@ -21,6 +26,14 @@ the expert's path stays clear. Where an episode's keep-out leaves a ``near-*`` r
 little room for every distractor, the scene draws that episode's distractors from the rectangle
 widened by :data:`CROWDED_WIDENING` (``region`` has no such fallback: it is never crowded).
 
+``"preset"`` resolves, per task, to the placement of :data:`DISTRACTOR_PRESETS`: the one under
+which plain BC (50 demonstrations) lost the most to ``ood-distractors`` while the scripted expert
+kept its success, chosen from the records of ``benchmarks/distractor_confusion.py``
+(``benchmarks/results/confusion/``; the choice and the numbers are in ``docs/design/scenes.md``).
+The default stays ``"region"`` so that a scene built without the option, and every stored sweep
+cell, means what it meant before. A preset's ``distractors`` is the count it was measured with;
+the scene does not impose it (``distractors`` stays the caller's), a benchmark passes it.
+
 Example:
     >>> placement_region("near-target", (-0.1, 0.6), (0.1, 0.7), 1.0)
     DistractorRegion(low=(-0.2, 0.5), high=(0.2, 0.8))
@@ -30,11 +43,14 @@ Example:
     DistractorRegion(low=(-0.2, 0.4), high=(0.2, 0.95))
     >>> placement_region("region", (-0.1, 0.6), (0.1, 0.7), 1.0)
     DistractorRegion(low=(-0.3, 0.45), high=(0.3, 0.85))
+    >>> resolve_placement("preset", "hammer-v3")
+    'near-target'
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 from transmask_gym.scenes.keepout import DistractorRegion
 from transmask_gym.scenes.metaworld.keepout import (
@@ -47,9 +63,14 @@ __all__ = [
     "CROWDED_WIDENING",
     "DEFAULT_PLACEMENT",
     "DISTRACTOR_PLACEMENTS",
+    "DISTRACTOR_PRESETS",
     "NEAR_TARGET_MARGIN",
+    "PRESET",
+    "DistractorPreset",
     "check_placement",
+    "distractor_preset",
     "placement_region",
+    "resolve_placement",
 ]
 
 DISTRACTOR_PLACEMENTS = ("region", "near-target", "near-path")
@@ -58,6 +79,56 @@ NEAR_TARGET_MARGIN = 0.1
 """Metres the ``near-target`` / ``near-path`` rectangle (ID) reaches beyond what it holds."""
 CROWDED_WIDENING = 1.5
 """Factor on a ``near-*`` rectangle's half-widths in an episode whose keep-out crowds it."""
+
+
+PRESET = "preset"
+"""The ``distractor_placement`` value that resolves to the task's :func:`distractor_preset`."""
+
+
+@dataclass(frozen=True)
+class DistractorPreset:
+    """Where (and how many) distractors go for one task in the confusing benchmark setting.
+
+    Attributes:
+        placement: One of :data:`DISTRACTOR_PLACEMENTS`.
+        distractors: The distractor count it was measured with.
+        confuses: Whether plain BC was measured to lose at least 0.2 under ``ood-distractors``
+            with it while the expert kept at least 0.9 (``False``: measured, and no setting
+            tried confused BC; ``None``: not measured, the fallback).
+    """
+
+    placement: str
+    distractors: int = 4
+    confuses: bool | None = True
+
+
+DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
+    "basketball-v3": DistractorPreset("near-target"),
+    "coffee-push-v3": DistractorPreset("near-target"),
+    "hammer-v3": DistractorPreset("near-target"),
+    "pick-place-wall-v3": DistractorPreset("near-target"),
+    "push-back-v3": DistractorPreset("near-target"),
+    "push-wall-v3": DistractorPreset("near-target"),
+    "sweep-v3": DistractorPreset("near-target"),
+    "button-press-topdown-v3": DistractorPreset("near-target", confuses=False),
+    "door-open-v3": DistractorPreset("near-path", confuses=False),
+    "drawer-close-v3": DistractorPreset("near-target", confuses=False),
+    "faucet-open-v3": DistractorPreset("near-target", confuses=False),
+    "handle-press-v3": DistractorPreset("near-target", confuses=False),
+}
+"""Per range task, its preset, chosen from ``benchmarks/results/confusion/`` (one seed)."""
+
+FALLBACK_PRESET = DistractorPreset("near-target", confuses=None)
+"""The preset of a range task with no record: the placement that confused BC most often."""
+
+
+def distractor_preset(task: str) -> DistractorPreset:
+    """The preset of a Meta-World range task (``"pick-place-v3"``-style name).
+
+    A task of :data:`DISTRACTOR_PRESETS` gets its measured preset; any other gets
+    :data:`FALLBACK_PRESET` (``confuses=None``: not measured).
+    """
+    return DISTRACTOR_PRESETS.get(task, FALLBACK_PRESET)
 
 
 def check_placement(placement: str) -> str:
@@ -69,10 +140,22 @@ def check_placement(placement: str) -> str:
     if not isinstance(placement, str) or placement not in DISTRACTOR_PLACEMENTS:
         raise ValueError(
             f"Unknown distractor_placement {placement!r}; choose one of "
-            f"{list(DISTRACTOR_PLACEMENTS)} ('region': a fixed table rectangle, 'near-target': "
-            "around the target's spawn range, 'near-path': around it and the hand's start)."
+            f"{[*DISTRACTOR_PLACEMENTS, PRESET]} ('region': a fixed table rectangle, "
+            "'near-target': around the target's spawn range, 'near-path': around it and the "
+            "hand's start, 'preset': the task's measured confusing placement)."
         )
     return placement
+
+
+def resolve_placement(placement: str, task: str) -> str:
+    """``placement``, or the preset's placement of ``task`` where it is :data:`PRESET`.
+
+    Raises:
+        ValueError: For a name that is neither a placement nor :data:`PRESET`.
+    """
+    if placement == PRESET:
+        return distractor_preset(task).placement
+    return check_placement(placement)
 
 
 def placement_region(

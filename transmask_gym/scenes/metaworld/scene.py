@@ -47,8 +47,9 @@ from transmask_gym.scenes.metaworld.model import (
 from transmask_gym.scenes.metaworld.placement import (
     CROWDED_WIDENING,
     DEFAULT_PLACEMENT,
-    check_placement,
+    PRESET,
     placement_region,
+    resolve_placement,
 )
 from transmask_gym.scenes.metaworld.randomize import MetaWorldRandomizer, parked_xy
 from transmask_gym.scenes.metaworld.ranges import scaled_range
@@ -141,7 +142,9 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         distractor_placement: Range tasks: where the distractors are drawn, ``"region"`` (a
             fixed table rectangle), ``"near-target"`` (around the target's spawn range, so
             their coordinates overlap the target's) or ``"near-path"`` (around the target's
-            range and the hand's start); ``None``: ``"region"``.
+            range and the hand's start), or ``"preset"`` (the task's measured confusing
+            placement, :func:`~transmask_gym.scenes.metaworld.placement.distractor_preset`; on
+            a hand-wired task, its disc); ``None``: ``"region"``.
 
     With any randomisation, ``info["randomization"]`` of ``reset`` and ``step`` records the
     episode's draw.
@@ -213,7 +216,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
         self._ranged = self.task.spawn == "range"
         self._plan: SpawnPlan | None = None
         self.distractor_placement: str | None = None
-        placement = check_placement(distractor_placement or DEFAULT_PLACEMENT)
+        placement = resolve_placement(distractor_placement or DEFAULT_PLACEMENT, self.task.name)
         if self._ranged:
             self.distractor_placement = placement
             if self.options.lookalike:
@@ -223,7 +226,7 @@ class MetaWorldScene(gymnasium.Env[np.ndarray, np.ndarray]):
                     "single target body to copy. Use another split."
                 )
         else:
-            if distractor_placement is not None:
+            if distractor_placement not in (None, PRESET):  # a preset here is the disc
                 raise ValueError(
                     f"distractor_placement applies to range tasks; {self.task.name} draws its "
                     "distractors in the target's own disc: set distractor_radius instead."

@@ -45,7 +45,7 @@ import numpy as np
 
 from transmask_gym.atomic import atomic_write_json
 from transmask_gym.scenes.keepout import DistractorRegion
-from transmask_gym.scenes.metaworld.placement import distractor_preset
+from transmask_gym.scenes.metaworld.placement import DISC, distractor_preset
 from transmask_gym.scenes.metaworld.scene import MetaWorldScene
 from transmask_gym.scenes.metaworld.tasks import get_task
 from transmask_gym.scenes.sampling import SpawnError
@@ -54,8 +54,6 @@ from transmask_gym.training.experiment import ExperimentConfig, run_experiment
 RESULTS = Path(__file__).parent / "results" / "confusion"
 WORK = Path(__file__).parent / "out" / "confusion"
 SPLITS = ("id", "ood-distractors")
-DISC = "disc"
-"""The placement name of the hand-wired tasks (no ``distractor_placement`` option)."""
 DEFAULT_DISTRACTORS = 4
 DEFAULT_N_DEMOS = 50
 TASKS = (

@@ -62,6 +62,7 @@ from transmask_gym.scenes.metaworld.keepout import (
 __all__ = [
     "CROWDED_WIDENING",
     "DEFAULT_PLACEMENT",
+    "DISC",
     "DISTRACTOR_PLACEMENTS",
     "DISTRACTOR_PRESETS",
     "NEAR_TARGET_MARGIN",
@@ -83,6 +84,8 @@ CROWDED_WIDENING = 1.5
 
 PRESET = "preset"
 """The ``distractor_placement`` value that resolves to the task's :func:`distractor_preset`."""
+DISC = "disc"
+"""The preset placement of a hand-wired task: its own spawn disc (it takes no placement)."""
 
 
 @dataclass(frozen=True)
@@ -90,7 +93,7 @@ class DistractorPreset:
     """Where (and how many) distractors go for one task in the confusing benchmark setting.
 
     Attributes:
-        placement: One of :data:`DISTRACTOR_PLACEMENTS`.
+        placement: One of :data:`DISTRACTOR_PLACEMENTS`, or :data:`DISC` for a hand-wired task.
         distractors: The distractor count it was measured with.
         confuses: Whether plain BC was measured to lose at least 0.2 under ``ood-distractors``
             with it while the expert kept at least 0.9 (``False``: measured, and no setting
@@ -103,7 +106,10 @@ class DistractorPreset:
 
 
 DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
+    "pick-place-v3": DistractorPreset(DISC),
+    "push-v3": DistractorPreset(DISC),
     "basketball-v3": DistractorPreset("near-target"),
+    "bin-picking-v3": DistractorPreset("near-target"),
     "coffee-push-v3": DistractorPreset("near-target"),
     "hammer-v3": DistractorPreset("near-target"),
     "pick-place-wall-v3": DistractorPreset("near-target"),
@@ -115,6 +121,7 @@ DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
     "drawer-close-v3": DistractorPreset("near-target", confuses=False),
     "faucet-open-v3": DistractorPreset("near-target", confuses=False),
     "handle-press-v3": DistractorPreset("near-target", confuses=False),
+    "sweep-into-v3": DistractorPreset("near-target", confuses=False),
 }
 """Per range task, its preset, chosen from ``benchmarks/results/confusion/`` (one seed)."""
 

@@ -12,7 +12,8 @@ Placements: the range tasks' ``distractor_placement`` values (``region``, ``near
 :func:`~transmask_gym.scenes.metaworld.placement.distractor_preset`, and stores the record under
 the placement it resolved to); ``disc`` for the hand-wired tasks (pick-place, push, dial-turn,
 reach), which draw their distractors in the target's own disc. A pair that does not apply
-(``disc`` on a range task or the reverse) is skipped with a note.
+(``disc`` on a range task or the reverse), or one whose distractors do not fit beside the
+task (``SpawnError``), is skipped with a note.
 
 Variations: ``--distractors``, ``--n-demos`` and ``--lookalike`` (hand-wired tasks only) away
 from the defaults (4, 50, off) add a suffix to the record's name, e.g.
@@ -272,7 +273,11 @@ def main() -> None:
                 continue
             started = time.perf_counter()
             config = cell_config(task, placement, args, distractors)
-            result = run_experiment(config, args.work / path.stem)
+            try:
+                result = run_experiment(config, args.work / path.stem)
+            except SpawnError as error:  # the placement leaves this task too little room
+                print(f"{task} {placement}: does not fit ({error})", flush=True)
+                continue
             record = compact(task, placement, result)
             atomic_write_json(path, record)
             rates = {split: value["success_rate"] for split, value in record["bc"].items()}

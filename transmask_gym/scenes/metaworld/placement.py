@@ -114,13 +114,16 @@ DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
     "hammer-v3": DistractorPreset("near-target"),
     "pick-place-wall-v3": DistractorPreset("near-target"),
     "push-back-v3": DistractorPreset("near-target"),
+    "peg-insert-side-v3": DistractorPreset("near-target"),
     "push-wall-v3": DistractorPreset("near-target"),
+    "shelf-place-v3": DistractorPreset("near-target"),
     "sweep-v3": DistractorPreset("near-target"),
     "button-press-topdown-v3": DistractorPreset("near-target", confuses=False),
     "door-open-v3": DistractorPreset("near-path", confuses=False),
     "drawer-close-v3": DistractorPreset("near-target", confuses=False),
     "faucet-open-v3": DistractorPreset("near-target", confuses=False),
     "handle-press-v3": DistractorPreset("near-target", confuses=False),
+    "plate-slide-v3": DistractorPreset("near-target", confuses=False),
     "sweep-into-v3": DistractorPreset("near-target", confuses=False),
 }
 """Per range task, its preset, chosen from ``benchmarks/results/confusion/`` (one seed)."""

@@ -122,6 +122,7 @@ DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
     "door-open-v3": DistractorPreset("near-path", confuses=False),
     "drawer-close-v3": DistractorPreset("near-target", confuses=False),
     "faucet-open-v3": DistractorPreset("near-target", confuses=False),
+    "hand-insert-v3": DistractorPreset("near-target", confuses=False),
     "handle-press-v3": DistractorPreset("near-target", confuses=False),
     "plate-slide-v3": DistractorPreset("near-target", confuses=False),
     "sweep-into-v3": DistractorPreset("near-target", confuses=False),

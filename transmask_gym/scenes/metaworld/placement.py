@@ -118,6 +118,7 @@ DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
     "push-wall-v3": DistractorPreset("near-target"),
     "shelf-place-v3": DistractorPreset("near-target"),
     "sweep-v3": DistractorPreset("near-target"),
+    "box-close-v3": DistractorPreset("near-path", confuses=False),
     "button-press-topdown-v3": DistractorPreset("near-target", confuses=False),
     "door-open-v3": DistractorPreset("near-path", confuses=False),
     "drawer-close-v3": DistractorPreset("near-target", confuses=False),

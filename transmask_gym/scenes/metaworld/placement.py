@@ -125,6 +125,7 @@ DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
     "faucet-open-v3": DistractorPreset("near-target", confuses=False),
     "hand-insert-v3": DistractorPreset("near-target", confuses=False),
     "handle-press-v3": DistractorPreset("near-target", confuses=False),
+    "pick-out-of-hole-v3": DistractorPreset("near-target", confuses=False),
     "plate-slide-v3": DistractorPreset("near-target", confuses=False),
     "sweep-into-v3": DistractorPreset("near-target", confuses=False),
 }

@@ -129,6 +129,7 @@ DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
     "handle-press-v3": DistractorPreset("near-target", confuses=False),
     "pick-out-of-hole-v3": DistractorPreset("near-target", confuses=False),
     "plate-slide-v3": DistractorPreset("near-target", confuses=False),
+    "plate-slide-side-v3": DistractorPreset("near-target", confuses=False),
     "sweep-into-v3": DistractorPreset("near-target", confuses=False),
 }
 """Per range task, its preset, chosen from ``benchmarks/results/confusion/`` (one seed)."""

@@ -122,6 +122,7 @@ DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
     "sweep-v3": DistractorPreset("near-target"),
     "box-close-v3": DistractorPreset("near-path", confuses=False),
     "button-press-topdown-v3": DistractorPreset("near-target", confuses=False),
+    "dial-turn-v3": DistractorPreset(DISC, confuses=False),
     "door-open-v3": DistractorPreset("near-path", confuses=False),
     "drawer-close-v3": DistractorPreset("near-target", confuses=False),
     "faucet-open-v3": DistractorPreset("near-target", confuses=False),
@@ -130,6 +131,7 @@ DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
     "pick-out-of-hole-v3": DistractorPreset("near-target", confuses=False),
     "plate-slide-v3": DistractorPreset("near-target", confuses=False),
     "plate-slide-side-v3": DistractorPreset("near-target", confuses=False),
+    "reach-v3": DistractorPreset(DISC, confuses=False),
     "sweep-into-v3": DistractorPreset("near-target", confuses=False),
 }
 """Per range task, its preset, chosen from ``benchmarks/results/confusion/`` (one seed)."""

@@ -112,6 +112,7 @@ DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
     "bin-picking-v3": DistractorPreset("near-target"),
     "coffee-pull-v3": DistractorPreset("near-target"),
     "coffee-push-v3": DistractorPreset("near-target"),
+    "disassemble-v3": DistractorPreset("near-target"),
     "hammer-v3": DistractorPreset("near-target"),
     "pick-place-wall-v3": DistractorPreset("near-target"),
     "push-back-v3": DistractorPreset("near-target"),

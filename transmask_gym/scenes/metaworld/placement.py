@@ -117,6 +117,8 @@ DISTRACTOR_PRESETS: Mapping[str, DistractorPreset] = {
     "pick-place-wall-v3": DistractorPreset("near-target"),
     "push-back-v3": DistractorPreset("near-target"),
     "peg-insert-side-v3": DistractorPreset("near-target"),
+    "plate-slide-back-v3": DistractorPreset("near-path"),
+    "plate-slide-back-side-v3": DistractorPreset("near-path"),
     "push-wall-v3": DistractorPreset("near-target"),
     "shelf-place-v3": DistractorPreset("near-target"),
     "stick-push-v3": DistractorPreset("near-target"),

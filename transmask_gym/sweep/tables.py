@@ -6,6 +6,8 @@
 - :func:`results_page`: a docs page for one store (status, IQM table, per-task means).
 - :func:`confusion_markdown`: the coverage table's confusion column: BC's and the expert's
   success on ``id`` and ``ood-distractors`` per task and distractor placement.
+- :func:`texture_pilot_markdown`: the texture pilots' success per split
+  (``docs/design/texture.md``).
 - :func:`replace_block`: puts generated text between a file's start and end markers.
 - :func:`update_tables`: regenerates (or, with ``check``, compares) every generated block.
 - :data:`HEADLINE_STORES`, :data:`README_MARKERS`.
@@ -44,6 +46,7 @@ __all__ = [
     "replace_block",
     "results_page",
     "store_status",
+    "texture_pilot_markdown",
     "update_tables",
 ]
 
@@ -57,6 +60,9 @@ HEADLINE_STORES = (
 README_MARKERS = ("<!-- results-table:start -->", "<!-- results-table:end -->")
 CONFUSION_MARKERS = ("<!-- confusion-table:start -->", "<!-- confusion-table:end -->")
 CONFUSION_RECORDS = Path("benchmarks/results/confusion")
+TEXTURE_PILOT_MARKERS = ("<!-- texture-pilot-table:start -->", "<!-- texture-pilot-table:end -->")
+TEXTURE_PILOT_RECORDS = Path("benchmarks/results/texture_pilot")
+TEXTURE_PILOT_PAGE = Path("docs/design/texture.md")
 CONFUSION_PAGE = Path("docs/design/scenes.md")
 RESULTS_DOCS = Path("docs/results")
 _BASELINE = "bc"
@@ -313,8 +319,48 @@ def replace_block(text: str, content: str, markers: tuple[str, str] = README_MAR
     return f"{head}{start}\n{content.strip()}\n{rest[body_end:]}"
 
 
+def texture_pilot_markdown(records: str | Path) -> str:
+    """The texture pilots' success per split (``benchmarks/texture_pilot.py``'s records).
+
+    One row per pilot record (the feature-shift record has no success and is left out): the
+    run, its method, state, training tables, sizes and each split's success with its count.
+    """
+    split_names: list[str] = []
+    rows = []
+    for path in sorted(Path(records).glob("*.json")):
+        record = json.loads(path.read_text())
+        if not isinstance(record.get("success"), dict):
+            continue
+        for split in record["success"]:
+            if split not in split_names:
+                split_names.append(split)
+        rows.append(record)
+    header = ["task", "run", "method", "state", "training tables", "demos / epochs", "seed"]
+    lines = [
+        "| " + " | ".join([*header, *(f"`{s}`" for s in split_names)]) + " |",
+        "|" + "---|" * (len(header) + len(split_names)),
+    ]
+    for record in rows:
+        n = int(record["n_rollouts"])
+        tables = ", ".join(record.get("table_mix") or []) or "the `id` table"
+        cells = [
+            str(record["task"]),
+            f"`{record['run']}`",
+            str(record["method"]),
+            str(record["state"]),
+            tables,
+            f"{record['n_demos']} / {record['epochs']}",
+            str(record["seed"]),
+        ]
+        for split in split_names:
+            rate = record["success"].get(split)
+            cells.append("–" if rate is None else f"{rate:.2f} ({round(rate * n)}/{n})")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def update_tables(root: str | Path, check: bool = False) -> list[Path]:
-    """Regenerates the README's headline block, the confusion table and one page per store.
+    """Regenerates the README's headline block, the generated docs tables, one page per store.
 
     Args:
         root: The repository root (``README.md``, ``benchmarks/results/``, ``docs/``).
@@ -339,6 +385,9 @@ def update_tables(root: str | Path, check: bool = False) -> list[Path]:
     page = root / CONFUSION_PAGE
     block = confusion_markdown(root / CONFUSION_RECORDS)
     put(page, replace_block(page.read_text(), block, CONFUSION_MARKERS))
+    page = root / TEXTURE_PILOT_PAGE
+    block = texture_pilot_markdown(root / TEXTURE_PILOT_RECORDS)
+    put(page, replace_block(page.read_text(), block, TEXTURE_PILOT_MARKERS))
     for store_file in sorted((root / "benchmarks" / "results").glob(f"*/{STORE_FILE}")):
         page = root / RESULTS_DOCS / f"{store_file.parent.name}.md"
         put(page, results_page(store_file.parent))

@@ -256,6 +256,7 @@ def test_expert_mostly_succeeds_ood(task: str) -> None:
     env.close()
 
 
+@pytest.mark.slow  # 242 resets, ~30 s
 def test_a_range_task_draws_its_objects_again_where_the_distractors_do_not_fit() -> None:
     # Replayed from a fresh scene, the 242nd of these resets of box-close used to crowd the
     # near-path region (a SpawnError ended the whole sweep cell); the reset now draws the

@@ -2,6 +2,8 @@
 
 The store comes from a real two-cell sweep (``benchmarks/sweeps/tiny.yaml``, BC only, seeds 0
 and 1); staleness is made by changing one recorded code fingerprint, as a code change would.
+The sweep and its re-runs take about a minute, so those tests are ``slow``; the comparison of
+two records runs by default (and in the module's doctest).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ def _stale_copy(spec, store: Path, target: Path) -> Path:
     return target
 
 
+@pytest.mark.slow
 def test_a_reproduced_sample_restamps_its_code_path(two_seeds, tmp_path: Path) -> None:
     spec, store = two_seeds
     stale = _stale_copy(spec, store, tmp_path / "store")
@@ -56,6 +59,7 @@ def test_a_reproduced_sample_restamps_its_code_path(two_seeds, tmp_path: Path) -
     assert stamp[-1]["by_cell"] == result.cell_id
 
 
+@pytest.mark.slow
 def test_a_sample_that_differs_leaves_its_code_path_stale(two_seeds, tmp_path: Path) -> None:
     spec, store = two_seeds
     stale = _stale_copy(spec, store, tmp_path / "store")
@@ -72,6 +76,7 @@ def test_a_sample_that_differs_leaves_its_code_path_stale(two_seeds, tmp_path: P
     assert all(record_status(c, stale, spec.version).state is CellState.STALE for c in others)
 
 
+@pytest.mark.slow
 def test_an_unknown_code_path_is_refused_with_the_known_ones(two_seeds, tmp_path: Path) -> None:
     spec, store = two_seeds
     stale = _stale_copy(spec, store, tmp_path / "store")

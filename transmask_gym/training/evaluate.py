@@ -48,6 +48,7 @@ from transmask_gym.data.scene_config import SceneConfig, make_scene_env
 from transmask_gym.data.seeding import derive_seeds
 from transmask_gym.observations.features import pin_weights
 from transmask_gym.progress import bars_enabled, phase_done
+from transmask_gym.scenes.registry import scene_specs
 from transmask_gym.training.vec_env import (
     DEFAULT_MIN_STEPS,
     SUBPROC_MIN_STEPS,
@@ -263,8 +264,6 @@ def evaluate_policy_success(
 
 def _horizon(scene: SceneConfig, split: str) -> tuple[int, str]:
     """The time limit of ``scene`` on ``split`` (its keyword, else its spec's) and its simulator."""
-    from transmask_gym.scenes.registry import scene_specs
-
     spec = scene_specs().get(scene.scene)
     given = scene.keywords(split).get("max_episode_steps")
     horizon = int(given) if given is not None else (0 if spec is None else spec.max_episode_steps)

@@ -3,6 +3,11 @@
 # them in this order, each resuming from its store, until the budget is spent; commit
 # benchmarks/results/ at every stop.
 - file: benchmarks/sweeps/test_privileged.yaml
+# The default re-checked on dev tasks (the test table showed it losing to BC once): its
+# candidates, then 3 rows per element without the column scale in a store of its own.
+- file: benchmarks/sweeps/dev_default.yaml
+- file: benchmarks/sweeps/dev_default.yaml
+  set: [name=dev_default_unscaled, "grid.methods=[transmask]", "settings.method_kwargs.transmask.column_scale=none"]
 - file: benchmarks/sweeps/test_privileged_0d.yaml
 - file: benchmarks/sweeps/paper_privileged_powered.yaml
 - file: benchmarks/sweeps/texture_visual.yaml

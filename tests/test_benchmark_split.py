@@ -41,3 +41,18 @@ def test_the_test_sweeps_name_only_test_scenes_and_search_nothing(name: str) -> 
     assert {scene_role(s) for s in spec.grid.scenes} == {"test"}
     assert not any(key.startswith("tune_") for key in spec.settings.experiment)
     assert "bc" in spec.grid.methods and "transmask" in spec.grid.methods
+
+
+def test_the_dev_default_sweep_names_only_dev_scenes_at_the_test_tables_sizes() -> None:
+    dev = load_sweep(ROOT / "benchmarks" / "sweeps" / "dev_default.yaml")
+    test = load_sweep(ROOT / "benchmarks" / "sweeps" / "test_privileged.yaml")
+    assert {scene_role(s) for s in dev.grid.scenes} == {"dev"}
+    tuned_before = {f"TransMask/metaworld-{t}-v0" for t in ("pick-place", "push", "dial-turn")}
+    assert not tuned_before & set(dev.grid.scenes)
+    assert {"bc", "transmask", "transmask-softmax"} <= set(dev.grid.methods)
+    assert (dev.grid.n_demos, dev.grid.seeds) == (test.grid.n_demos, test.grid.seeds)
+    assert (dev.settings.epochs, dev.settings.n_rollouts) == (
+        test.settings.epochs,
+        test.settings.n_rollouts,
+    )
+    assert dev.settings.experiment == test.settings.experiment

@@ -274,3 +274,29 @@ def test_a_range_task_draws_its_objects_again_where_the_distractors_do_not_fit()
             assert np.isfinite(obs).all()
     finally:
         env.close()
+
+
+@pytest.mark.parametrize(
+    ("task", "placement", "seed", "before"),
+    [("box-close", "near-path", 0, 5), ("drawer-open", "near-target", 4, 3)],
+)
+def test_a_seed_gives_the_same_episode_whatever_ran_before(
+    task: str, placement: str, seed: int, before: int
+) -> None:
+    # Meta-World's reset runs reset_model once on the previous episode's state; on these seeds
+    # the lid or the drawer left by the previous episode used to move the distractors' draw.
+    env = gymnasium.make(
+        f"TransMask/metaworld-{task}-v0",
+        split="ood-target",
+        distractors=4,
+        distractor_placement=placement,
+    )
+    try:
+        fresh, _ = env.reset(seed=seed)
+        env.reset(seed=before)
+        for _ in range(40):
+            env.step(np.array([0.0, 0.5, -1.0, 1.0], dtype=np.float32))
+        again, _ = env.reset(seed=seed)
+        np.testing.assert_array_equal(again, fresh)
+    finally:
+        env.close()

@@ -54,6 +54,10 @@ def metaworld_textures_dir() -> Path:
     return Path(metaworld.__file__).parent / "assets" / "textures"
 
 
+# The MjModel fields that Meta-World's ``reset_model`` edits to move fixtures and goals.
+_MODEL_FIELDS_EDITED_BY_RESETS = ("body_pos", "body_quat", "site_pos", "site_quat")
+
+
 class _SceneHooks:
     """Mixin put in front of a Meta-World env class (see the module docstring)."""
 
@@ -85,6 +89,11 @@ class _SceneHooks:
             ],
             dtype=np.int64,
         )
+        # Meta-World's reset_model moves fixtures by editing the model (box-close's box, the
+        # goal site); the reset puts them back first (see ``reset``).
+        self._scene_model_at_rest = tuple(
+            getattr(model, name).copy() for name in _MODEL_FIELDS_EDITED_BY_RESETS
+        )
 
     def _initialize_simulation(self) -> tuple[Any, Any]:
         import mujoco
@@ -102,6 +111,26 @@ class _SceneHooks:
         key = ("metaworld", self.fullpath, self._scene_edit, str(textures))
         model = cached_model(key, compile_model)
         return model, mujoco.MjData(model)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> Any:
+        """Meta-World's reset, from a reset ``MjData``.
+
+        Meta-World's ``reset`` runs ``reset_model`` once on the previous episode's state and
+        again after ``mj_resetData``. The first pass draws from the scene's generators (a
+        range task's objects, its distractors around them), and where the previous episode's
+        bodies reach those draws (box-close's lid settling on the box where the previous
+        episode put it, in the keep-out) the episode a seed gives would depend on what ran
+        before. Resetting the data, and the fixtures the model's last reset moved, first makes
+        both passes start from one state.
+        """
+        import mujoco
+
+        for name, value in zip(
+            _MODEL_FIELDS_EDITED_BY_RESETS, self._scene_model_at_rest, strict=True
+        ):
+            getattr(self.model, name)[:] = value
+        mujoco.mj_resetData(self.model, self.data)
+        return super().reset(seed=seed, options=options)  # type: ignore[misc]
 
     def reset_model(self) -> np.ndarray:
         import mujoco

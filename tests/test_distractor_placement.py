@@ -139,7 +139,7 @@ def test_a_preset_task_builds_with_its_placement(task: str, placement: str | Non
     env.reset(seed=0)
     env.close()
     # A range task without a record falls back to near-target, marked as not measured.
-    assert distractor_preset("window-open-v3") == FALLBACK_PRESET
+    assert distractor_preset("soccer-v3") == FALLBACK_PRESET  # not covered: no record
     assert FALLBACK_PRESET.confuses is None
 
 

@@ -1,7 +1,7 @@
 """Re-runs one stale record per code path of each store and re-stamps the records it vouches for.
 
     OMP_NUM_THREADS=1 uv run python benchmarks/reproduce_stale.py [--sweeps test_privileged ...]
-        [--budget 30m] [--groups metaworld/bc/mlp/privileged ...]
+        [--budget 30m] [--groups metaworld/bc/mlp/privileged[@<commit>] ...]
 
 After a refactor every record of ``benchmarks/results/<sweep>/`` reads as stale (a module it
 loaded changed). For each sweep of ``benchmarks/queue.yaml`` (or ``--sweeps``) this re-runs the
@@ -30,7 +30,9 @@ def main() -> int:
     """Re-runs the samples; returns 1 when a sample did not reproduce."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sweeps", nargs="*", help="store names (default: the queue's sweeps)")
-    parser.add_argument("--groups", nargs="*", help="only these code paths")
+    parser.add_argument(
+        "--groups", nargs="*", help="only these groups (path@commit) or code paths (every commit)"
+    )
     parser.add_argument("--budget", help="start no re-run after this long, e.g. 30m")
     parser.add_argument("--plan", action="store_true", help="print the plan, run nothing")
     args = parser.parse_args()
@@ -49,7 +51,8 @@ def main() -> int:
             print(f"{spec.name}: {group}: {len(members)} stale, sample {members[0][0].cell_id}")
         if args.plan or not plan:
             continue
-        groups = [g for g in args.groups if g in plan] if args.groups else None
+        known = {*plan, *(name.split("@")[0] for name in plan)}
+        groups = [g for g in args.groups if g in known] if args.groups else None
         for result in reproduce_stale(
             spec,
             store,

@@ -48,7 +48,8 @@ def test_a_reproduced_sample_restamps_its_code_path(two_seeds, tmp_path: Path) -
     spec, store = two_seeds
     stale = _stale_copy(spec, store, tmp_path / "store")
     plan = plan_reproduction(spec, stale)
-    assert list(plan) == [GROUP] and len(plan[GROUP]) == 2
+    ((group, members),) = plan.items()  # both records came from one commit
+    assert group.split("@")[0] == GROUP and len(members) == 2
     (result,) = reproduce_stale(spec, stale, allow_dirty=True)
     assert result.reproduced, result.difference
     assert sorted(result.restamped) == sorted(c.cell_id for c in expand_cells(spec))
@@ -63,7 +64,8 @@ def test_a_reproduced_sample_restamps_its_code_path(two_seeds, tmp_path: Path) -
 def test_a_sample_that_differs_leaves_its_code_path_stale(two_seeds, tmp_path: Path) -> None:
     spec, store = two_seeds
     stale = _stale_copy(spec, store, tmp_path / "store")
-    sample = plan_reproduction(spec, stale)[GROUP][0][0]
+    ((_, members),) = plan_reproduction(spec, stale).items()
+    sample = members[0][0]
     path = record_path(stale, sample.cell_id)
     record = json.loads(path.read_text())
     detail = record["splits"]["id"]["episodes_detail"]
@@ -80,7 +82,7 @@ def test_a_sample_that_differs_leaves_its_code_path_stale(two_seeds, tmp_path: P
 def test_an_unknown_code_path_is_refused_with_the_known_ones(two_seeds, tmp_path: Path) -> None:
     spec, store = two_seeds
     stale = _stale_copy(spec, store, tmp_path / "store")
-    with pytest.raises(ValueError, match="stale paths: \\['metaworld/bc/mlp/privileged'\\]"):
+    with pytest.raises(ValueError, match="stale groups: \\['metaworld/bc/mlp/privileged@"):
         reproduce_stale(spec, stale, groups=["robosuite/bc/mlp/privileged"], allow_dirty=True)
 
 
@@ -88,3 +90,18 @@ def test_losses_within_round_off_count_as_the_same() -> None:
     base = {"splits": {}, "train": {"final_loss": 0.25}}
     assert same_outcomes(base, {"splits": {}, "train": {"final_loss": 0.25 * (1 + 1e-9)}}) == ""
     assert "final_loss" in same_outcomes(base, {"splits": {}, "train": {"final_loss": 0.26}})
+
+
+@pytest.mark.slow
+def test_records_from_another_commit_form_their_own_group(two_seeds, tmp_path: Path) -> None:
+    # A sample run at one commit does not vouch for numbers another commit produced.
+    spec, store = two_seeds
+    stale = _stale_copy(spec, store, tmp_path / "store")
+    cells = expand_cells(spec)
+    path = record_path(stale, cells[1].cell_id)
+    record = json.loads(path.read_text())
+    record["record"]["commit"] = "0123456789abcdef0123456789abcdef01234567"
+    path.write_text(json.dumps(record))
+    plan = plan_reproduction(spec, stale)
+    assert len(plan) == 2 and f"{GROUP}@01234567" in plan
+    assert [c.cell_id for c, _ in plan[f"{GROUP}@01234567"]] == [cells[1].cell_id]

@@ -1,7 +1,8 @@
 """Re-running a sample of stale records to show that a code change left their numbers alone.
 
 - :func:`code_path` / :func:`plan_reproduction`: stale records grouped by the code they run
-  (method, head, state, simulator), and the cheapest record of each group to re-run.
+  (method, head, state, simulator) and the commit that produced their numbers, and the
+  cheapest record of each group to re-run.
 - :func:`same_outcomes`: whether two records of one cell measured the same thing.
 - :func:`reproduce_stale`: re-runs each group's sample with the current code; when it reproduces
   its record episode for episode, every stale record of the group is re-stamped with the current
@@ -23,8 +24,10 @@ itself changed, and those records are never re-stamped.
 
 The check is a sample, not a proof: a change that alters only the cells of a group that the
 sample does not exercise (another task's placement code, say) would pass it. Groups are
-therefore per simulator, method, head and state, and the re-stamped records say which cell
-vouched for them.
+therefore per simulator, method, head and state, and per the commit a record's numbers came
+from (``record.commit``, which a re-stamp keeps): a sample run at one commit says nothing about
+records another commit produced, whose code may have differed in what the sample does not
+touch. The re-stamped records say which cell vouched for them.
 
 Example:
     >>> a = {"splits": {"id": {"episodes_detail": {"seeds": [1], "success": [1], "steps": [9]}}}}
@@ -56,6 +59,7 @@ __all__ = [
     "code_path",
     "plan_reproduction",
     "reproduce_stale",
+    "reproduction_group",
     "same_outcomes",
 ]
 
@@ -113,8 +117,24 @@ def code_path(cell: Cell) -> str:
     return f"{simulator}/{cell.method}/{cell.head}/{cell.state_type}"
 
 
+def reproduction_group(cell: Cell, record: Mapping[str, Any]) -> str:
+    """``<code path>@<commit>``: a stale record's group, by its code path and origin.
+
+    The commit is the one the record's numbers were produced at (``record.commit``, kept by
+    a re-stamp), shortened to 8 digits.
+
+    Example:
+        >>> cell = Cell(scene="TransMask/metaworld-reach-v0", method="bc", head="mlp",
+        ...             n_demos=5, seed=0, epochs=1, n_rollouts=1)
+        >>> reproduction_group(cell, {"record": {"commit": "9429fd0c6f0e1d2c"}})
+        'metaworld/bc/mlp/privileged@9429fd0c'
+    """
+    commit = str((record.get("record") or {}).get("commit") or "unknown")
+    return f"{code_path(cell)}@{commit[:8]}"
+
+
 def plan_reproduction(spec: SweepSpec, store: str | Path) -> dict[str, list[tuple[Cell, float]]]:
-    """The store's records that are stale by code alone, grouped by :func:`code_path`.
+    """The store's records that are stale by code alone, grouped by :func:`reproduction_group`.
 
     Returns:
         Group to ``(cell, recorded wall time)`` pairs, cheapest first (ties by cell id).
@@ -126,7 +146,7 @@ def plan_reproduction(spec: SweepSpec, store: str | Path) -> dict[str, list[tupl
             continue
         record = read_json(record_path(store, cell.cell_id))
         wall = float(record.get("wall_time_s") or math.inf)
-        groups.setdefault(code_path(cell), []).append((cell, wall))
+        groups.setdefault(reproduction_group(cell, record), []).append((cell, wall))
     for members in groups.values():
         members.sort(key=lambda pair: (pair[1], pair[0].cell_id))
     return groups
@@ -227,7 +247,8 @@ def reproduce_stale(
     Args:
         spec: The sweep the store belongs to.
         store: The results store.
-        groups: Only these code paths (``None``: all with stale records).
+        groups: Only these groups (:func:`reproduction_group` names, or bare code paths for
+            every commit of a path; ``None``: all with stale records).
         budget_s: Start no re-run after this many seconds.
         work_dir: Where re-runs write their cells (``None``: a temporary directory, removed).
         allow_dirty: Re-stamp even when the package differs from its commit (for tests).
@@ -249,12 +270,13 @@ def reproduce_stale(
     store = Path(store)
     plan = plan_reproduction(spec, store)
     if groups is not None:
-        unknown = sorted(set(groups) - set(plan))
+        wanted = {name for name in plan if name in groups or name.split("@")[0] in groups}
+        unknown = sorted(g for g in groups if not any(g in (n, n.split("@")[0]) for n in wanted))
         if unknown:
             raise ValueError(
-                f"no stale records on code path(s) {unknown}; stale paths: {sorted(plan)}."
+                f"no stale records in group(s) {unknown}; stale groups: {sorted(plan)}."
             )
-        plan = {name: plan[name] for name in groups}
+        plan = {name: plan[name] for name in sorted(wanted)}
     deadline = None if budget_s is None else time.monotonic() + budget_s
     scratch = Path(work_dir) if work_dir is not None else Path(tempfile.mkdtemp(prefix="repro-"))
     results: list[Reproduction] = []

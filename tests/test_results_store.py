@@ -56,6 +56,7 @@ def test_finished_cells_leave_compact_records_with_their_provenance(stored) -> N
         assert provenance["cell_id"] == cell.cell_id
         assert len(provenance["config_hash"]) == 16
         assert provenance["machine"]["cpu_count"] == os.cpu_count()
+        assert "cpu_model" in provenance["machine"]  # None where /proc/cpuinfo is missing
         assert "transmask_gym.training.experiment" in provenance["code"]
         assert not any(name.startswith("transmask_gym.sweep") for name in provenance["code"])
         assert record["versions"]["torch"]

@@ -281,12 +281,29 @@ def checkout_commit() -> dict[str, Any]:
     return {"commit": commit, "dirty": bool(status)}
 
 
+def _cpu_model() -> str | None:
+    """The CPU's model name (Linux ``/proc/cpuinfo``), ``None`` where it cannot be read.
+
+    torch's CPU kernels may round differently on another CPU model, so a record that does not
+    reproduce on another machine can be told apart from one whose code changed.
+    """
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as cpuinfo:
+            for line in cpuinfo:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        return None
+    return None
+
+
 def _machine() -> dict[str, Any]:
     import torch
 
     return {
         "platform": platform.platform(),
         "processor": platform.processor() or platform.machine(),
+        "cpu_model": _cpu_model(),
         "cpu_count": os.cpu_count(),
         "torch_threads": torch.get_num_threads(),
         "cuda": torch.cuda.is_available(),

@@ -13,6 +13,10 @@ and reports the distribution (quantiles, max) and the smallest horizon that keep
 horizon would have kept. Written as JSON (``--out``).
 
     python benchmarks/success_horizons.py --scenes TransMask/robosuite-lift-v0 --episodes 50
+    python benchmarks/success_horizons.py --episodes 0 --scenes ...  # the stored records only
+
+With the records it also reports the share of the stored policy episodes' steps that the
+shorter horizon would not have run (failing episodes run the whole horizon).
 """
 
 from __future__ import annotations
@@ -57,6 +61,32 @@ def stored_success_steps(results_root: Path) -> dict[str, dict[str, list[int]]]:
     return found
 
 
+def stored_episode_steps(results_root: Path) -> dict[str, list[int]]:
+    """Scene -> the step count of every stored policy episode, successful or not."""
+    found: dict[str, list[int]] = defaultdict(list)
+    for path in sorted(results_root.glob("*/cells/*.json")):
+        record = json.loads(path.read_text())
+        scene = str((record.get("config") or {}).get("scene"))
+        for scores in (record.get("splits") or {}).values():
+            detail = scores.get("episodes_detail") if isinstance(scores, dict) else None
+            if detail:
+                found[scene] += [int(step) for step in detail["steps"]]
+    return found
+
+
+def evaluation_steps_saved(episode_steps: list[int], horizon: int | None) -> float | None:
+    """The share of the stored episodes' steps that ``horizon`` would not have run.
+
+    A failing episode runs the whole current horizon, so this is mostly what a shorter horizon
+    saves on the failures (a success later than ``horizon`` is cut too, and counted as dropped
+    by ``share_within_current_horizon`` of the new horizon).
+    """
+    if not episode_steps or horizon is None:
+        return None
+    array = np.asarray(episode_steps)
+    return float(np.maximum(array - horizon, 0).sum() / array.sum())
+
+
 def expert_success_steps(scene: str, splits: list[str], episodes: int, seed: int) -> list[int]:
     """The expert's success steps on ``splits`` (``episodes`` each), at the scene's horizon."""
     from transmask_gym.data.scene_config import SceneConfig
@@ -99,6 +129,7 @@ def main() -> None:
     args = parser.parse_args()
     specs = scene_specs()
     stored = stored_success_steps(ROOT / "benchmarks" / "results")
+    episodes = stored_episode_steps(ROOT / "benchmarks" / "results")
     report: dict[str, object] = {
         "benchmark": "success_horizons",
         "episodes_per_split": args.episodes,
@@ -110,13 +141,23 @@ def main() -> None:
     for scene in args.scenes:
         horizon = specs[scene].max_episode_steps
         start = time.perf_counter()
-        expert = expert_success_steps(scene, args.splits, args.episodes, args.seed)
+        expert = (
+            expert_success_steps(scene, args.splits, args.episodes, args.seed)
+            if args.episodes
+            else []
+        )
         sources = {"expert": expert, **stored.get(scene, {})}
         everything = [step for steps in sources.values() for step in steps]
+        summary = summarize(everything, horizon, args.keep)
+        shorter = summary.get(f"horizon_keeping_{args.keep}")
         report["scenes"][scene] = {  # type: ignore[index]
             "current_horizon": horizon,
             "expert_seconds": round(time.perf_counter() - start, 2),
-            "all": summarize(everything, horizon, args.keep),
+            "all": summary,
+            "stored_policy_episodes": len(episodes.get(scene, [])),
+            "stored_steps_saved_at_that_horizon": evaluation_steps_saved(
+                episodes.get(scene, []), shorter if isinstance(shorter, int) else None
+            ),
             **{name: summarize(steps, horizon, args.keep) for name, steps in sources.items()},
         }
         print(scene, json.dumps(report["scenes"][scene]["all"]))  # type: ignore[index]

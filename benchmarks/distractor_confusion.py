@@ -32,6 +32,12 @@ the split really moves them out of what the demonstrations saw).
     OMP_NUM_THREADS=1 uv run python benchmarks/distractor_confusion.py \
         --tasks push-v3 --placements disc --lookalike
     OMP_NUM_THREADS=1 uv run python benchmarks/distractor_confusion.py --shift-only
+    OMP_NUM_THREADS=1 uv run python benchmarks/distractor_confusion.py --correlation --resets 200
+
+``--correlation`` trains nothing either: for every (task, placement) of the stored records it
+resets the ``id`` scene ``--resets`` times and measures how much the distractors' starts tell
+about the target's and goal's (:func:`correlation`), into ``correlation/distractors.json``
+beside the records; the confusion table shows it as ``proxy R2``.
 """
 
 from __future__ import annotations
@@ -54,6 +60,7 @@ from transmask_gym.training.experiment import ExperimentConfig, run_experiment
 
 RESULTS = Path(__file__).parent / "results" / "confusion"
 WORK = Path(__file__).parent / "out" / "confusion"
+CORRELATION = Path("correlation") / "distractors.json"
 SPLITS = ("id", "ood-distractors")
 DEFAULT_DISTRACTORS = 4
 DEFAULT_N_DEMOS = 50
@@ -218,9 +225,76 @@ def shift(task: str, placement: str, resets: int) -> dict[str, float]:
     }
 
 
+def id_starts(task: str, placement: str, resets: int) -> tuple[np.ndarray, np.ndarray]:
+    """ID starts over seeds ``0..resets-1`` (``placement`` :data:`DISC`: a hand-wired task).
+
+    Returns:
+        The target's and goal's xy ``(resets, 4)`` and the distractors' ``(resets, 8)``.
+    """
+    env = MetaWorldScene(
+        task, split="id", distractor_placement=None if placement == DISC else placement
+    )
+    task_xy, distractor_xy = [], []
+    for seed in range(resets):
+        env.reset(seed=seed)
+        placed = env.placement
+        assert placed is not None
+        goal = np.zeros(2) if placed.goal_xyz is None else np.asarray(placed.goal_xyz)[:2]
+        task_xy.append(np.concatenate((placed.target_xy, goal)))
+        distractor_xy.append(np.asarray(placed.distractors_xy).ravel())
+    env.close()
+    return np.asarray(task_xy), np.asarray(distractor_xy)
+
+
+def correlation(task: str, placement: str, resets: int) -> dict[str, float]:
+    """How much the distractors' ID starts tell about where the target and goal start.
+
+    The scene draws the distractors outside the keep-out of the objects it has placed, so their
+    starts can depend on the target's: a policy may then read a distractor as a proxy for it,
+    and lose it when ``ood-target`` or ``ood-distractors`` breaks the link.
+
+    Returns:
+        ``max_abs_corr``: the largest |Pearson correlation| between a distractor coordinate and
+        the target's or goal's x or y; ``r2_target``: the adjusted R^2 of a linear fit of the
+        target's x and y (the mean of the two) on every distractor coordinate.
+    """
+    task_xy, distractor_xy = id_starts(task, placement, resets)
+    moving = task_xy.std(axis=0) > 1e-9
+    if not moving.any():
+        return {"max_abs_corr": 0.0, "r2_target": 0.0, "resets": resets}
+    corr = np.corrcoef(np.concatenate((task_xy[:, moving], distractor_xy), axis=1), rowvar=False)
+    block = corr[: moving.sum(), moving.sum() :]
+    design = np.column_stack((np.ones(resets), distractor_xy))
+    r2 = []
+    for column in range(2):
+        target = task_xy[:, column]
+        if target.std() <= 1e-9:
+            continue
+        fitted = design @ np.linalg.lstsq(design, target, rcond=None)[0]
+        plain = 1.0 - np.sum((target - fitted) ** 2) / np.sum((target - target.mean()) ** 2)
+        regressors = design.shape[1] - 1
+        r2.append(1.0 - (1.0 - plain) * (resets - 1) / (resets - regressors - 1))
+    return {
+        "max_abs_corr": float(np.nanmax(np.abs(block))),
+        "r2_target": float(np.mean(r2)) if r2 else 0.0,
+        "resets": resets,
+    }
+
+
 def area(region: DistractorRegion) -> float:
     """The rectangle's area in square metres."""
     return float(np.prod(np.subtract(region.high, region.low)))
+
+
+def write_correlations(results: Path, resets: int) -> None:
+    """:func:`correlation` for every (task, placement) of the stored records, into one JSON."""
+    records = [json.loads(path.read_text()) for path in sorted(results.glob("*.json"))]
+    pairs = sorted({(record["task"], record["placement"]) for record in records})
+    found: dict[str, dict[str, float]] = {}
+    for task, placement in pairs:
+        found[f"{task}__{placement}"] = correlation(task, placement, resets)
+        print(task, placement, found[f"{task}__{placement}"], flush=True)
+    atomic_write_json(results / CORRELATION, {"resets": resets, "pairs": found})
 
 
 def main() -> None:
@@ -238,7 +312,16 @@ def main() -> None:
     parser.add_argument("--work", type=Path, default=WORK)
     parser.add_argument("--shift-only", action="store_true")
     parser.add_argument("--resets", type=int, default=25)
+    parser.add_argument(
+        "--correlation",
+        action="store_true",
+        help="train nothing: how much the distractors' ID starts tell about the target's, per "
+        f"stored record's task and placement, into {CORRELATION.name}",
+    )
     args = parser.parse_args()
+    if args.correlation:
+        write_correlations(args.results, args.resets)
+        return
     if args.shift_only:
         print("| task | placement | OOD starts outside ID box | beyond 2 ID sd | ID/OOD area |")
         print("|---|---|---|---|---|")

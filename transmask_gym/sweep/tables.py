@@ -263,6 +263,7 @@ def confusion_markdown(records: str | Path) -> str:
     :func:`~transmask_gym.scenes.metaworld.placement.distractor_preset`.
     """
     rows, tasks, confused = [], set(), set()
+    proxy = _distractor_proxy(Path(records))
     for path in sorted(Path(records).glob("*.json")):
         record = json.loads(path.read_text())
         task, placement = str(record["task"]), str(record["placement"])
@@ -286,7 +287,8 @@ def confusion_markdown(records: str | Path) -> str:
         rows.append(
             f"| {task} | {task_family(task)} | {role} | {placement} | "
             f"{confusion_variation(config)} | {'yes' if is_preset else ''} | {ceiling} | "
-            f"{bc['id']:.2f} | {bc['ood-distractors']:.2f} | {drop:+.2f} |"
+            f"{bc['id']:.2f} | {bc['ood-distractors']:.2f} | {drop:+.2f} | "
+            f"{proxy.get(f'{task}__{placement}', '')} |"
         )
     if not rows:
         return "No confusion record yet (`benchmarks/distractor_confusion.py`)."
@@ -296,13 +298,27 @@ def confusion_markdown(records: str | Path) -> str:
         f"placement at {CONFUSION_DEMOS} demos. Plain BC, the settings of each record "
         "(`benchmarks/results/confusion/`; one seed); `variation`: settings away from 4 "
         f"distractors and {CONFUSION_DEMOS} demos; `preset`: the task's "
-        '`distractor_placement="preset"`.',
+        '`distractor_placement="preset"`; `proxy R2`: how much the distractors\' ID starts tell '
+        "about the target's (the adjusted R^2 of a linear fit of the target's x and y on their "
+        "coordinates, over the resets of `correlation/distractors.json`).",
         "",
         "| task | family | role | placement | variation | preset | expert id / ood-distractors "
-        "| BC id | BC ood-distractors | loss (id - ood-distractors) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| BC id | BC ood-distractors | loss (id - ood-distractors) | proxy R2 |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     return "\n".join([*header, *rows])
+
+
+def _distractor_proxy(records: Path) -> dict[str, str]:
+    """``<task>__<placement>`` to its proxy R^2 (formatted), from ``correlation/distractors.json``.
+
+    Written by ``benchmarks/distractor_confusion.py --correlation``; empty where it is missing.
+    """
+    path = records / "correlation" / "distractors.json"
+    if not path.is_file():
+        return {}
+    pairs = json.loads(path.read_text())["pairs"]
+    return {key: f"{max(0.0, float(value['r2_target'])):.2f}" for key, value in pairs.items()}
 
 
 def replace_block(text: str, content: str, markers: tuple[str, str] = README_MARKERS) -> str:

@@ -105,3 +105,18 @@ def test_records_from_another_commit_form_their_own_group(two_seeds, tmp_path: P
     plan = plan_reproduction(spec, stale)
     assert len(plan) == 2 and f"{GROUP}@01234567" in plan
     assert [c.cell_id for c, _ in plan[f"{GROUP}@01234567"]] == [cells[1].cell_id]
+
+
+@pytest.mark.slow
+def test_records_restamped_together_stay_one_group(two_seeds, tmp_path: Path) -> None:
+    spec, store = two_seeds
+    stale = _stale_copy(spec, store, tmp_path / "store")
+    cells = expand_cells(spec)
+    path = record_path(stale, cells[1].cell_id)
+    record = json.loads(path.read_text())
+    record["record"]["commit"] = "0123456789abcdef0123456789abcdef01234567"
+    sample_commit = json.loads(record_path(stale, cells[0].cell_id).read_text())["record"]
+    stamp = {"commit": sample_commit["commit"], "group": "g", "by_cell": cells[0].cell_id}
+    record["record"]["reproduced"] = [stamp]
+    path.write_text(json.dumps(record))
+    assert len(plan_reproduction(spec, stale)) == 1  # vouched for at the sample's commit

@@ -120,8 +120,11 @@ def code_path(cell: Cell) -> str:
 def reproduction_group(cell: Cell, record: Mapping[str, Any]) -> str:
     """``<code path>@<commit>``: a stale record's group, by its code path and origin.
 
-    The commit is the one the record's numbers were produced at (``record.commit``, kept by
-    a re-stamp), shortened to 8 digits.
+    The commit is the last one whose code the record's numbers are known to equal: the commit
+    of its last re-stamp by a sample of its own group (a stamp that names its ``group``), else
+    the one it was produced at (``record.commit``), shortened to 8 digits. Records re-stamped
+    together thus stay one group; stamps made before groups had commits (no ``group``) do not
+    count, since their samples may have come from another origin.
 
     Example:
         >>> cell = Cell(scene="TransMask/metaworld-reach-v0", method="bc", head="mlp",
@@ -129,7 +132,9 @@ def reproduction_group(cell: Cell, record: Mapping[str, Any]) -> str:
         >>> reproduction_group(cell, {"record": {"commit": "9429fd0c6f0e1d2c"}})
         'metaworld/bc/mlp/privileged@9429fd0c'
     """
-    commit = str((record.get("record") or {}).get("commit") or "unknown")
+    provenance = record.get("record") or {}
+    grouped = [stamp for stamp in provenance.get("reproduced", []) if stamp.get("group")]
+    commit = str((grouped[-1] if grouped else provenance).get("commit") or "unknown")
     return f"{code_path(cell)}@{commit[:8]}"
 
 
@@ -301,6 +306,7 @@ def reproduce_stale(
                 outcome.restamped.append(cell.cell_id)
                 stamp = {
                     "commit": stamp_commit.get("commit"),
+                    "group": name,
                     "by_cell": cell.cell_id,
                     "checked": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                 }

@@ -40,6 +40,10 @@ settings:
     distractor_placement: near-target
   scene_overrides:
     TransMask/metaworld-plate-slide-back-side-v0: {distractor_placement: near-path}
+    # The fixtures, which no placement confuses, take region as on the test table (near-target
+    # would tie the distractors' starts to the fixture's: the confusion table's proxy R2).
+    TransMask/metaworld-button-press-v0: {distractor_placement: region}
+    TransMask/metaworld-drawer-close-v0: {distractor_placement: region}
   experiment:
     batch_size: 64
     lr: 0.0001

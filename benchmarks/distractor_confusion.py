@@ -290,11 +290,15 @@ def write_correlations(results: Path, resets: int) -> None:
     """:func:`correlation` for every (task, placement) of the stored records, into one JSON."""
     records = [json.loads(path.read_text()) for path in sorted(results.glob("*.json"))]
     pairs = sorted({(record["task"], record["placement"]) for record in records})
-    found: dict[str, dict[str, float]] = {}
+    path = results / CORRELATION
+    kept: dict[str, Any] = json.loads(path.read_text()) if path.is_file() else {}
+    found: dict[str, dict[str, float]] = dict(kept["pairs"]) if kept.get("resets") == resets else {}
     for task, placement in pairs:
+        if f"{task}__{placement}" in found:  # measured before, at the same number of resets
+            continue
         found[f"{task}__{placement}"] = correlation(task, placement, resets)
         print(task, placement, found[f"{task}__{placement}"], flush=True)
-    atomic_write_json(results / CORRELATION, {"resets": resets, "pairs": found})
+    atomic_write_json(path, {"resets": resets, "pairs": dict(sorted(found.items()))})
 
 
 def main() -> None:

@@ -47,6 +47,8 @@ settings:
   scene_overrides:
     TransMask/metaworld-assembly-v0: {distractor_placement: region}  # near-path: 1 % free
     TransMask/metaworld-bin-picking-v0: {distractor_placement: near-path}
+    # region confuses BC more than near-target here, with no proxy (see below).
+    TransMask/metaworld-drawer-open-v0: {distractor_placement: region}
     # Where no placement confuses BC, region: near a fixture the distractors land on the side
     # away from it, so their starts tell where it is (the confusion table's proxy R2), and a
     # mask trained by the imitation loss reads them instead of it.
@@ -55,7 +57,7 @@ settings:
     TransMask/metaworld-door-open-v0: {distractor_placement: region}
     TransMask/metaworld-faucet-open-v0: {distractor_placement: region}
     TransMask/metaworld-handle-press-v0: {distractor_placement: region}
-    TransMask/metaworld-lever-pull-v0: {distractor_placement: region}
+    TransMask/metaworld-lever-pull-v0: {distractor_placement: region}  # confuses BC too
     TransMask/metaworld-sweep-into-v0: {distractor_placement: region}
   experiment:
     batch_size: 64

@@ -10,7 +10,8 @@ import pytest
 from transmask_gym.scenes import scene_specs
 from transmask_gym.scenes.benchmark_split import DEV_SCENES, TEST_SCENES, scene_role
 from transmask_gym.scenes.metaworld.mt50 import task_family
-from transmask_gym.sweep.spec import load_sweep
+from transmask_gym.scenes.metaworld.placement import DISTRACTOR_PRESETS
+from transmask_gym.sweep.spec import expand_cells, load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 COVERAGE = ROOT / "transmask_gym" / "scenes" / "metaworld" / "coverage.json"
@@ -56,3 +57,15 @@ def test_the_dev_default_sweep_names_only_dev_scenes_at_the_test_tables_sizes() 
         test.settings.n_rollouts,
     )
     assert dev.settings.experiment == test.settings.experiment
+
+
+def test_the_test_table_places_distractors_by_the_confusion_records() -> None:
+    # The preset where some placement confused BC; region (no proxy for a fixture) elsewhere.
+    spec = load_sweep(ROOT / "benchmarks" / "sweeps" / "test_privileged.yaml")
+    for cell in expand_cells(spec):
+        if "metaworld" not in cell.scene:
+            continue
+        task = cell.scene.removeprefix("TransMask/metaworld-").removesuffix("-v0") + "-v3"
+        preset = DISTRACTOR_PRESETS[task]
+        expected = preset.placement if preset.confuses else "region"
+        assert cell.scene_kwargs["distractor_placement"] == expected, task

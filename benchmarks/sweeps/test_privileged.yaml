@@ -40,13 +40,12 @@ settings:
   scene_kwargs:
     distractors: 4
     obs_mode: privileged
-    # Distractors around the target's own spawn range confuse plain BC on moving-object tasks
-    # (benchmarks/distractor_confusion.py, benchmarks/results/confusion/); where that rectangle
-    # leaves too little room beside a fixture, near-path also takes in the hand's start.
+    # Each task takes the placement that confused plain BC most (its preset in
+    # transmask_gym/scenes/metaworld/placement.py, from benchmarks/results/confusion/):
+    # near-target, the target's own spawn range, on most moving-object tasks.
     distractor_placement: near-target
   scene_overrides:
     TransMask/metaworld-assembly-v0: {distractor_placement: region}  # near-path: 1 % free
-    TransMask/metaworld-bin-picking-v0: {distractor_placement: near-path}
     # region confuses BC more than near-target here, with no proxy (see below).
     TransMask/metaworld-drawer-open-v0: {distractor_placement: region}
     # Where no placement confuses BC, region: near a fixture the distractors land on the side

@@ -56,11 +56,11 @@ from transmask_gym.scenes.metaworld.placement import DISC, distractor_preset
 from transmask_gym.scenes.metaworld.scene import MetaWorldScene
 from transmask_gym.scenes.metaworld.tasks import get_task
 from transmask_gym.scenes.sampling import SpawnError
+from transmask_gym.sweep.tables import DISTRACTOR_PROXY_FILE
 from transmask_gym.training.experiment import ExperimentConfig, run_experiment
 
 RESULTS = Path(__file__).parent / "results" / "confusion"
 WORK = Path(__file__).parent / "out" / "confusion"
-CORRELATION = Path("correlation") / "distractors.json"
 SPLITS = ("id", "ood-distractors")
 DEFAULT_DISTRACTORS = 4
 DEFAULT_N_DEMOS = 50
@@ -290,7 +290,7 @@ def write_correlations(results: Path, resets: int) -> None:
     """:func:`correlation` for every (task, placement) of the stored records, into one JSON."""
     records = [json.loads(path.read_text()) for path in sorted(results.glob("*.json"))]
     pairs = sorted({(record["task"], record["placement"]) for record in records})
-    path = results / CORRELATION
+    path = results / DISTRACTOR_PROXY_FILE
     kept: dict[str, Any] = json.loads(path.read_text()) if path.is_file() else {}
     found: dict[str, dict[str, float]] = dict(kept["pairs"]) if kept.get("resets") == resets else {}
     for task, placement in pairs:
@@ -320,7 +320,7 @@ def main() -> None:
         "--correlation",
         action="store_true",
         help="train nothing: how much the distractors' ID starts tell about the target's, per "
-        f"stored record's task and placement, into {CORRELATION.name}",
+        f"stored record's task and placement, into {DISTRACTOR_PROXY_FILE}",
     )
     args = parser.parse_args()
     if args.correlation:

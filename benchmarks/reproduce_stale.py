@@ -19,7 +19,12 @@ from pathlib import Path
 import yaml
 
 from transmask_gym.sweep.commands import parse_duration
-from transmask_gym.sweep.reproduce import plan_reproduction, reproduce_stale
+from transmask_gym.sweep.reproduce import (
+    Reproduction,
+    plan_reproduction,
+    reproduce_stale,
+    select_groups,
+)
 from transmask_gym.sweep.spec import load_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,14 +56,14 @@ def main() -> int:
             print(f"{spec.name}: {group}: {len(members)} stale, sample {members[0][0].cell_id}")
         if args.plan or not plan:
             continue
-        known = {*plan, *(name.split("@")[0] for name in plan)}
-        groups = [g for g in args.groups if g in known] if args.groups else None
+        groups = select_groups(plan, args.groups) if args.groups else None
+        name = spec.name
+
+        def report(result: Reproduction, name: str = name) -> None:
+            print(f"{name}: {result.describe()}", flush=True)
+
         for result in reproduce_stale(
-            spec,
-            store,
-            groups=groups,
-            budget_s=budget,
-            on_result=lambda r, name=spec.name: print(f"{name}: {r.describe()}", flush=True),
+            spec, store, groups=groups, budget_s=budget, on_result=report
         ):
             failed |= not result.reproduced
     return 1 if failed else 0

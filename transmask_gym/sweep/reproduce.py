@@ -24,10 +24,10 @@ itself changed, and those records are never re-stamped.
 
 The check is a sample, not a proof: a change that alters only the cells of a group that the
 sample does not exercise (another task's placement code, say) would pass it. Groups are
-therefore per simulator, method, head and state, and per the commit a record's numbers came
-from (``record.commit``, which a re-stamp keeps): a sample run at one commit says nothing about
-records another commit produced, whose code may have differed in what the sample does not
-touch. The re-stamped records say which cell vouched for them.
+therefore per simulator, method, head and state, and per the commit whose code a record's
+numbers are known to equal (:func:`reproduction_group`): a sample run at one commit says
+nothing about records another commit produced, whose code may have differed in what the sample
+does not touch. The re-stamped records say which cell vouched for them.
 
 Example:
     >>> a = {"splits": {"id": {"episodes_detail": {"seeds": [1], "success": [1], "steps": [9]}}}}
@@ -61,6 +61,7 @@ __all__ = [
     "reproduce_stale",
     "reproduction_group",
     "same_outcomes",
+    "select_groups",
 ]
 
 _CODE_REASON = "code changed"
@@ -136,6 +137,17 @@ def reproduction_group(cell: Cell, record: Mapping[str, Any]) -> str:
     grouped = [stamp for stamp in provenance.get("reproduced", []) if stamp.get("group")]
     commit = str((grouped[-1] if grouped else provenance).get("commit") or "unknown")
     return f"{code_path(cell)}@{commit[:8]}"
+
+
+def select_groups(plan: Mapping[str, Any], asked: Sequence[str]) -> list[str]:
+    """The groups of ``plan`` that ``asked`` names: whole names, or bare code paths (every commit).
+
+    Example:
+        >>> select_groups({"m/bc/mlp/privileged@1": [], "m/oracle/mlp/privileged@1": []},
+        ...               ["m/bc/mlp/privileged"])
+        ['m/bc/mlp/privileged@1']
+    """
+    return sorted(name for name in plan if name in asked or name.split("@")[0] in asked)
 
 
 def plan_reproduction(spec: SweepSpec, store: str | Path) -> dict[str, list[tuple[Cell, float]]]:
@@ -275,13 +287,12 @@ def reproduce_stale(
     store = Path(store)
     plan = plan_reproduction(spec, store)
     if groups is not None:
-        wanted = {name for name in plan if name in groups or name.split("@")[0] in groups}
-        unknown = sorted(g for g in groups if not any(g in (n, n.split("@")[0]) for n in wanted))
+        unknown = sorted(asked for asked in groups if not select_groups(plan, [asked]))
         if unknown:
             raise ValueError(
                 f"no stale records in group(s) {unknown}; stale groups: {sorted(plan)}."
             )
-        plan = {name: plan[name] for name in sorted(wanted)}
+        plan = {name: plan[name] for name in select_groups(plan, groups)}
     deadline = None if budget_s is None else time.monotonic() + budget_s
     scratch = Path(work_dir) if work_dir is not None else Path(tempfile.mkdtemp(prefix="repro-"))
     results: list[Reproduction] = []

@@ -218,6 +218,8 @@ CONFUSION_EXPERT = 0.9
 """The expert's success it must keep on both splits meanwhile."""
 CONFUSION_DEMOS = 50
 """The demonstrations of the records that count (others are variations, shown only)."""
+DISTRACTOR_PROXY_FILE = Path("correlation") / "distractors.json"
+"""Beside the confusion records: how much the distractors' starts tell about the target's."""
 
 
 def confusion_variation(config: dict[str, Any]) -> str:
@@ -314,7 +316,7 @@ def _distractor_proxy(records: Path) -> dict[str, str]:
 
     Written by ``benchmarks/distractor_confusion.py --correlation``; empty where it is missing.
     """
-    path = records / "correlation" / "distractors.json"
+    path = records / DISTRACTOR_PROXY_FILE
     if not path.is_file():
         return {}
     pairs = json.loads(path.read_text())["pairs"]

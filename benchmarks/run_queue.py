@@ -23,7 +23,7 @@ from pathlib import Path
 import yaml
 
 from transmask_gym.sweep.commands import parse_duration
-from transmask_gym.sweep.reproduce import plan_reproduction, reproduce_stale
+from transmask_gym.sweep.reproduce import Reproduction, plan_reproduction, reproduce_stale
 from transmask_gym.sweep.runner import run_sweep
 from transmask_gym.sweep.spec import load_sweep
 
@@ -50,9 +50,13 @@ def main() -> int:
         spec = load_sweep(ROOT / entry["file"], entry.get("set", []))
         store = ROOT / "benchmarks" / "results" / spec.name
         if not args.no_reproduce and store.is_dir() and plan_reproduction(spec, store):
+            name = spec.name
+
+            def report(result: Reproduction, name: str = name) -> None:
+                print(f"{name}: {result.describe()}", flush=True)
+
             try:
-                for result in reproduce_stale(spec, store, budget_s=left):
-                    print(f"{spec.name}: {result.describe()}", flush=True)
+                reproduce_stale(spec, store, budget_s=left, on_result=report)
             except ValueError as error:  # uncommitted changes: the sweep runs them again
                 print(f"{spec.name}: stale records not checked: {error}", flush=True)
             left = deadline - time.monotonic()

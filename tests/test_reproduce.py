@@ -92,31 +92,38 @@ def test_losses_within_round_off_count_as_the_same() -> None:
     assert "final_loss" in same_outcomes(base, {"splits": {}, "train": {"final_loss": 0.26}})
 
 
+OTHER_COMMIT = "0123456789abcdef0123456789abcdef01234567"
+
+
+def _second_from_another_commit(spec, store: Path, stamps: list | None = None) -> list:
+    """Marks the second cell's record as produced at :data:`OTHER_COMMIT`; returns the cells."""
+    cells = expand_cells(spec)
+    path = record_path(store, cells[1].cell_id)
+    record = json.loads(path.read_text())
+    record["record"]["commit"] = OTHER_COMMIT
+    if stamps is not None:
+        record["record"]["reproduced"] = stamps
+    path.write_text(json.dumps(record))
+    return cells
+
+
 @pytest.mark.slow
 def test_records_from_another_commit_form_their_own_group(two_seeds, tmp_path: Path) -> None:
     # A sample run at one commit does not vouch for numbers another commit produced.
     spec, store = two_seeds
     stale = _stale_copy(spec, store, tmp_path / "store")
-    cells = expand_cells(spec)
-    path = record_path(stale, cells[1].cell_id)
-    record = json.loads(path.read_text())
-    record["record"]["commit"] = "0123456789abcdef0123456789abcdef01234567"
-    path.write_text(json.dumps(record))
+    cells = _second_from_another_commit(spec, stale)
     plan = plan_reproduction(spec, stale)
-    assert len(plan) == 2 and f"{GROUP}@01234567" in plan
-    assert [c.cell_id for c, _ in plan[f"{GROUP}@01234567"]] == [cells[1].cell_id]
+    assert len(plan) == 2 and f"{GROUP}@{OTHER_COMMIT[:8]}" in plan
+    assert [c.cell_id for c, _ in plan[f"{GROUP}@{OTHER_COMMIT[:8]}"]] == [cells[1].cell_id]
 
 
 @pytest.mark.slow
 def test_records_restamped_together_stay_one_group(two_seeds, tmp_path: Path) -> None:
     spec, store = two_seeds
     stale = _stale_copy(spec, store, tmp_path / "store")
-    cells = expand_cells(spec)
-    path = record_path(stale, cells[1].cell_id)
-    record = json.loads(path.read_text())
-    record["record"]["commit"] = "0123456789abcdef0123456789abcdef01234567"
-    sample_commit = json.loads(record_path(stale, cells[0].cell_id).read_text())["record"]
-    stamp = {"commit": sample_commit["commit"], "group": "g", "by_cell": cells[0].cell_id}
-    record["record"]["reproduced"] = [stamp]
-    path.write_text(json.dumps(record))
+    first = expand_cells(spec)[0]
+    sample = json.loads(record_path(stale, first.cell_id).read_text())["record"]
+    stamp = {"commit": sample["commit"], "group": "g", "by_cell": first.cell_id}
+    _second_from_another_commit(spec, stale, stamps=[stamp])
     assert len(plan_reproduction(spec, stale)) == 1  # vouched for at the sample's commit

@@ -44,33 +44,29 @@ def horizon_keeping(steps: list[int], keep: float) -> int | None:
     return int(ordered[max(0, math.ceil(keep * len(ordered)) - 1)])
 
 
-def stored_success_steps(results_root: Path) -> dict[str, dict[str, list[int]]]:
-    """Scene -> source (``policy:<method>``) -> success steps, from the stores' records."""
-    found: dict[str, dict[str, list[int]]] = defaultdict(lambda: defaultdict(list))
+def stored_episodes(results_root: Path) -> dict[str, list[tuple[str, bool, int]]]:
+    """Scene -> ``(method, success, steps)`` of every stored policy episode, from the records."""
+    found: dict[str, list[tuple[str, bool, int]]] = defaultdict(list)
     for path in sorted(results_root.glob("*/cells/*.json")):
         record = json.loads(path.read_text())
         config = record.get("config") or {}
         scene, method = str(config.get("scene")), str(config.get("method"))
         for scores in (record.get("splits") or {}).values():
             detail = scores.get("episodes_detail") if isinstance(scores, dict) else None
-            if not detail:
-                continue
-            for success, step in zip(detail["success"], detail["steps"], strict=True):
-                if success:
-                    found[scene][f"policy:{method}"].append(int(step))
+            if detail:
+                found[scene] += [
+                    (method, bool(success), int(step))
+                    for success, step in zip(detail["success"], detail["steps"], strict=True)
+                ]
     return found
 
 
-def stored_episode_steps(results_root: Path) -> dict[str, list[int]]:
-    """Scene -> the step count of every stored policy episode, successful or not."""
+def success_steps_by_method(episodes: list[tuple[str, bool, int]]) -> dict[str, list[int]]:
+    """Source (``policy:<method>``) -> the success steps of one scene's stored episodes."""
     found: dict[str, list[int]] = defaultdict(list)
-    for path in sorted(results_root.glob("*/cells/*.json")):
-        record = json.loads(path.read_text())
-        scene = str((record.get("config") or {}).get("scene"))
-        for scores in (record.get("splits") or {}).values():
-            detail = scores.get("episodes_detail") if isinstance(scores, dict) else None
-            if detail:
-                found[scene] += [int(step) for step in detail["steps"]]
+    for method, success, step in episodes:
+        if success:
+            found[f"policy:{method}"].append(step)
     return found
 
 
@@ -128,8 +124,7 @@ def main() -> None:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT)
     args = parser.parse_args()
     specs = scene_specs()
-    stored = stored_success_steps(ROOT / "benchmarks" / "results")
-    episodes = stored_episode_steps(ROOT / "benchmarks" / "results")
+    stored = stored_episodes(ROOT / "benchmarks" / "results")
     report: dict[str, object] = {
         "benchmark": "success_horizons",
         "episodes_per_split": args.episodes,
@@ -146,7 +141,8 @@ def main() -> None:
             if args.episodes
             else []
         )
-        sources = {"expert": expert, **stored.get(scene, {})}
+        episodes = stored.get(scene, [])
+        sources = {"expert": expert, **success_steps_by_method(episodes)}
         everything = [step for steps in sources.values() for step in steps]
         summary = summarize(everything, horizon, args.keep)
         shorter = summary.get(f"horizon_keeping_{args.keep}")
@@ -154,9 +150,9 @@ def main() -> None:
             "current_horizon": horizon,
             "expert_seconds": round(time.perf_counter() - start, 2),
             "all": summary,
-            "stored_policy_episodes": len(episodes.get(scene, [])),
+            "stored_policy_episodes": len(episodes),
             "stored_steps_saved_at_that_horizon": evaluation_steps_saved(
-                episodes.get(scene, []), shorter if isinstance(shorter, int) else None
+                [step for _, _, step in episodes], shorter if isinstance(shorter, int) else None
             ),
             **{name: summarize(steps, horizon, args.keep) for name, steps in sources.items()},
         }

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -32,13 +33,24 @@ def two_seeds(tmp_path_factory: pytest.TempPathFactory, demo_cache: Path):
     return spec, root / "store"
 
 
+def _edit_record(store: Path, cell_id: str, edit: Callable[[dict], object]) -> None:
+    """Reads a stored record, lets ``edit`` change it in place, writes it back."""
+    path = record_path(store, cell_id)
+    record = json.loads(path.read_text())
+    edit(record)
+    path.write_text(json.dumps(record))
+
+
 def _stale_copy(spec, store: Path, target: Path) -> Path:
     shutil.copytree(store, target)
     for cell in expand_cells(spec):
-        path = record_path(target, cell.cell_id)
-        record = json.loads(path.read_text())
-        record["record"]["code"]["transmask_gym.training.experiment"] = "000000000000"
-        path.write_text(json.dumps(record))
+        _edit_record(
+            target,
+            cell.cell_id,
+            lambda r: r["record"]["code"].update(
+                {"transmask_gym.training.experiment": "000000000000"}
+            ),
+        )
         assert record_status(cell, target, spec.version).state is CellState.STALE
     return target
 
@@ -66,11 +78,12 @@ def test_a_sample_that_differs_leaves_its_code_path_stale(two_seeds, tmp_path: P
     stale = _stale_copy(spec, store, tmp_path / "store")
     ((_, members),) = plan_reproduction(spec, stale).items()
     sample = members[0][0]
-    path = record_path(stale, sample.cell_id)
-    record = json.loads(path.read_text())
-    detail = record["splits"]["id"]["episodes_detail"]
-    detail["success"] = [1 - s for s in detail["success"]]
-    path.write_text(json.dumps(record))
+
+    def flip_successes(record: dict) -> None:
+        detail = record["splits"]["id"]["episodes_detail"]
+        detail["success"] = [1 - s for s in detail["success"]]
+
+    _edit_record(stale, sample.cell_id, flip_successes)
     (result,) = reproduce_stale(spec, stale, allow_dirty=True)
     assert not result.reproduced and "episodes differ: success" in result.difference
     assert record_status(sample, stale, spec.version).state is CellState.DONE  # its re-run
@@ -98,12 +111,13 @@ OTHER_COMMIT = "0123456789abcdef0123456789abcdef01234567"
 def _second_from_another_commit(spec, store: Path, stamps: list | None = None) -> list:
     """Marks the second cell's record as produced at :data:`OTHER_COMMIT`; returns the cells."""
     cells = expand_cells(spec)
-    path = record_path(store, cells[1].cell_id)
-    record = json.loads(path.read_text())
-    record["record"]["commit"] = OTHER_COMMIT
-    if stamps is not None:
-        record["record"]["reproduced"] = stamps
-    path.write_text(json.dumps(record))
+
+    def from_other_commit(record: dict) -> None:
+        record["record"]["commit"] = OTHER_COMMIT
+        if stamps is not None:
+            record["record"]["reproduced"] = stamps
+
+    _edit_record(store, cells[1].cell_id, from_other_commit)
     return cells
 
 

@@ -3,7 +3,8 @@
 - :func:`store_status`: how many cells of a store are done, stale and left.
 - :func:`headline_markdown`: the README's headline table (rliable IQM per method and split over
   the held-out test tasks) with the store's status.
-- :func:`results_page`: a docs page for one store (status, IQM table, per-task means).
+- :func:`results_page`: a docs page for one store (status, IQM table, per-task means, the
+  default against BC per task, the element AUROC and the power table).
 - :func:`confusion_markdown`: the coverage table's confusion column: BC's and the expert's
   success on ``id`` and ``ood-distractors`` per task and distractor placement.
 - :func:`texture_pilot_markdown`: the texture pilots' success per split
@@ -32,6 +33,9 @@ from transmask_gym.scenes.metaworld.mt50 import task_family
 from transmask_gym.scenes.metaworld.placement import distractor_preset
 from transmask_gym.sweep.aggregate import iqm_table
 from transmask_gym.sweep.cells import CellState
+from transmask_gym.sweep.goals import goal_markdown
+from transmask_gym.sweep.markdown import markdown_table
+from transmask_gym.sweep.power import power_markdown
 from transmask_gym.sweep.results import SweepResults, load_results, success_frame
 from transmask_gym.sweep.store import STORE_FILE
 
@@ -66,6 +70,7 @@ TEXTURE_PILOT_PAGE = Path("docs/design/texture.md")
 CONFUSION_PAGE = Path("docs/design/scenes.md")
 RESULTS_DOCS = Path("docs/results")
 _BASELINE = "bc"
+_DEFAULT = "transmask"
 
 
 @dataclass(frozen=True)
@@ -108,8 +113,8 @@ def store_status(results: SweepResults) -> StoreStatus:
     )
 
 
-def _cell(value: float, low: float, high: float) -> str:
-    return f"{value:.2f} [{low:.2f}, {high:.2f}]"
+def _cell(value: float, low: float, high: float, interval: bool = True) -> str:
+    return f"{value:.2f} [{low:.2f}, {high:.2f}]" if interval else f"{value:.2f}"
 
 
 def _iqm_markdown(frame: pd.DataFrame, methods: Sequence[str], splits: Sequence[str]) -> str:
@@ -117,6 +122,7 @@ def _iqm_markdown(frame: pd.DataFrame, methods: Sequence[str], splits: Sequence[
     if not rows:
         return "No (task, seed) subject has every method yet."
     by_key = {(r.method, r.split): r for r in rows}
+    interval = rows[0].seeds > 1  # one seed per task: the stratified bootstrap has no spread
     shown = [s for s in splits if any((m, s) in by_key for m in methods)]
     header = ["method", *shown, *(f"P(> {_BASELINE}), {s}" for s in shown)]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -124,20 +130,27 @@ def _iqm_markdown(frame: pd.DataFrame, methods: Sequence[str], splits: Sequence[
         cells = [method]
         for split in shown:
             row = by_key.get((method, split))
-            cells.append(_cell(row.iqm, row.low, row.high) if row else "–")
+            cells.append(_cell(row.iqm, row.low, row.high, interval) if row else "–")
         for split in shown:
             row = by_key.get((method, split))
             if row is None or row.improves is None:
                 cells.append("–")
             else:
-                cells.append(_cell(row.improves, row.improves_low or 0.0, row.improves_high or 0.0))
+                low, high = row.improves_low or 0.0, row.improves_high or 0.0
+                cells.append(_cell(row.improves, low, high, interval))
         lines.append("| " + " | ".join(cells) + " |")
     first = rows[0]
     lines.append("")
+    spread = (
+        "with stratified-bootstrap 95 % intervals"
+        if interval
+        else "(no interval: with one seed per task the stratified bootstrap has nothing to "
+        "resample)"
+    )
     lines.append(
         f"rliable interquartile mean of the success rate over {first.tasks} tasks x "
-        f"{first.seeds} seeds with stratified-bootstrap 95 % intervals; P(> {_BASELINE}): "
-        "the probability that the method beats it on a task (0.5: no difference)."
+        f"{first.seeds} seeds {spread}; P(> {_BASELINE}): the probability that the method beats "
+        "it on a task (0.5: no difference)."
     )
     return "\n".join(lines)
 
@@ -208,8 +221,46 @@ def results_page(store: str | Path) -> str:
     for (task, split), row in means.iterrows():
         values = " | ".join("–" if pd.isna(row[m]) else f"{row[m]:.2f}" for m in methods)
         lines.append(f"| {task} | {int(seeds[task])} | {split} | {values} |")
+    lines += _comparison_sections(frame, methods)
     lines.append("")
     return "\n".join(lines)
+
+
+def _comparison_sections(frame: pd.DataFrame, methods: Sequence[str]) -> list[str]:
+    """The default against BC per task (the goal), the element AUROC, and the power table."""
+    sections: list[str] = []
+    if {_DEFAULT, _BASELINE} <= set(methods):
+        sections += ["", "## The default against BC, per task", "", goal_markdown(frame)]
+    if "informative.auroc" in frame and frame["informative.auroc"].notna().any():
+        cells = frame.drop_duplicates("cell_id").dropna(subset=["informative.auroc"])
+        auroc = cells.pivot_table(
+            index="task", columns="method", values="informative.auroc", aggfunc="mean"
+        )
+        shown = [m for m in methods if m in auroc.columns]
+        rows = [
+            [str(task), *("–" if pd.isna(row[m]) else f"{row[m]:.2f}" for m in shown)]
+            for task, row in auroc.iterrows()
+        ]
+        sections += [
+            "",
+            "## Element AUROC of the mask's read-out (mean over the seeds done)",
+            "",
+            "Over the elements that vary in the demonstrations; 1.0: every relevant element "
+            "ranks above every irrelevant one.",
+            "",
+            markdown_table(["task", *shown], rows),
+        ]
+    sections += [
+        "",
+        "## Power: the smallest difference each comparison could detect",
+        "",
+        f"Each method against `{_BASELINE}`, per split, at p < 0.05 (two-sided) with power 0.8: "
+        "the two-proportion z-test over the episodes (optimistic: it ignores seed-to-seed "
+        "variance) and the paired t-test over (task, seed) subjects.",
+        "",
+        power_markdown(frame, [_BASELINE, *(m for m in methods if m != _BASELINE)]),
+    ]
+    return sections
 
 
 CONFUSION_LOSS = 0.2

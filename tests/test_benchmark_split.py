@@ -44,9 +44,15 @@ def test_the_test_sweeps_name_only_test_scenes_and_search_nothing(name: str) -> 
     assert "bc" in spec.grid.methods and "transmask" in spec.grid.methods
 
 
-def test_the_dev_default_sweep_names_only_dev_scenes_at_the_test_tables_sizes() -> None:
-    dev = load_sweep(ROOT / "benchmarks" / "sweeps" / "dev_default.yaml")
-    test = load_sweep(ROOT / "benchmarks" / "sweeps" / "test_privileged.yaml")
+@pytest.mark.parametrize(
+    ("name", "test_name"),
+    [("dev_default", "test_privileged"), ("dev_default_0d", "test_privileged_0d")],
+)
+def test_the_dev_default_sweeps_name_only_dev_scenes_at_the_test_tables_sizes(
+    name: str, test_name: str
+) -> None:
+    dev = load_sweep(ROOT / "benchmarks" / "sweeps" / f"{name}.yaml")
+    test = load_sweep(ROOT / "benchmarks" / "sweeps" / f"{test_name}.yaml")
     assert {scene_role(s) for s in dev.grid.scenes} == {"dev"}
     tuned_before = {f"TransMask/metaworld-{t}-v0" for t in ("pick-place", "push", "dial-turn")}
     assert not tuned_before & set(dev.grid.scenes)
@@ -57,6 +63,8 @@ def test_the_dev_default_sweep_names_only_dev_scenes_at_the_test_tables_sizes() 
         test.settings.n_rollouts,
     )
     assert dev.settings.experiment == test.settings.experiment
+    assert dev.settings.splits == test.settings.splits
+    assert dev.settings.scene_kwargs["distractors"] == test.settings.scene_kwargs["distractors"]
 
 
 def test_the_test_table_places_distractors_by_the_confusion_records() -> None:

@@ -3,6 +3,7 @@
 Usage:
     uv run python benchmarks/cell_phases.py [--demos 20] [--epochs 30] [--rollouts 20]
         [--method transmask] [--scenes TransMask/metaworld-pick-place-v0 ...] [--splits id ood]
+        [--out FILE] [--label before]
 
 For each scene (default: Meta-World pick-place and robosuite Lift, 4 distractors) it runs the
 three phases of :func:`~transmask_gym.training.experiment.run_experiment` as the cell does and,
@@ -33,7 +34,9 @@ other processes; phase and floor are timed back to back, so their ratio moves le
 estimates the full ``benchmarks/sweeps/paper_privileged.yaml`` from the measured per-unit costs
 (per demo, per batch, per rollout of each split) scaled to that sweep's sizes; a sweep split the
 run did not measure is costed at the mean of the measured ones, and the estimate names them.
-Results go to ``benchmarks/out/cell_phases.json`` (merged, written atomically).
+Results go to ``benchmarks/out/cell_phases.json`` (or ``--out``; merged under the method and
+``--label``, written atomically); paper-size runs are kept in
+``benchmarks/results/speed/cell_phases.json``.
 """
 
 from __future__ import annotations
@@ -237,6 +240,8 @@ def evaluate_split(
         "raw_step_ms": step_s * 1e3,
         "raw_reset_ms": reset_s * 1e3,
         "success_rate": scores["success_rate"],
+        # A successful episode ends at its first success: its steps are its success step.
+        "success_steps": [int(o["steps"]) for o in scores["outcomes"] if o["success"]],
     }
 
 
@@ -385,6 +390,10 @@ def main() -> None:
     parser.add_argument("--epochs", type=int, default=30)
     parser.add_argument("--rollouts", type=int, default=20)
     parser.add_argument("--method", default="transmask")
+    parser.add_argument("--out", type=Path, default=OUT, help=f"JSON to merge into ({OUT.name})")
+    parser.add_argument(
+        "--label", default="", help="kept beside the method in the JSON key, e.g. before / after"
+    )
     sizes = paper_sweep_sizes()
     parser.add_argument("--splits", nargs="+", default=list(sizes["splits"]))
     args = parser.parse_args()
@@ -429,13 +438,16 @@ def main() -> None:
         )
     )
     write_results(
-        OUT,
-        args.method,
+        args.out,
+        f"{args.method} {args.label}".strip(),
         {
             "scenes": per_scene,
             "paper_sweep_estimate": estimate,
             "warmup_s": warmup_s,
-            "args": vars(args),
+            "args": {
+                key: str(value) if isinstance(value, Path) else value
+                for key, value in vars(args).items()
+            },
             "machine": platform.platform(),
             "note": "shared machine: compare ratios measured in the same run, not absolute times",
         },

@@ -4,7 +4,7 @@
 - :func:`headline_markdown`: the README's headline table (rliable IQM per method and split over
   the held-out test tasks) with the store's status.
 - :func:`results_page`: a docs page for one store (status, IQM table, per-task means, the
-  default against BC per task, the element AUROC and the power table).
+  default against BC per task, the element AUROC, the ANOVA and the power table).
 - :func:`confusion_markdown`: the coverage table's confusion column: BC's and the expert's
   success on ``id`` and ``ood-distractors`` per task and distractor placement.
 - :func:`texture_pilot_markdown`: the texture pilots' success per split
@@ -36,6 +36,7 @@ from transmask_gym.sweep.cells import CellState
 from transmask_gym.sweep.goals import goal_markdown
 from transmask_gym.sweep.markdown import markdown_table
 from transmask_gym.sweep.power import power_markdown
+from transmask_gym.sweep.report import anova_markdown
 from transmask_gym.sweep.results import SweepResults, load_results, success_frame
 from transmask_gym.sweep.store import STORE_FILE
 
@@ -227,7 +228,7 @@ def results_page(store: str | Path) -> str:
 
 
 def _comparison_sections(frame: pd.DataFrame, methods: Sequence[str]) -> list[str]:
-    """The default against BC per task (the goal), the element AUROC, and the power table."""
+    """The default against BC per task (the goal), the element AUROC, the ANOVA and power."""
     sections: list[str] = []
     if {_DEFAULT, _BASELINE} <= set(methods):
         sections += ["", "## The default against BC, per task", "", goal_markdown(frame)]
@@ -251,6 +252,12 @@ def _comparison_sections(frame: pd.DataFrame, methods: Sequence[str]) -> list[st
             markdown_table(["task", *shown], rows),
         ]
     sections += [
+        "",
+        "## Do the methods differ? Repeated-measures ANOVA per split",
+        "",
+        "Success ~ method within (task, seed) subjects that have every method.",
+        "",
+        anova_markdown(frame, methods),
         "",
         "## Power: the smallest difference each comparison could detect",
         "",

@@ -10,6 +10,8 @@
   set: [name=dev_default_unscaled, "grid.methods=[transmask]", "settings.method_kwargs.transmask.column_scale=none"]
 # The same candidates without distractors, where a mask has nothing to remove.
 - file: benchmarks/sweeps/dev_default_0d.yaml
+- file: benchmarks/sweeps/dev_default_0d.yaml
+  set: [name=dev_default_0d_unscaled, "grid.methods=[transmask]", "settings.method_kwargs.transmask.column_scale=none"]
 - file: benchmarks/sweeps/test_privileged_0d.yaml
 - file: benchmarks/sweeps/paper_privileged_powered.yaml
 - file: benchmarks/sweeps/texture_visual.yaml

@@ -9,6 +9,8 @@
   success on ``id`` and ``ood-distractors`` per task and distractor placement.
 - :func:`texture_pilot_markdown`: the texture pilots' success per split
   (``docs/design/texture.md``).
+- the dev-task decision of ``docs/design/choosing-the-default.md``
+  (:func:`~transmask_gym.sweep.decision.decision_markdown`).
 - :func:`replace_block`: puts generated text between a file's start and end markers.
 - :func:`update_tables`: regenerates (or, with ``check``, compares) every generated block.
 - :data:`HEADLINE_STORES`, :data:`README_MARKERS`.
@@ -33,6 +35,7 @@ from transmask_gym.scenes.metaworld.mt50 import task_family
 from transmask_gym.scenes.metaworld.placement import distractor_preset
 from transmask_gym.sweep.aggregate import iqm_table
 from transmask_gym.sweep.cells import CellState
+from transmask_gym.sweep.decision import decision_markdown
 from transmask_gym.sweep.goals import goal_markdown
 from transmask_gym.sweep.markdown import markdown_table
 from transmask_gym.sweep.power import power_markdown
@@ -68,6 +71,8 @@ CONFUSION_RECORDS = Path("benchmarks/results/confusion")
 TEXTURE_PILOT_MARKERS = ("<!-- texture-pilot-table:start -->", "<!-- texture-pilot-table:end -->")
 TEXTURE_PILOT_RECORDS = Path("benchmarks/results/texture_pilot")
 TEXTURE_PILOT_PAGE = Path("docs/design/texture.md")
+DECISION_MARKERS = ("<!-- default-decision:start -->", "<!-- default-decision:end -->")
+DECISION_PAGE = Path("docs/design/choosing-the-default.md")
 CONFUSION_PAGE = Path("docs/design/scenes.md")
 RESULTS_DOCS = Path("docs/results")
 _BASELINE = "bc"
@@ -464,6 +469,8 @@ def update_tables(root: str | Path, check: bool = False) -> list[Path]:
     page = root / TEXTURE_PILOT_PAGE
     block = texture_pilot_markdown(root / TEXTURE_PILOT_RECORDS)
     put(page, replace_block(page.read_text(), block, TEXTURE_PILOT_MARKERS))
+    page = root / DECISION_PAGE
+    put(page, replace_block(page.read_text(), decision_markdown(root), DECISION_MARKERS))
     for store_file in sorted((root / "benchmarks" / "results").glob(f"*/{STORE_FILE}")):
         page = root / RESULTS_DOCS / f"{store_file.parent.name}.md"
         put(page, results_page(store_file.parent))

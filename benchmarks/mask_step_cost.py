@@ -8,9 +8,10 @@ it times, in alternating rounds so that load from other processes hits all alike
 - one optimiser step with no mask (SB3's ``FlattenExtractor``), a plain trainable ``3n x n``
   linear layer (``linear-3n``: the floor of any mask of the default's shape, its Adam update over
   ``3n^2`` parameters and the head's ``3n`` inputs included), the paper's square softmax mask
-  (``normalization="softmax", rows_per_element=1, row_scale="none", column_scale="none"``) and
-  the default mask (sparsemax, 3 rows per element, unit-L2 rows, phased column scale), and the
-  ratio of each to no mask;
+  (``normalization="softmax", rows_per_element=1, row_scale="none", column_scale="none"``), the
+  square sparsemax mask with unit-L2 rows (``transmask-sparsemax-l2``, a candidate of the dev-task
+  re-check) and the default mask (sparsemax, 3 rows per element, unit-L2 rows, phased column
+  scale), and the ratio of each to no mask;
 - each operation of the default mask's forward and backward pass: the row normaliser
   (``TransMask.mask``, and for comparison the ``entmax`` package's sort-based sparsemax and
   softmax on the same logits), the product with the state with the L2 row scale, with the phased
@@ -58,13 +59,15 @@ OUT = Path(__file__).parent / "results" / "speed" / "mask_step_cost.json"
 BATCH = 64
 HIDDEN = 256
 ACTIONS = 4
-STEP_KINDS = ("flatten", "linear-3n", "square-softmax", "default")
+STEP_KINDS = ("flatten", "linear-3n", "square-softmax", "square-sparsemax-l2", "default")
 SQUARE_SOFTMAX: dict[str, Any] = {
     "normalization": "softmax",
     "rows_per_element": 1,
     "row_scale": "none",
     "column_scale": "none",
 }
+SQUARE_SPARSEMAX_L2: dict[str, Any] = {"rows_per_element": 1, "column_scale": "none"}
+"""``transmask-sparsemax-l2``: the default's rows, one per element, columns unscaled."""
 Clocked = dict[str, list[float]]
 
 
@@ -89,7 +92,8 @@ def _extractor(kind: str, n: int) -> BaseFeaturesExtractor:
         return FlattenExtractor(_space(n))
     if kind == "linear-3n":
         return _Linear(n)
-    return TransMask(_space(n), **(SQUARE_SOFTMAX if kind == "square-softmax" else {}))
+    options = {"square-softmax": SQUARE_SOFTMAX, "square-sparsemax-l2": SQUARE_SPARSEMAX_L2}
+    return TransMask(_space(n), **options.get(kind, {}))
 
 
 def _timed(function: Callable[[], Any], calls: int, clocks: Clocked) -> None:
@@ -277,7 +281,7 @@ def bench(sizes: list[int], rounds: int) -> dict[str, Any]:
         print(f"  mask density after the warm-up: {density:.3f}")
         for kind in STEP_KINDS:
             cpu, wall = (steps[kind][clock]["median_ms"] for clock in ("cpu", "wall"))
-            print(f"  {kind:<16}{cpu:9.3f}{wall:9.3f}{ratios[kind]['cpu']:8.2f}x")
+            print(f"  {kind:<20}{cpu:9.3f}{wall:9.3f}{ratios[kind]['cpu']:8.2f}x")
         print("  operations of the default mask (forward + backward), median ms (CPU / wall)")
         for name, timing in operations.items():
             print(

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import subprocess
 from collections.abc import Callable
 from pathlib import Path
 
@@ -20,7 +21,7 @@ from transmask_gym.sweep.cells import CellState
 from transmask_gym.sweep.reproduce import plan_reproduction, reproduce_stale, same_outcomes
 from transmask_gym.sweep.runner import run_sweep
 from transmask_gym.sweep.spec import expand_cells
-from transmask_gym.sweep.store import record_path, record_status
+from transmask_gym.sweep.store import record_path, record_status, result_code_origin
 
 GROUP = "metaworld/bc/mlp/privileged"
 
@@ -141,3 +142,31 @@ def test_records_restamped_together_stay_one_group(two_seeds, tmp_path: Path) ->
     stamp = {"commit": sample["commit"], "group": "g", "by_cell": first.cell_id}
     _second_from_another_commit(spec, stale, stamps=[stamp])
     assert len(plan_reproduction(spec, stale)) == 1  # vouched for at the sample's commit
+
+
+def test_commits_that_change_no_result_bearing_file_are_one_origin(tmp_path: Path) -> None:
+    def git(*args: str) -> str:
+        return subprocess.run(
+            ["git", "-c", "user.name=t", "-c", "user.email=t@t", *args],
+            cwd=tmp_path,
+            check=True,
+            capture_output=True,
+            text=True,
+        ).stdout.strip()
+
+    def commit(path: str, text: str) -> str:
+        (tmp_path / path).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / path).write_text(text)
+        git("add", "-A")
+        git("commit", "-qm", path)
+        return git("rev-parse", "HEAD")
+
+    git("init", "-q")
+    (tmp_path / "uv.lock").write_text("lock")
+    first = commit("transmask_gym/masking/mask.py", "a = 1")
+    report_only = commit("transmask_gym/sweep/report.py", "b = 2")
+    docs_only = commit("docs/page.md", "words")
+    code = commit("transmask_gym/masking/mask.py", "a = 2")
+    origins = [result_code_origin(c, tmp_path) for c in (first, report_only, docs_only, code)]
+    assert origins[0] is not None and origins[0] == origins[1] == origins[2] != origins[3]
+    assert result_code_origin("0" * 40, tmp_path) is None  # unknown: the group keeps the commit

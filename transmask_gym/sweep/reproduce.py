@@ -52,7 +52,13 @@ from typing import Any
 from transmask_gym.sweep.cells import Cell, CellState, read_json
 from transmask_gym.sweep.execute import RECORD_FILE, execute_cell
 from transmask_gym.sweep.spec import SweepSpec, expand_cells
-from transmask_gym.sweep.store import checkout_commit, record_path, record_status, write_record
+from transmask_gym.sweep.store import (
+    checkout_commit,
+    record_path,
+    record_status,
+    result_code_origin,
+    write_record,
+)
 
 __all__ = [
     "Reproduction",
@@ -119,13 +125,16 @@ def code_path(cell: Cell) -> str:
 
 
 def reproduction_group(cell: Cell, record: Mapping[str, Any]) -> str:
-    """``<code path>@<commit>``: a stale record's group, by its code path and origin.
+    """``<code path>@<origin>``: a stale record's group, by its code path and origin.
 
-    The commit is the last one whose code the record's numbers are known to equal: the commit
-    of its last re-stamp by a sample of its own group (a stamp that names its ``group``), else
-    the one it was produced at (``record.commit``), shortened to 8 digits. Records re-stamped
-    together thus stay one group; stamps made before groups had commits (no ``group``) do not
-    count, since their samples may have come from another origin.
+    The origin is the last commit whose code the record's numbers are known to equal: the
+    commit of its last re-stamp by a sample of its own group (a stamp that names its
+    ``group``), else the one it was produced at (``record.commit``). It is named by the hash of
+    that commit's result-bearing files (:func:`~transmask_gym.sweep.store.result_code_origin`),
+    so records from commits that changed only reports, docs or benchmarks share a group; where
+    git does not know the commit, by the commit's first 8 digits. Records re-stamped together
+    thus stay one group; stamps made before groups had commits (no ``group``) do not count,
+    since their samples may have come from another origin.
 
     Example:
         >>> cell = Cell(scene="TransMask/metaworld-reach-v0", method="bc", head="mlp",
@@ -136,7 +145,7 @@ def reproduction_group(cell: Cell, record: Mapping[str, Any]) -> str:
     provenance = record.get("record") or {}
     grouped = [stamp for stamp in provenance.get("reproduced", []) if stamp.get("group")]
     commit = str((grouped[-1] if grouped else provenance).get("commit") or "unknown")
-    return f"{code_path(cell)}@{commit[:8]}"
+    return f"{code_path(cell)}@{result_code_origin(commit) or commit[:8]}"
 
 
 def select_groups(plan: Mapping[str, Any], asked: Sequence[str]) -> list[str]:

@@ -7,6 +7,8 @@
 - :func:`record_status`: whether a cell's record is done, stale (its code or the benchmark
   version changed since), corrupt or missing.
 - :func:`code_fingerprints`: per module of this package, a hash of its code without docstrings.
+- :func:`result_code_origin`: a hash of a commit's result-bearing files (commits that share it
+  ran the same code).
 - :data:`BENCHMARK_VERSION`, :data:`RECORD_FORMAT`, :data:`STORE_FILE`.
 
 A store looks like this (``benchmarks/results/<sweep>/`` in the repository)::
@@ -69,6 +71,7 @@ __all__ = [
     "read_store_spec",
     "record_path",
     "record_status",
+    "result_code_origin",
     "write_record",
 ]
 
@@ -257,11 +260,11 @@ def _compact_splits(splits: Any) -> Any:
     return {str(split): _compact_split(scores) for split, scores in splits.items()}
 
 
-def _git(*args: str) -> str | None:
+def _git(*args: str, cwd: Path | None = None) -> str | None:
     try:
         completed = subprocess.run(
             ["git", *args],
-            cwd=_package_root(),
+            cwd=cwd or _package_root(),
             capture_output=True,
             text=True,
             timeout=10,
@@ -270,6 +273,29 @@ def _git(*args: str) -> str | None:
     except (OSError, subprocess.SubprocessError):
         return None
     return completed.stdout.strip()
+
+
+@functools.lru_cache(maxsize=256)
+def result_code_origin(commit: str, repository: Path | None = None) -> str | None:
+    """A short hash of the result-bearing files at ``commit``; ``None`` if git cannot say.
+
+    ``repository``: a folder of the git repository (default: this package's checkout).
+
+    The files are the package's (its data files included) and ``uv.lock``, without the
+    modules that never change a cell's numbers (``sweep``, ``cli``, ``progress``). Two commits
+    with the same hash ran the same code for every cell, so records produced at either are one
+    origin (:func:`~transmask_gym.sweep.reproduce.reproduction_group`).
+    """
+    listing = _git(
+        "ls-tree", "-r", "--full-tree", commit, "--", _PACKAGE, "uv.lock", cwd=repository
+    )
+    if not listing:
+        return None
+    skipped = tuple(f"{name.replace('.', '/')}" for name in _NOT_RESULT_CODE)
+    kept = [
+        line for line in listing.splitlines() if not line.split("\t", 1)[-1].startswith(skipped)
+    ]
+    return hashlib.sha256("\n".join(kept).encode()).hexdigest()[:8]
 
 
 def checkout_commit() -> dict[str, Any]:

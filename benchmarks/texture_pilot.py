@@ -50,6 +50,13 @@ RUNS: dict[str, tuple[str, str, tuple[str, ...] | None]] = {
     "mix-transmask-softmax": ("transmask-softmax", "visual", ("mix",)),
     "mix-oracle": ("oracle", "visual", ("mix",)),
     "one-boxes-bc": ("bc", "boxes", None),
+    "one-transmask-imgpen": ("transmask", "visual", None),
+    "one-transmask-imgpen01": ("transmask", "visual", None),
+}
+# run name -> the method's method_kwargs, where a run sets any
+RUN_METHOD_KWARGS: dict[str, dict[str, Any]] = {
+    "one-transmask-imgpen": {"image_penalty": 1.0},
+    "one-transmask-imgpen01": {"image_penalty": 0.1},
 }
 
 
@@ -160,6 +167,7 @@ def _config(name: str, args: argparse.Namespace) -> ExperimentConfig:
         n_rollouts=args.n_rollouts,
         splits=SPLITS[: args.n_splits],
         table_mix=table_mix,
+        method_kwargs=RUN_METHOD_KWARGS.get(name, {}),
         cache_dir=str(args.work / "cache"),
         progress=False,
         expert_ceiling=False,
@@ -184,6 +192,7 @@ def run_one(name: str, args: argparse.Namespace) -> dict[str, Any]:
         "n_rollouts": args.n_rollouts,
         "horizon": args.horizon,
         "seed": args.seed,
+        "method_kwargs": RUN_METHOD_KWARGS.get(name, {}),
         "success": {s: result["splits"][s]["success_rate"] for s in SPLITS[: args.n_splits]},
         "importance": importance,
         "auroc": result.get("auroc"),

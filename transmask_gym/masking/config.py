@@ -23,7 +23,7 @@ Example:
     Traceback (most recent call last):
     ...
     ValueError: temperature must be a positive number, got 0.0 (TransMaskConfig.temperature).
-    >>> TransMaskConfig.from_dict({"format_version": 1, "normalisation": "softmax"})
+    >>> TransMaskConfig.from_dict({"format_version": 2, "normalisation": "softmax"})
     ... # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
@@ -51,8 +51,10 @@ __all__ = [
     "TransMaskConfig",
 ]
 
-CONFIG_FORMAT_VERSION = 1
+CONFIG_FORMAT_VERSION = 2
 """The ``format_version`` that :meth:`TransMaskConfig.to_dict` writes."""
+_ADDED_IN_FORMAT = {2: {"image_penalty": 0.0}}
+"""Per format version, the fields it added and the value a config of an earlier format meant."""
 ROW_SCALES = ("none", "l2")
 COLUMN_SCALES = ("none", "count", "phased-count")
 DEFAULT_ROWS_PER_ELEMENT = 3
@@ -133,6 +135,13 @@ class TransMaskConfig:
             far the mean row maximum of ``M`` has moved from ``1/n`` (uniform rows) to 1
             (one-hot rows), read without gradient. Phased, the distractors fade at the unscaled
             speed and the heavy columns are scaled once the rows have chosen.
+        image_penalty: Weight of a training penalty on the share of ``M``'s mass in the columns
+            of image-feature groups (layout groups named ``image_*``, the visual state's ResNet
+            features): ``image_penalty * sum(M[:, image]) / m``, added to the policy's loss. 0
+            (default) leaves the mask to the loss alone. The image features carry the target
+            too, so the loss alone keeps them, and a new table moves them far outside their
+            training range; the boxes carry the same information, so a mask that pays for the
+            image columns moves its rows to the boxes (``docs/design/texture.md``).
     """
 
     normalization: str = "sparsemax"
@@ -150,6 +159,7 @@ class TransMaskConfig:
     row_scale: str = "l2"
     rows_per_element: int = DEFAULT_ROWS_PER_ELEMENT
     column_scale: str = "phased-count"
+    image_penalty: float = 0.0
 
     def __post_init__(self) -> None:
         _choice("normalization", self.normalization, tuple(sorted(ROW_NORMALIZERS)))
@@ -164,6 +174,7 @@ class TransMaskConfig:
             _number("clip", self.clip, minimum=0.0, strict=True)
         _number("init_std", self.init_std, minimum=0.0)
         _number("init_diagonal", self.init_diagonal)
+        _number("image_penalty", self.image_penalty, minimum=0.0)
         _positive_int("rows_per_element", self.rows_per_element, " (1: the paper's square mask)")
         _positive_int("max_mask_parameters", self.max_mask_parameters)
         if self.mlp_input_size is not None:
@@ -177,7 +188,7 @@ class TransMaskConfig:
         for width in hidden:
             _positive_int("mlp_hidden", width)
         object.__setattr__(self, "mlp_hidden", hidden)
-        for name in ("temperature", "logit_scale", "init_std", "init_diagonal"):
+        for name in ("temperature", "logit_scale", "init_std", "init_diagonal", "image_penalty"):
             object.__setattr__(self, name, float(getattr(self, name)))
         if self.clip is not None:
             object.__setattr__(self, "clip", float(self.clip))
@@ -228,10 +239,11 @@ class TransMaskConfig:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> TransMaskConfig:
-        """The config that :meth:`to_dict` wrote (of format :data:`CONFIG_FORMAT_VERSION`).
+        """The config that :meth:`to_dict` wrote (:data:`CONFIG_FORMAT_VERSION` or an earlier one).
 
         Every field must be there: a saved config is read back exactly as it was written,
-        never filled in with today's defaults.
+        never filled in with today's defaults. A config of an earlier format gets the fields
+        added since at the value it meant then (format 1 has no ``image_penalty``: 0).
 
         Raises:
             ValueError: For a missing or unknown ``format_version``, unknown keys, missing
@@ -242,6 +254,15 @@ class TransMaskConfig:
                 f"A TransMaskConfig dict must be a mapping, actual type: {type(data).__name__}."
             )
         version = data.get("format_version")
+        if isinstance(version, int) and not isinstance(version, bool):
+            data = dict(data)
+            for later in range(version + 1, CONFIG_FORMAT_VERSION + 1):
+                # A field a later format added did not exist when the config was written: it
+                # meant the value that leaves the mask as it was (not today's default).
+                for name, value in _ADDED_IN_FORMAT.get(later, {}).items():
+                    data.setdefault(name, value)
+            if 1 <= version < CONFIG_FORMAT_VERSION:
+                data["format_version"] = version = CONFIG_FORMAT_VERSION
         if version != CONFIG_FORMAT_VERSION:
             raise ValueError(
                 f"TransMaskConfig format_version {version!r} is not {CONFIG_FORMAT_VERSION}: "

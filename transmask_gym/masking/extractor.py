@@ -183,6 +183,25 @@ class TransMask(BaseFeaturesExtractor):
             max_parameters=config.max_mask_parameters,
         )
         self._mask_parameters = list(self.mask_logits.parameters())
+        self.image_penalty = config.image_penalty
+        image = [g.startswith("image_") for g in (layout.element_groups() if layout else [])]
+        self._image_columns = torch.as_tensor(np.flatnonzero(image), dtype=torch.long)
+        if self.image_penalty > 0 and not len(self._image_columns):
+            raise ValueError(
+                "image_penalty needs image-feature groups (layout groups named image_*, as in "
+                "obs_mode='visual'); pass state_layout=env_layout.to_dict() or set it to 0."
+            )
+
+    def auxiliary_loss(self) -> torch.Tensor | None:
+        """``image_penalty`` times the share of ``M``'s mass in image-feature columns.
+
+        ``None`` when ``image_penalty`` is 0 (the default): the mask is trained by the loss
+        alone. Added to each training batch's loss by :func:`~transmask_gym.training.train_bc`.
+        """
+        if self.image_penalty == 0.0:
+            return None
+        mass = self.mask()[:, self._image_columns].sum()
+        return self.image_penalty * mass / self.rows
 
     @property
     def rows(self) -> int:

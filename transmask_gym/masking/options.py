@@ -37,6 +37,7 @@ class TransMaskOptions:
         init_diagonal: Initial logit of each row's own element over the others' 0.
         column_scale: ``"none"``, ``"count"`` or ``"phased-count"`` (see
             :class:`~transmask_gym.masking.config.TransMaskConfig`).
+        image_penalty: Weight of the penalty on ``M``'s mass in image-feature columns.
     """
 
     rows_per_element: int | None = None
@@ -45,6 +46,7 @@ class TransMaskOptions:
     init_std: float | None = None
     init_diagonal: float | None = None
     column_scale: str | None = None
+    image_penalty: float | None = None
 
     def __post_init__(self) -> None:
         given = {

@@ -35,6 +35,7 @@ from transmask_gym.atomic import atomic_write_json
 from transmask_gym.data.cache import load_or_collect
 from transmask_gym.masking.readout import importance_auroc
 from transmask_gym.training.experiment import ExperimentConfig, run_experiment
+from transmask_gym.training.methods import get_method
 
 RESULTS = Path(__file__).parent / "results" / "texture_pilot"
 WORK = Path(__file__).parent / "out" / "texture_pilot"
@@ -53,8 +54,11 @@ RUNS: dict[str, tuple[str, str, tuple[str, ...] | None]] = {
     "one-transmask-imgpen": ("transmask", "visual", None),
     "one-transmask-imgpen01": ("transmask", "visual", None),
 }
-# run name -> the method's method_kwargs, where a run sets any
+# run name -> the method's method_kwargs: the mask's image penalty written out, so that a run keeps
+# its meaning whatever the default becomes (runs recorded before the option existed had none: 0).
 RUN_METHOD_KWARGS: dict[str, dict[str, Any]] = {
+    "one-transmask": {"image_penalty": 0.0},
+    "mix-transmask": {"image_penalty": 0.0},
     "one-transmask-imgpen": {"image_penalty": 1.0},
     "one-transmask-imgpen01": {"image_penalty": 0.1},
 }
@@ -174,6 +178,15 @@ def _config(name: str, args: argparse.Namespace) -> ExperimentConfig:
     )
 
 
+def _image_penalty(name: str, method: str) -> float | None:
+    """The mask's ``image_penalty`` in run ``name`` (``None``: the method has no mask)."""
+    spec = get_method(method)
+    if not spec.masked:
+        return None
+    given = RUN_METHOD_KWARGS.get(name, {}).get("image_penalty")
+    return float(given if given is not None else spec.extractor_kwargs.get("image_penalty", 0.0))
+
+
 def run_one(name: str, args: argparse.Namespace) -> dict[str, Any]:
     """Trains and evaluates run ``name``; returns its small JSON record."""
     method, state, table_mix = RUNS[name]
@@ -193,6 +206,7 @@ def run_one(name: str, args: argparse.Namespace) -> dict[str, Any]:
         "horizon": args.horizon,
         "seed": args.seed,
         "method_kwargs": RUN_METHOD_KWARGS.get(name, {}),
+        "image_penalty": _image_penalty(name, method),
         "success": {s: result["splits"][s]["success_rate"] for s in SPLITS[: args.n_splits]},
         "importance": importance,
         "auroc": result.get("auroc"),

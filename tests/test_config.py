@@ -75,6 +75,7 @@ def test_config_and_plain_keywords_build_the_same_extractor() -> None:
         column_scale="none",
         temperature=0.5,
         init_diagonal=1.0,
+        image_penalty=0.0,
     )
     assert from_config.config == from_keywords.config == config
     torch.testing.assert_close(from_config.mask(), from_keywords.mask())

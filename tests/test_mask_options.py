@@ -10,6 +10,7 @@ import torch
 from gymnasium import spaces
 
 from transmask_gym.masking import TransMask
+from transmask_gym.masking.config import CONFIG_FORMAT_VERSION
 from transmask_gym.masking.normalizers import row_normalize
 from transmask_gym.masking.parameterization import DirectMaskLogits
 from transmask_gym.training import ExperimentConfig, TrainConfig
@@ -158,4 +159,7 @@ def test_a_policy_saves_its_whole_mask_config_even_where_it_was_built_without_it
     assert sorted(kwargs) == ["config", "input_mean", "input_std"]
     assert kwargs["config"] == policy.features_extractor.config.to_dict()
     assert kwargs["config"]["column_scale"] == "phased-count"
-    assert kwargs["config"]["rows_per_element"] == 3 and kwargs["config"]["format_version"] == 1
+    assert (
+        kwargs["config"]["rows_per_element"] == 3
+        and kwargs["config"]["format_version"] == CONFIG_FORMAT_VERSION
+    )

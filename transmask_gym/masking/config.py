@@ -136,12 +136,15 @@ class TransMaskConfig:
             (one-hot rows), read without gradient. Phased, the distractors fade at the unscaled
             speed and the heavy columns are scaled once the rows have chosen.
         image_penalty: Weight of a training penalty on the share of ``M``'s mass in the columns
-            of image-feature groups (layout groups named ``image_*``, the visual state's ResNet
-            features): ``image_penalty * sum(M[:, image]) / m``, added to the policy's loss. 0
-            (default) leaves the mask to the loss alone. The image features carry the target
-            too, so the loss alone keeps them, and a new table moves them far outside their
-            training range; the boxes carry the same information, so a mask that pays for the
-            image columns moves its rows to the boxes (``docs/design/texture.md``).
+            of image-feature groups (layout groups named ``image_*``: the visual state's ResNet
+            features), ``image_penalty * sum(M[:, image]) / m``, added to each batch's loss by
+            the library's BC and diffusion trainers (SB3's RL algorithms do not call it). On a
+            state without such groups (privileged, boxes) it does nothing. The image features
+            carry the target's position, so the loss alone keeps them, and a table never seen
+            in training moves them far outside their range; the boxes carry the same
+            information, so a mask that pays for the image columns moves its rows onto the
+            boxes and survives the new table (chosen on the dev tasks' texture pilots,
+            ``docs/design/texture.md``). 0 leaves the mask to the loss alone (the paper).
     """
 
     normalization: str = "sparsemax"
@@ -159,7 +162,7 @@ class TransMaskConfig:
     row_scale: str = "l2"
     rows_per_element: int = DEFAULT_ROWS_PER_ELEMENT
     column_scale: str = "phased-count"
-    image_penalty: float = 0.0
+    image_penalty: float = 1.0
 
     def __post_init__(self) -> None:
         _choice("normalization", self.normalization, tuple(sorted(ROW_NORMALIZERS)))
@@ -202,14 +205,19 @@ class TransMaskConfig:
         ``parameterization="mlp"`` for the MLP itself.
         """
         return cls(
-            normalization="softmax", rows_per_element=1, row_scale="none", column_scale="none"
+            normalization="softmax",
+            rows_per_element=1,
+            row_scale="none",
+            column_scale="none",
+            image_penalty=0.0,
         )
 
     @classmethod
     def default(cls) -> TransMaskConfig:
         """The package's default mask (README, "Choosing the default mask").
 
-        3 sparsemax rows per element at unit L2 norm, ``"phased-count"`` columns.
+        3 sparsemax rows per element at unit L2 norm, ``"phased-count"`` columns, image-feature
+        columns paid for (``image_penalty=1``).
         """
         return cls()
 

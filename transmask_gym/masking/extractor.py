@@ -76,9 +76,10 @@ class TransMask(BaseFeaturesExtractor):
     ``features_dim`` is ``m``). ``M`` is trained by the policy's loss alone; its column sums
     (:meth:`importance`) say which elements the policy reads. Every keyword is plain data, so
     the policy saves and loads with it. The defaults are 3 sparsemax rows per element at unit L2
-    norm with ``column_scale="phased-count"``; the paper's mask is ``normalization="softmax",
-    row_scale="none", rows_per_element=1, column_scale="none"``. How the defaults were chosen is
-    in the docs' design notes (``docs/design/choosing-the-default.md``).
+    norm with ``column_scale="phased-count"``, and on a visual state the image-feature columns
+    paid for (``image_penalty=1``); the paper's mask is ``normalization="softmax",
+    row_scale="none", rows_per_element=1, column_scale="none", image_penalty=0``. How the
+    defaults were chosen is in the docs' design notes (``docs/design/choosing-the-default.md``).
 
     The mask's options are one :class:`~transmask_gym.masking.config.TransMaskConfig` (its
     attributes say what each does and why the defaults are what they are). Pass it whole,
@@ -186,19 +187,16 @@ class TransMask(BaseFeaturesExtractor):
         self.image_penalty = config.image_penalty
         image = [g.startswith("image_") for g in (layout.element_groups() if layout else [])]
         self._image_columns = torch.as_tensor(np.flatnonzero(image), dtype=torch.long)
-        if self.image_penalty > 0 and not len(self._image_columns):
-            raise ValueError(
-                "image_penalty needs image-feature groups (layout groups named image_*, as in "
-                "obs_mode='visual'); pass state_layout=env_layout.to_dict() or set it to 0."
-            )
 
     def auxiliary_loss(self) -> torch.Tensor | None:
         """``image_penalty`` times the share of ``M``'s mass in image-feature columns.
 
-        ``None`` when ``image_penalty`` is 0 (the default): the mask is trained by the loss
-        alone. Added to each training batch's loss by :func:`~transmask_gym.training.train_bc`.
+        ``None`` when there is nothing to pay for: ``image_penalty`` 0, or no layout group named
+        ``image_*`` (a privileged or boxes state, or no ``state_layout``); the mask is then
+        trained by the loss alone. Added to each training batch's loss by
+        :func:`~transmask_gym.training.train_bc` and the diffusion trainer.
         """
-        if self.image_penalty == 0.0:
+        if self.image_penalty == 0.0 or not len(self._image_columns):
             return None
         mass = self.mask()[:, self._image_columns].sum()
         return self.image_penalty * mass / self.rows

@@ -1,8 +1,8 @@
 """The options a TransMask method takes from ``method_kwargs`` (its mask's size, start, speed).
 
 - :class:`TransMaskOptions`: ``rows_per_element``, ``temperature``, ``logit_scale``,
-  ``init_std``, ``init_diagonal`` and ``column_scale``; a field left at ``None`` keeps the
-  method's own value. The values are checked by
+  ``init_std``, ``init_diagonal``, ``column_scale`` and ``image_penalty``; a field left at
+  ``None`` keeps the method's own value. The values are checked by
   :class:`~transmask_gym.masking.config.TransMaskConfig`, the one place that validates mask
   options.
 

@@ -228,6 +228,8 @@ class PixelTransMask(TransMask):
         input_std: Per-element standard deviations of the whole observation.
         **mask_kwargs: :class:`~transmask_gym.TransMask` options (``normalization``,
             ``temperature``, ``logit_scale``, ``row_scale``, ``rows_per_element``, ...).
+            ``image_penalty`` defaults to 0 here: the encoder is trained to make the image
+            features worth reading, and a mask that paid for them would starve it.
 
     Example:
         >>> import gymnasium as gym
@@ -266,6 +268,8 @@ class PixelTransMask(TransMask):
             input_std=input_std,
         )
         encoded = spaces.Box(-np.inf, np.inf, shape=(encoder.layout.size,), dtype=np.float32)
+        if "config" not in mask_kwargs:
+            mask_kwargs.setdefault("image_penalty", 0.0)
         super().__init__(
             encoded, standardize="none", state_layout=encoder.layout.to_dict(), **mask_kwargs
         )

@@ -416,7 +416,16 @@ def texture_pilot_markdown(records: str | Path) -> str:
             if split not in split_names:
                 split_names.append(split)
         rows.append(record)
-    header = ["task", "run", "method", "state", "training tables", "demos / epochs", "seed"]
+    header = [
+        "task",
+        "run",
+        "method",
+        "image_penalty",
+        "state",
+        "training tables",
+        "demos / epochs",
+        "seed",
+    ]
     lines = [
         "| " + " | ".join([*header, *(f"`{s}`" for s in split_names)]) + " |",
         "|" + "---|" * (len(header) + len(split_names)),
@@ -428,6 +437,7 @@ def texture_pilot_markdown(records: str | Path) -> str:
             str(record["task"]),
             f"`{record['run']}`",
             str(record["method"]),
+            _pilot_penalty(record),
             str(record["state"]),
             tables,
             f"{record['n_demos']} / {record['epochs']}",
@@ -438,6 +448,17 @@ def texture_pilot_markdown(records: str | Path) -> str:
             cells.append("–" if rate is None else f"{rate:.2f} ({round(rate * n)}/{n})")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def _pilot_penalty(record: dict[str, Any]) -> str:
+    """A pilot's mask ``image_penalty`` as it ran (pilots older than the option ran without)."""
+    if "image_penalty" in record:
+        value = record["image_penalty"]
+    else:
+        value = (record.get("method_kwargs") or {}).get("image_penalty")
+        if value is None and str(record["method"]).startswith("transmask"):
+            value = 0.0
+    return "–" if value is None else f"{float(value):g}"
 
 
 def update_tables(root: str | Path, check: bool = False) -> list[Path]:

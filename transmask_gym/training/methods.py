@@ -244,6 +244,7 @@ def _transmask(
     pixels: bool = False,
     rows_per_element: int = 1,
     column_scale: str = "none",
+    image_penalty: float = 0.0,
 ) -> MethodSpec:
     # All written out, so a saved policy keeps its mask whatever TransMask's defaults become.
     kwargs = {
@@ -252,12 +253,15 @@ def _transmask(
         "row_scale": row_scale,
         "rows_per_element": rows_per_element,
         "column_scale": column_scale,
+        "image_penalty": image_penalty,
     }
     scaled = "" if row_scale == "none" else f", rows scaled to unit {row_scale}"
     if rows_per_element > 1:
         scaled += f", {rows_per_element} rows per element"
     if column_scale != "none":
         scaled += f", columns scaled ({column_scale})"
+    if image_penalty:
+        scaled += f", image-feature columns paid for ({image_penalty:g})"
     encoder = " over a trainable ResNet-18 per camera (obs_mode=pixels)" if pixels else ""
     return MethodSpec(
         name=name,
@@ -283,14 +287,17 @@ METHODS: dict[str, MethodSpec] = {
     # rows settle (issue 11: over seeds and factor splits, each method given the same validation
     # search, unscaled columns lost to BC under extrapolation without distractors on pick-place
     # and Lift; the plain "count" scale fixed that but faded distractors too slowly at the
-    # default lr; phased, it keeps the unscaled start; README, "Choosing the default mask"). The
-    # other variants keep the square, unscaled mask they were measured with.
+    # default lr; phased, it keeps the unscaled start; README, "Choosing the default mask"). On
+    # the visual state it pays for the image-feature columns (issue 31: the texture pilots on the
+    # dev tasks, docs/design/texture.md); a no-op elsewhere. The other variants keep the square,
+    # unscaled mask they were measured with, without the penalty.
     "transmask": _transmask(
         "transmask",
         "sparsemax",
         row_scale="l2",
         rows_per_element=DEFAULT_ROWS_PER_ELEMENT,
         column_scale="phased-count",
+        image_penalty=1.0,
     ),
     "transmask-softmax": _transmask("transmask-softmax", "softmax"),  # the paper's mask
     "transmask-sparsemax": _transmask("transmask-sparsemax", "sparsemax"),

@@ -51,12 +51,15 @@ def test_each_part_of_the_goal_is_judged_on_its_own_split() -> None:
     assert "cannot: 1.5x BC is 1.05" in goal_markdown(frame)
 
 
-def test_a_low_or_missing_readout_fails_the_auroc_part() -> None:
+def test_a_low_readout_fails_the_auroc_part_and_an_undefined_one_is_not_counted() -> None:
     tasks = {"t": {"bc": (0.9, 0.9, 0.9), "transmask": (0.9, 0.9, 0.9)}}
-    assert not goal_rows(_frame(tasks, auroc=0.8))[0].reads
-    missing = _frame(tasks, auroc=0.8).assign(**{"informative.auroc": None})
-    row = goal_rows(missing)[0]
-    assert math.isnan(row.auroc) and not row.met
+    low = goal_rows(_frame(tasks, auroc=0.8))[0]
+    assert low.reads is False and not low.met
+    # Without distractors every element is relevant: nothing to rank, so no AUROC to ask for.
+    undefined = _frame(tasks, auroc=0.8).assign(**{"informative.auroc": None})
+    row = goal_rows(undefined)[0]
+    assert math.isnan(row.auroc) and row.reads is None and row.met
+    assert "on 0 of the 0 where it is defined" in goal_markdown(undefined)
 
 
 def test_a_task_without_both_methods_on_a_common_seed_is_left_out() -> None:

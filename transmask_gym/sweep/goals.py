@@ -68,7 +68,8 @@ class GoalRow:
         bc_distractors: BC's ``ood-distractors`` success (``nan`` without that split).
         gain: The default's ``ood-distractors`` success over BC's where BC is confused, else
             ``None``.
-        auroc: The default's mean element AUROC over its seeds (``nan`` when not recorded).
+        auroc: The default's mean element AUROC over its seeds (``nan`` when undefined or not
+            recorded).
     """
 
     task: str
@@ -96,14 +97,14 @@ class GoalRow:
         return GAIN * self.bc_distractors <= 1.0 + 1e-9
 
     @property
-    def reads(self) -> bool:
-        """The element AUROC reached."""
-        return not math.isnan(self.auroc) and self.auroc >= MIN_AUROC - 1e-9
+    def reads(self) -> bool | None:
+        """The element AUROC reached; ``None`` where it is undefined (every element relevant)."""
+        return None if math.isnan(self.auroc) else self.auroc >= MIN_AUROC - 1e-9
 
     @property
     def met(self) -> bool:
         """Every part of the goal met on this task."""
-        return self.within and self.gains is not False and self.reads
+        return self.within and self.gains is not False and self.reads is not False
 
 
 def goal_rows(
@@ -195,9 +196,10 @@ def goal_markdown(frame: pd.DataFrame, default: str = "transmask", baseline: str
         f"on {sum(bool(r.gains) for r in confused)} of the {len(confused)} where BC loses at "
         f"least {CONFUSED_LOSS} there (on {unreachable} of them BC keeps more than "
         f"{1 / GAIN:.2f}, so {GAIN}x BC would exceed 1); element AUROC at least {MIN_AUROC} on "
-        f"{sum(r.reads for r in rows)}; all three on {sum(r.met for r in rows)}. Means over the "
-        "seeds both methods have; the element AUROC is over the elements that vary in the "
-        "demonstrations."
+        f"{sum(bool(r.reads) for r in rows)} of the {sum(r.reads is not None for r in rows)} "
+        f"where it is defined; all three on {sum(r.met for r in rows)}. Means over the seeds "
+        "both methods have; the element AUROC is over the elements that vary in the "
+        "demonstrations (undefined where every element is relevant: no distractors)."
     )
     header = [
         "task",

@@ -30,7 +30,7 @@ import pandas as pd
 from scipy import stats
 
 from transmask_gym.sweep.cells import CellState
-from transmask_gym.sweep.goals import BELOW_BC
+from transmask_gym.sweep.goals import BELOW_BC, goal_rows
 from transmask_gym.sweep.markdown import markdown_table
 from transmask_gym.sweep.power import paired_mdd
 from transmask_gym.sweep.results import load_results, success_frame
@@ -178,16 +178,15 @@ def _iqm(values: np.ndarray) -> float:
 
 
 def _within_bc(frame: pd.DataFrame, label: str, tasks: Sequence[str]) -> int:
-    """Tasks where ``label``'s mean is within :data:`BELOW_BC` of BC's on every column."""
-    means = frame.pivot_table(
-        index=["task", "column"], columns="candidate", values="success_rate", aggfunc="mean"
+    """Tasks where ``label`` is within :data:`BELOW_BC` of BC on every column.
+
+    The goal table's own check (:attr:`~transmask_gym.sweep.goals.GoalRow.within`), with the
+    columns as its splits.
+    """
+    rows = frame[frame["task"].isin(tasks)].rename(
+        columns={"candidate": "method", "column": "split"}
     )
-    count = 0
-    for task in tasks:
-        rows = means.loc[task]
-        gap = (rows[label] - rows[REFERENCE.label]).dropna()
-        count += bool(len(gap)) and bool((gap >= -BELOW_BC - 1e-9).all())
-    return count
+    return sum(row.within for row in goal_rows(rows, default=label, baseline=REFERENCE.label))
 
 
 def decision_rows(frame: pd.DataFrame) -> list[DecisionRow]:
@@ -214,13 +213,12 @@ def decision_rows(frame: pd.DataFrame) -> list[DecisionRow]:
             & set(default_rows["task"])
             & set(frame.loc[frame["candidate"] == REFERENCE.label, "task"])
         )
-        subset = frame[frame["task"].isin(tasks)]
         rows.append(
             DecisionRow(
                 candidate=candidate.label,
                 subjects=len(paired),
-                within_bc=_within_bc(subset, candidate.label, tasks),
-                default_within_bc=_within_bc(subset, DEFAULT.label, tasks),
+                within_bc=_within_bc(frame, candidate.label, tasks),
+                default_within_bc=_within_bc(frame, DEFAULT.label, tasks),
                 iqms=iqms,
                 score=float(np.mean(iqms)),
                 difference=float(np.mean(iqms) - np.mean(default_iqms)),

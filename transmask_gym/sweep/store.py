@@ -291,7 +291,7 @@ def result_code_origin(commit: str, repository: Path | None = None) -> str | Non
     )
     if not listing:
         return None
-    skipped = tuple(f"{name.replace('.', '/')}" for name in _NOT_RESULT_CODE)
+    skipped = tuple(name.replace(".", "/") for name in _NOT_RESULT_CODE)
     kept = [
         line for line in listing.splitlines() if not line.split("\t", 1)[-1].startswith(skipped)
     ]

@@ -33,6 +33,7 @@ import numpy as np
 
 from transmask_gym.atomic import atomic_write_json
 from transmask_gym.data.cache import load_or_collect
+from transmask_gym.layout import IMAGE_GROUPS
 from transmask_gym.masking.readout import importance_auroc
 from transmask_gym.training.experiment import ExperimentConfig, run_experiment
 from transmask_gym.training.methods import get_method
@@ -40,7 +41,6 @@ from transmask_gym.training.methods import get_method
 RESULTS = Path(__file__).parent / "results" / "texture_pilot"
 WORK = Path(__file__).parent / "out" / "texture_pilot"
 SPLITS = ("id", "ood-texture-unseen", "ood-texture")
-IMAGE_GROUP_PREFIX = "image_"
 
 # run name -> (method, state, table_mix)
 RUNS: dict[str, tuple[str, str, tuple[str, ...] | None]] = {
@@ -76,7 +76,7 @@ def group_readout(importance: dict[str, float], relevant: set[str]) -> dict[str,
         relevant groups over the image-feature groups (1.0: every relevant group above every
         image group); ``None`` where either set is empty.
     """
-    image = sorted(name for name in importance if name.startswith(IMAGE_GROUP_PREFIX))
+    image = sorted(name for name in importance if name in IMAGE_GROUPS)
     chosen = sorted(name for name in importance if name in relevant and name not in image)
     if not image or not chosen:
         return {
@@ -123,7 +123,7 @@ def feature_shift(demos: Any) -> dict[str, Any]:
     image = np.zeros(layout.size, dtype=bool)
     boxes = np.zeros(layout.size, dtype=bool)
     for group in layout.groups:
-        if group.name.startswith(IMAGE_GROUP_PREFIX):
+        if group.name in IMAGE_GROUPS:
             image[group.slice] = True
         elif group.relevant and group.name != "robot":
             boxes[group.slice] = True

@@ -99,8 +99,15 @@ def test_to_dict_is_plain_json_with_a_format_version_and_round_trips() -> None:
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (lambda d: d.pop("format_version"), "format_version None is not 2: a dict without one"),
-        (lambda d: d.update(format_version=99), "format_version 99 is not 2"),
+        (
+            lambda d: d.pop("format_version"),
+            "format_version None is not one this transmask_gym reads",
+        ),
+        (lambda d: d.update(format_version=0), "format_version 0 is not one this transmask_gym"),
+        (
+            lambda d: d.update(format_version=99),
+            r"format_version 99 is not one this transmask_gym reads \(1 to 2\)",
+        ),
         (lambda d: d.update(colum_scale="none"), r"Unknown TransMaskConfig keys \['colum_scale'\]"),
         (lambda d: d.pop("row_scale"), r"lacks \['row_scale'\]; a saved config names every"),
         (lambda d: d.update(temperature=-1), "temperature must be a positive number"),

@@ -76,3 +76,60 @@ def test_a_config_saved_before_the_penalty_existed_loads_without_it() -> None:
     data["format_version"] = 2
     with pytest.raises(ValueError, match="lacks"):
         TransMaskConfig.from_dict(data)
+
+
+def _penalty_and_gradient(extractor: TransMask, forward_first: bool) -> tuple[float, torch.Tensor]:
+    extractor.zero_grad()
+    if forward_first:
+        extractor(torch.ones(2, _LAYOUT.size))
+    penalty = extractor.auxiliary_loss()
+    assert penalty is not None
+    penalty.backward()
+    gradients = [p.grad for p in extractor.mask_logits.parameters()]
+    assert all(g is not None for g in gradients)
+    return float(penalty.detach()), torch.cat([g.reshape(-1) for g in gradients if g is not None])
+
+
+def test_after_a_training_forward_the_penalty_reuses_its_mask_with_the_same_value() -> None:
+    torch.manual_seed(0)
+    extractor = TransMask(_SPACE, state_layout=_LAYOUT.to_dict(), standardize="none")
+    reused = _penalty_and_gradient(extractor, forward_first=True)
+    assert extractor._image_mass is None  # used once, then dropped
+    computed = _penalty_and_gradient(extractor, forward_first=False)
+    assert reused[0] == pytest.approx(computed[0], rel=1e-6)
+    assert torch.allclose(reused[1], computed[1], atol=1e-7)
+
+
+def test_a_stale_forward_is_not_reused_after_the_parameters_change() -> None:
+    torch.manual_seed(0)
+    extractor = TransMask(_SPACE, state_layout=_LAYOUT.to_dict(), standardize="none")
+    extractor(torch.ones(2, _LAYOUT.size))
+    before = _image_share(extractor)
+    with torch.no_grad():
+        for parameter in extractor.mask_logits.parameters():
+            parameter.add_(torch.randn_like(parameter))
+    after = _image_share(extractor)
+    assert abs(after - before) > 1e-3
+    penalty = extractor.auxiliary_loss()
+    assert penalty is not None
+    assert float(penalty.detach()) == pytest.approx(extractor.image_penalty * after, rel=1e-5)
+
+
+def test_the_supports_column_mass_equals_the_dense_masks_in_value_and_gradient() -> None:
+    from transmask_gym.masking.sparse_product import find_support
+    from transmask_gym.masking.sparsemax import sparsemax_with_threshold
+
+    torch.manual_seed(0)
+    logits = (3.0 * torch.randn(30, 12)).requires_grad_()
+    columns = torch.tensor([1, 4, 5, 11])
+    mask, threshold = sparsemax_with_threshold(logits.detach())
+    support = find_support(logits, threshold, min_size=0, max_density=1.0)
+    assert support is not None
+    sparse = support.column_mass(logits, columns)
+    (sparse_gradient,) = torch.autograd.grad(sparse, logits)
+    dense_logits = logits.detach().clone().requires_grad_()
+    dense = sparsemax_with_threshold(dense_logits)[0][:, columns].sum()
+    (dense_gradient,) = torch.autograd.grad(dense, dense_logits)
+    assert float(sparse.detach()) == pytest.approx(float(dense.detach()), rel=1e-5)
+    assert float(dense.detach()) == pytest.approx(float(mask[:, columns].sum()), rel=1e-6)
+    assert torch.allclose(sparse_gradient, dense_gradient, atol=1e-6)

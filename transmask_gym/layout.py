@@ -2,6 +2,7 @@
 
 - :class:`StateGroup`: one named, contiguous block of the state vector.
 - :class:`StateLayout`: the ordered groups that cover a state vector exactly once.
+- :data:`IMAGE_GROUPS`: the groups that hold a camera's image (pixels or image features).
 
 The same layout object is shared by the scenes (which build the vector), the extractor's read-out
 (importance per group), the plots and the report.
@@ -24,7 +25,12 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["StateGroup", "StateLayout"]
+__all__ = ["IMAGE_GROUPS", "StateGroup", "StateLayout"]
+
+IMAGE_GROUPS = ("image_env", "image_ego")
+"""The groups of a visual or pixels state that hold one camera's image each: the static camera's
+and the end-effector camera's (raw pixels flattened ``(H, W, 3)`` on the pixels state, the
+encoder's features on the visual state)."""
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@
   of a flat ``obs_mode="pixels"`` state (groups ``image_env`` / ``image_ego``, each an
   ``(H, W, 3)`` image flattened, values 0..255) and concatenates a ResNet-18 trunk's embedding
   of each; :func:`pixel_images`: those images of a batch of flat states, uint8 ``(N, H, W, 3)``.
-- :data:`IMAGE_GROUPS`: ``image_env``, ``image_ego``; :data:`ROLE_GROUPS`: camera role to group.
+- :data:`ROLE_GROUPS`: camera role to image group (:data:`~transmask_gym.layout.IMAGE_GROUPS`).
 
 VINN (jyopari/VINN) pre-trains a ResNet-50 from ImageNet weights at 224 px with batch 168 and
 Adam 3e-4; on this CPU the trunk is a ResNet-18 at the scene's image size. ``byol-pytorch`` 0.9
@@ -34,10 +34,9 @@ from torch import nn
 
 from transmask_gym._optional import import_optional
 from transmask_gym.baselines.byol import BYOLConfig
-from transmask_gym.layout import StateLayout
+from transmask_gym.layout import IMAGE_GROUPS, StateLayout
 
 __all__ = [
-    "IMAGE_GROUPS",
     "ROLE_GROUPS",
     "ImageFeatureExtractor",
     "PixelEmbeddingExtractor",
@@ -47,7 +46,6 @@ __all__ = [
     "vinn_augmentation",
 ]
 
-IMAGE_GROUPS = ("image_env", "image_ego")
 ROLE_GROUPS = {"env": "image_env", "ego": "image_ego"}
 
 _MEAN = (0.485, 0.456, 0.406)

@@ -41,7 +41,6 @@ import torch
 
 from transmask_gym.baselines.byol import BYOLConfig, train_state_byol
 from transmask_gym.baselines.byol_images import (
-    IMAGE_GROUPS,
     ROLE_GROUPS,
     ImageFeatureExtractor,
     PixelEmbeddingExtractor,
@@ -57,6 +56,7 @@ from transmask_gym.baselines.knn import (
 )
 from transmask_gym.data.images import load_demo_images
 from transmask_gym.data.storage import DemoSet
+from transmask_gym.layout import IMAGE_GROUPS
 from transmask_gym.observations.features import ImageEncoder
 
 __all__ = ["TRUNK_FILE", "VINNConfig", "fit_vinn", "uses_images"]

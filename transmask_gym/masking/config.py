@@ -262,22 +262,23 @@ class TransMaskConfig:
                 f"A TransMaskConfig dict must be a mapping, actual type: {type(data).__name__}."
             )
         version = data.get("format_version")
-        if isinstance(version, int) and not isinstance(version, bool):
-            data = dict(data)
-            for later in range(version + 1, CONFIG_FORMAT_VERSION + 1):
-                # A field a later format added did not exist when the config was written: it
-                # meant the value that leaves the mask as it was (not today's default).
-                for name, value in _ADDED_IN_FORMAT.get(later, {}).items():
-                    data.setdefault(name, value)
-            if 1 <= version < CONFIG_FORMAT_VERSION:
-                data["format_version"] = version = CONFIG_FORMAT_VERSION
-        if version != CONFIG_FORMAT_VERSION:
+        if (
+            not isinstance(version, int)
+            or isinstance(version, bool)
+            or not 1 <= version <= CONFIG_FORMAT_VERSION
+        ):
             raise ValueError(
-                f"TransMaskConfig format_version {version!r} is not {CONFIG_FORMAT_VERSION}: "
-                "a dict without one predates the config (convert it with "
-                "transmask_gym.masking.legacy), a larger one was written by a newer "
-                "transmask_gym (upgrade it)."
+                f"TransMaskConfig format_version {version!r} is not one this transmask_gym "
+                f"reads (1 to {CONFIG_FORMAT_VERSION}): a dict without one predates the config "
+                "(convert it with transmask_gym.masking.legacy), a larger one was written by a "
+                "newer transmask_gym (upgrade it)."
             )
+        data = dict(data)
+        for later in range(version + 1, CONFIG_FORMAT_VERSION + 1):
+            # A field a later format added did not exist when the config was written: it meant
+            # the value that leaves the mask as it was (not today's default).
+            for name, value in _ADDED_IN_FORMAT.get(later, {}).items():
+                data.setdefault(name, value)
         options = {key: value for key, value in data.items() if key != "format_version"}
         _check_keys(options, "TransMaskConfig keys")
         missing = [name for name in cls.field_names() if name not in options]

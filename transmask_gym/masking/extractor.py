@@ -35,7 +35,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from transmask_gym.atomic import atomic_path
-from transmask_gym.layout import StateLayout
+from transmask_gym.layout import IMAGE_GROUPS, StateLayout
 from transmask_gym.masking.config import (
     COLUMN_SCALES,
     DEFAULT_ROWS_PER_ELEMENT,
@@ -185,21 +185,33 @@ class TransMask(BaseFeaturesExtractor):
         )
         self._mask_parameters = list(self.mask_logits.parameters())
         self.image_penalty = config.image_penalty
-        image = [g.startswith("image_") for g in (layout.element_groups() if layout else [])]
+        image = [g in IMAGE_GROUPS for g in (layout.element_groups() if layout else [])]
         self._image_columns = torch.as_tensor(np.flatnonzero(image), dtype=torch.long)
+        # The image columns' mass of the last training forward's mask, for auxiliary_loss (so
+        # the penalty reuses that mask instead of computing it a second time).
+        self._image_mass: tuple[tuple[tuple[int, int], ...], torch.Tensor] | None = None
 
     def auxiliary_loss(self) -> torch.Tensor | None:
         """``image_penalty`` times the share of ``M``'s mass in image-feature columns.
 
-        ``None`` when there is nothing to pay for: ``image_penalty`` 0, or no layout group named
-        ``image_*`` (a privileged or boxes state, or no ``state_layout``); the mask is then
-        trained by the loss alone. Added to each training batch's loss by
-        :func:`~transmask_gym.training.train_bc` and the diffusion trainer.
+        ``None`` when there is nothing to pay for: ``image_penalty`` 0, or none of the layout's
+        groups in :data:`~transmask_gym.layout.IMAGE_GROUPS` (a privileged or boxes state, or
+        no ``state_layout``); the mask is then trained by the loss alone. Added to each
+        training batch's loss by :func:`~transmask_gym.training.train_bc` and the diffusion
+        trainer. Called after a training forward with the same parameters, it uses that
+        forward's mask (its support on the sparse path); otherwise it computes ``M``.
         """
-        if self.image_penalty == 0.0 or not len(self._image_columns):
+        if not self._pays_for_images():
             return None
-        mass = self.mask()[:, self._image_columns].sum()
+        stashed, self._image_mass = self._image_mass, None
+        if stashed is not None and stashed[0] == self._parameters_key():
+            mass = stashed[1]  # the last training forward's mask, these parameters
+        else:
+            mass = self.mask()[:, self._image_columns].sum()
         return self.image_penalty * mass / self.rows
+
+    def _pays_for_images(self) -> bool:
+        return self.image_penalty != 0.0 and len(self._image_columns) > 0
 
     @property
     def rows(self) -> int:
@@ -256,6 +268,7 @@ class TransMask(BaseFeaturesExtractor):
         self._mask_cache = None
         self._affine_cache = None
         self._support_cache = None
+        self._image_mass = None
         return super().train(mode)
 
     def forward(self, observations: torch.Tensor | Mapping[str, torch.Tensor]) -> torch.Tensor:
@@ -281,9 +294,15 @@ class TransMask(BaseFeaturesExtractor):
             logits = self._logits()
             support = self._support(logits)
             if support is not None:
+                if self._pays_for_images():
+                    mass = support.column_mass(logits, self._image_columns)
+                    self._image_mass = (self._parameters_key(), mass)
                 exponent = self._column_exponent_of_row_max(support.row_max())
                 return sparse_scaled_product(state, logits, support, row_scale, exponent)
         mask = self.mask()
+        if torch.is_grad_enabled() and self._pays_for_images():
+            mass = mask[:, self._image_columns].sum()
+            self._image_mass = (self._parameters_key(), mass)
         return scaled_product(state, mask, row_scale, self._column_exponent(mask))
 
     def weights(self) -> torch.Tensor:

@@ -44,7 +44,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
-from transmask_gym.layout import StateLayout
+from transmask_gym.layout import IMAGE_GROUPS, StateLayout
 from transmask_gym.masking.extractor import TransMask
 from transmask_gym.masking.spaces import flat_layout_of_space
 from transmask_gym.masking.standardize import Standardizer
@@ -56,15 +56,11 @@ from transmask_gym.observations.features import (
 )
 
 __all__ = [
-    "IMAGE_GROUPS",
     "PixelFlattenExtractor",
     "PixelStateEncoder",
     "PixelTransMask",
     "encoded_layout",
 ]
-
-IMAGE_GROUPS = ("image_env", "image_ego")
-"""The pixel groups of the layout, one camera each, flattened ``(H, W, 3)``."""
 
 
 def _image_side(layout: StateLayout, name: str) -> int:

@@ -126,6 +126,23 @@ class SparseSupport:
         relative = logits.detach().reshape(-1).index_select(0, self.flat)
         return relative.sub_(self.gather(self.largest)).sub_(self.gather(self.tau))
 
+    def column_mass(self, logits: torch.Tensor, columns: torch.Tensor) -> torch.Tensor:
+        """``M[:, columns].sum()`` of ``M = sparsemax(logits)``, differentiable in ``logits``.
+
+        Computed on the support: each row's threshold is ``(sum of its support's logits - 1) /
+        size``, so the gradient is sparsemax's (zero off the support).
+
+        Args:
+            logits: The ``(m, n)`` logits this support was found for.
+            columns: Indices of the columns whose weight is summed.
+        """
+        picked = logits.reshape(-1).index_select(0, self.flat)
+        threshold = (_segment_sum(self.rows, picked, self.shape[0]) - 1.0) / self.sizes
+        inside = torch.zeros(self.shape[1], dtype=torch.bool, device=logits.device)
+        inside[columns.to(logits.device)] = True
+        weights = picked - self.gather(threshold)
+        return weights[inside.index_select(0, self.columns)].sum()
+
     def gather(self, per_row: torch.Tensor) -> torch.Tensor:
         """``per_row[rows]``: a ``(m,)`` tensor's value at each entry, ``(nnz,)``."""
         return per_row.index_select(0, self.rows)

@@ -40,12 +40,10 @@ from dataclasses import dataclass
 import numpy as np
 from gymnasium import spaces
 
-from transmask_gym.layout import StateLayout
+from transmask_gym.layout import IMAGE_GROUPS, StateLayout
 from transmask_gym.observations.features import get_encoder
 
-__all__ = ["IMAGE_GROUPS", "BatchedFeatures", "FeatureSpec"]
-
-IMAGE_GROUPS = ("image_env", "image_ego")
+__all__ = ["BatchedFeatures", "FeatureSpec"]
 
 
 @dataclass(frozen=True)

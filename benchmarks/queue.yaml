@@ -14,6 +14,8 @@
   set: [name=dev_default_0d_unscaled, "grid.methods=[transmask]", "settings.method_kwargs.transmask.column_scale=none"]
 - file: benchmarks/sweeps/test_privileged_0d.yaml
 - file: benchmarks/sweeps/paper_privileged_powered.yaml
+# The texture claim at the pilots' size on the held-out tasks, then its full protocol.
+- file: benchmarks/sweeps/texture_goal.yaml
 - file: benchmarks/sweeps/texture_visual.yaml
 - file: benchmarks/sweeps/texture_visual.yaml
   set: [name=texture_visual_mix, "settings.experiment.table_mix=[mix]"]

@@ -1,0 +1,41 @@
+# The texture claim's goal (issue 31, item 3) at the pilots' size, on the held-out tasks: trained
+# on one table (the paper's protocol), is the default TransMASK on the visual state still at 80 %
+# of its ID success on tables it never saw (`ood-texture-unseen`: held-out tables that no preset
+# or training mix draws from), where plain BC keeps less than half of its own?
+#
+# The image penalty that the default pays (TransMaskConfig.image_penalty = 1) was chosen in the
+# pilots on the dev tasks pick-place and push (benchmarks/texture_pilot.py, the same sizes:
+# 30 demos, 150 epochs, 20 rollouts, a 150-step horizon, seed 0; docs/design/texture.md). Here
+# it is checked where it was not chosen: robosuite Lift (dev, robosuite's first look), then the
+# test tasks of transmask_gym/scenes/benchmark_split.py, Meta-World pick-place-wall and
+# sweep-into, robosuite Stack and Push. With 20 rollouts a split, two standard errors of a
+# difference are about 0.3: this tells a collapse from none, not a few points.
+#
+# The full protocol (100 demos, 3 seeds, 50 rollouts, the paper's mask, oracle and the boxes
+# state) is texture_visual.yaml: about an hour a cell on one CPU core.
+#
+#   transmask-gym sweep benchmarks/sweeps/texture_goal.yaml --budget 2h   # resumable
+name: texture_goal
+grid:
+  scenes:
+    - TransMask/robosuite-lift-v0
+    - TransMask/metaworld-pick-place-wall-v0
+    - TransMask/metaworld-sweep-into-v0
+    - TransMask/robosuite-stack-v0
+    - TransMask/robosuite-push-v0
+  states: [visual]
+  methods: [bc, transmask]
+  heads: [mlp]
+  n_demos: [30]
+  seeds: [0]
+settings:
+  epochs: 150
+  n_rollouts: 20
+  splits: [id, ood-texture-unseen]
+  scene_kwargs:
+    distractors: 4
+    image_size: 84
+    max_episode_steps: 150
+  experiment:
+    batch_size: 64
+    lr: 0.0001

@@ -73,6 +73,7 @@ def test_whole_loop_on_metaworld(metaworld_loop: Path, capsys: pytest.CaptureFix
     _metaworld_run(metaworld_loop, capsys)
 
 
+@pytest.mark.slow
 def test_whole_loop_on_robosuite(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     _whole_loop(ROBOSUITE, tmp_path, capsys)
 

@@ -109,7 +109,7 @@ def test_the_default_backend_falls_back_to_egl_without_osmesa(tmp_path):
     ("order", "backend"),
     [
         ("mujoco-first", "osmesa"),
-        ("package-first", "egl"),
+        pytest.param("package-first", "egl", marks=pytest.mark.slow),
         pytest.param("package-first", "osmesa", marks=pytest.mark.slow),
         pytest.param("mujoco-first", "egl", marks=pytest.mark.slow),
     ],

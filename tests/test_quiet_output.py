@@ -66,6 +66,7 @@ def test_cli_output_has_no_known_noise(tmp_path: Path) -> None:
     assert all(line.startswith("collected: 1 demos of TransMask/") for line in lines), output
 
 
+@pytest.mark.slow
 def test_verbose_shows_the_noise(tmp_path: Path) -> None:
     output = run_cli(tmp_path, "--verbose")
     for message in NOISE:

@@ -394,6 +394,7 @@ env.close()
 """
 
 
+@pytest.mark.slow
 def test_render_matches_across_gl_backends(tmp_path):
     """The image rendered here (OSMesa on CPU) equals the one rendered through EGL."""
     env = RobosuiteScene("Lift", distractors=0, render_mode="rgb_array", width=48, height=48)

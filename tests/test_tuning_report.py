@@ -47,6 +47,7 @@ def test_tuning_table_counts_each_methods_choices() -> None:
         tuning_markdown(frame.drop(columns="train.lr"), ["bc"])
 
 
+@pytest.mark.slow
 def test_report_of_a_tuned_sweep_names_the_search_and_each_cells_choice(tmp_path: Path) -> None:
     overrides = [
         f"settings.experiment.cache_dir={tmp_path / 'cache'}",

@@ -63,6 +63,9 @@ def test_finished_cells_leave_compact_records_with_their_provenance(stored) -> N
         detail = record["splits"]["id"]["episodes_detail"]
         assert len(detail["seeds"]) == len(detail["success"]) == len(detail["steps"]) == 2
         assert "path" not in record["demos"]
+        # The layout's ground truth, from the demonstrations' manifest: the robot matters.
+        assert "robot" in record["relevant_groups"]
+        assert not any(name.startswith("distractor") for name in record["relevant_groups"])
         assert path.stat().st_size < 20_000  # compact: no policy, no image, no arrays of floats
         assert record_status(cell, store).state is CellState.DONE
 

@@ -355,8 +355,8 @@ def make_record(
 
     Returns:
         The record: the result's keys the report reads (outcomes as aligned lists, no demo path),
-        ``relevant_groups`` (:func:`relevant_groups_of_demos`) and ``record`` (format, versions, cell id, config hash, commit, machine, finish time,
-        code fingerprints).
+        ``relevant_groups`` (:func:`relevant_groups_of_demos`) and ``record`` (format, versions,
+        cell id, config hash, commit, machine, finish time, code fingerprints).
     """
     kept = {key: result[key] for key in _KEPT_RESULT_KEYS if key in result}
     kept["splits"] = _compact_splits(kept.get("splits"))

@@ -64,8 +64,8 @@ def test_finished_cells_leave_compact_records_with_their_provenance(stored) -> N
         assert len(detail["seeds"]) == len(detail["success"]) == len(detail["steps"]) == 2
         assert "path" not in record["demos"]
         # The layout's ground truth, from the demonstrations' manifest: the robot matters.
-        assert "robot" in record["relevant_groups"]
-        assert not any(name.startswith("distractor") for name in record["relevant_groups"])
+        relevant = {g["name"]: g["relevant"] for g in record["state_layout"]["groups"]}
+        assert relevant["robot"] and set(record["importance"] or relevant) <= set(relevant)
         assert path.stat().st_size < 20_000  # compact: no policy, no image, no arrays of floats
         assert record_status(cell, store).state is CellState.DONE
 

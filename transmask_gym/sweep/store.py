@@ -355,7 +355,7 @@ def make_record(
 
     Returns:
         The record: the result's keys the report reads (outcomes as aligned lists, no demo path),
-        ``relevant_groups`` (:func:`relevant_groups_of_demos`) and ``record`` (format, versions,
+        ``state_layout`` (:func:`layout_of_demos`) and ``record`` (format, versions,
         cell id, config hash, commit, machine, finish time, code fingerprints).
     """
     kept = {key: result[key] for key in _KEPT_RESULT_KEYS if key in result}
@@ -365,7 +365,7 @@ def make_record(
     if isinstance(kept.get("demos"), Mapping):
         demos = kept["demos"]
         kept["demos"] = {k: v for k, v in demos.items() if k not in _DROPPED_DEMO_KEYS}
-        kept["relevant_groups"] = relevant_groups_of_demos(demos.get("path"))
+        kept["state_layout"] = layout_of_demos(demos.get("path"))
     provenance = {
         "format": RECORD_FORMAT,
         "benchmark_version": BENCHMARK_VERSION,
@@ -380,21 +380,21 @@ def make_record(
     return {"record": provenance, **kept}
 
 
-def relevant_groups_of_demos(directory: str | Path | None) -> list[str] | None:
-    """The relevant groups of the state a cell trained on, from its demonstrations' manifest.
+def layout_of_demos(directory: str | Path | None) -> dict[str, Any] | None:
+    """The state layout a cell trained on (``StateLayout.to_dict``), from its demos' manifest.
 
-    The ground truth of the state layout, kept in the record so that a report can rank groups
-    against it (e.g. the relevant boxes over the image features) without building the scene.
-    ``None`` when the demonstration set is not on disk or its manifest has no layout.
+    Its groups' ``relevant`` flags are the ground truth, kept in the record so that a report
+    can rank groups against it (e.g. the relevant boxes over the image features) without
+    building the scene. ``None`` when the demonstration set is not on disk or its manifest has
+    no layout.
     """
     if not directory:
         return None
     try:
         manifest = json.loads((Path(directory) / MANIFEST_FILE).read_text())
-        layout = StateLayout.from_dict(manifest["state_layout"])
+        return StateLayout.from_dict(manifest["state_layout"]).to_dict()
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    return [group.name for group in layout.groups if group.relevant]
 
 
 def write_record(store: str | Path, record: Mapping[str, Any]) -> Path:

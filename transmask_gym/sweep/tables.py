@@ -40,8 +40,14 @@ from transmask_gym.sweep.goals import goal_markdown
 from transmask_gym.sweep.markdown import markdown_table
 from transmask_gym.sweep.power import power_markdown
 from transmask_gym.sweep.report import anova_markdown
-from transmask_gym.sweep.results import SweepResults, load_results, success_frame
+from transmask_gym.sweep.results import (
+    SweepResults,
+    importance_frame,
+    load_results,
+    success_frame,
+)
 from transmask_gym.sweep.store import STORE_FILE
+from transmask_gym.sweep.texture_goal import UNSEEN, texture_goal_markdown
 
 __all__ = [
     "HEADLINE_STORES",
@@ -227,6 +233,9 @@ def results_page(store: str | Path) -> str:
     for (task, split), row in means.iterrows():
         values = " | ".join("–" if pd.isna(row[m]) else f"{row[m]:.2f}" for m in methods)
         lines.append(f"| {task} | {int(seeds[task])} | {split} | {values} |")
+    if UNSEEN in set(frame["split"]) and {_DEFAULT, _BASELINE} <= set(methods):
+        goal = texture_goal_markdown(frame, importance_frame(results), _DEFAULT, _BASELINE)
+        lines += ["", "## The texture goal, per task", "", goal]
     lines += _comparison_sections(frame, methods)
     lines.append("")
     return "\n".join(lines)

@@ -1,0 +1,236 @@
+"""The texture claim's goal, checked per task: the default mask on tables never seen in training.
+
+Trained on one table, on the visual state, the default keeps at least :data:`DEFAULT_KEEPS` of
+its ``id`` success on ``ood-texture-unseen`` (held-out tables) where plain BC keeps less than
+:data:`BC_KEEPS` of its own, and the mask ranks the relevant groups above the image-feature
+groups (:data:`~transmask_gym.layout.IMAGE_GROUPS`) with a group AUROC of at least
+:data:`MIN_GROUP_AUROC`.
+
+- :func:`texture_goal_rows`: one :class:`TextureGoalRow` per task, from a store's
+  :func:`~transmask_gym.sweep.results.success_frame` and
+  :func:`~transmask_gym.sweep.results.importance_frame` (means over the seeds both methods
+  have).
+- :func:`texture_goal_markdown`: the rows as a table, with a sentence counting the tasks that
+  meet the goal.
+
+Example:
+    >>> import pandas as pd
+    >>> success = pd.DataFrame(
+    ...     [
+    ...         {"task": "t", "seed": 0, "method": m, "state_type": "visual", "split": s,
+    ...          "success_rate": r}
+    ...         for m, rates in [("bc", (0.4, 0.0)), ("transmask", (0.8, 0.7))]
+    ...         for s, r in zip(("id", "ood-texture-unseen"), rates)
+    ...     ]
+    ... )
+    >>> importance = pd.DataFrame(
+    ...     [
+    ...         {"task": "t", "seed": 0, "method": "transmask", "state_type": "visual",
+    ...          "group": g, "importance": v, "relevant": rel}
+    ...         for g, v, rel in [("image_env", 0.0, False), ("box/target/env", 0.3, True)]
+    ...     ]
+    ... )
+    >>> row = texture_goal_rows(success, importance)[0]
+    >>> (round(row.default_keeps, 3), row.bc_keeps, row.group_auroc, row.met)
+    (0.875, 0.0, 1.0, True)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from transmask_gym.layout import IMAGE_GROUPS
+from transmask_gym.masking.readout import importance_auroc
+from transmask_gym.sweep.markdown import markdown_table
+
+__all__ = [
+    "BC_KEEPS",
+    "DEFAULT_KEEPS",
+    "MIN_GROUP_AUROC",
+    "UNSEEN",
+    "TextureGoalRow",
+    "texture_goal_markdown",
+    "texture_goal_rows",
+]
+
+DEFAULT_KEEPS = 0.8
+"""The share of its ``id`` success the default keeps on the unseen tables."""
+BC_KEEPS = 0.5
+"""BC keeps less than this share of its own."""
+MIN_GROUP_AUROC = 0.9
+"""The relevant groups over the image-feature groups, by the mask's importance."""
+UNSEEN = "ood-texture-unseen"
+"""The split of held-out tables."""
+_STATE = "visual"
+
+
+@dataclass(frozen=True)
+class TextureGoalRow:
+    """The texture goal's parts on one task.
+
+    Attributes:
+        task: The task.
+        seeds: Seeds that both methods have.
+        bc_id: BC's mean ``id`` success.
+        bc_unseen: BC's mean success on the unseen tables.
+        default_id: The default's mean ``id`` success.
+        default_unseen: The default's mean success on the unseen tables.
+        image_importance: The default's mean importance of the image-feature groups.
+        relevant_importance: Its mean importance of the relevant (non-image) groups.
+        group_auroc: Its mean AUROC of the relevant groups over the image-feature groups
+            (``nan`` where the records carry no layout).
+    """
+
+    task: str
+    seeds: int
+    bc_id: float
+    bc_unseen: float
+    default_id: float
+    default_unseen: float
+    image_importance: float
+    relevant_importance: float
+    group_auroc: float
+
+    @property
+    def default_keeps(self) -> float:
+        """The default's unseen-table success over its ``id`` success (``nan`` if ``id`` is 0)."""
+        return self.default_unseen / self.default_id if self.default_id > 0 else math.nan
+
+    @property
+    def bc_keeps(self) -> float:
+        """BC's unseen-table success over its ``id`` success (``nan`` if ``id`` is 0)."""
+        return self.bc_unseen / self.bc_id if self.bc_id > 0 else math.nan
+
+    @property
+    def met(self) -> bool:
+        """Whether every part holds (an undefined part does not)."""
+        return (
+            self.default_keeps >= DEFAULT_KEEPS
+            and self.bc_keeps < BC_KEEPS
+            and self.group_auroc >= MIN_GROUP_AUROC
+        )
+
+
+def _group_readout(cell: pd.DataFrame) -> tuple[float, float, float]:
+    """``(image mean, relevant mean, AUROC of relevant over image)`` of one cell's groups."""
+    image = cell[cell["group"].isin(IMAGE_GROUPS)]["importance"].to_numpy(float)
+    chosen = cell[(cell["relevant"] == True) & ~cell["group"].isin(IMAGE_GROUPS)]  # noqa: E712
+    relevant = chosen["importance"].to_numpy(float)
+    if not len(image) or not len(relevant):
+        return math.nan, math.nan, math.nan
+    scores = np.concatenate([relevant, image])
+    labels = np.array([True] * len(relevant) + [False] * len(image))
+    return float(image.mean()), float(relevant.mean()), importance_auroc(scores, labels)
+
+
+def texture_goal_rows(
+    success: pd.DataFrame,
+    importance: pd.DataFrame,
+    default: str = "transmask",
+    baseline: str = "bc",
+) -> list[TextureGoalRow]:
+    """The texture goal per task, on the visual state, over the seeds both methods have.
+
+    Args:
+        success: A :func:`~transmask_gym.sweep.results.success_frame`.
+        importance: An :func:`~transmask_gym.sweep.results.importance_frame` of the same store.
+        default: The mask whose claim is checked.
+        baseline: The method it is compared with.
+    """
+    if success.empty or UNSEEN not in set(success["split"]):
+        return []
+    visual = success[success["state_type"] == _STATE]
+    rows = []
+    for task, frame in visual.groupby("task", sort=True):
+        both = set(frame[frame["method"] == default]["seed"]) & set(
+            frame[frame["method"] == baseline]["seed"]
+        )
+        frame = frame[frame["seed"].isin(both)]
+        if frame.empty:
+            continue
+        means = frame.pivot_table(
+            index="method", columns="split", values="success_rate", aggfunc="mean"
+        )
+        if UNSEEN not in means.columns or "id" not in means.columns:
+            continue
+        groups = importance[
+            (importance["task"] == task)
+            & (importance["method"] == default)
+            & (importance["state_type"] == _STATE)
+            & importance["seed"].isin(both)
+        ]
+        readouts = np.array(
+            [_group_readout(cell) for _, cell in groups.groupby("seed")], dtype=float
+        ).reshape(-1, 3)
+        image, relevant, auroc = readouts.mean(axis=0).tolist() if len(readouts) else [math.nan] * 3
+        rows.append(
+            TextureGoalRow(
+                task=str(task),
+                seeds=len(both),
+                bc_id=float(means.loc[baseline, "id"]),
+                bc_unseen=float(means.loc[baseline, UNSEEN]),
+                default_id=float(means.loc[default, "id"]),
+                default_unseen=float(means.loc[default, UNSEEN]),
+                image_importance=image,
+                relevant_importance=relevant,
+                group_auroc=auroc,
+            )
+        )
+    return rows
+
+
+def _share(value: float) -> str:
+    return "–" if math.isnan(value) else f"{value:.0%}"
+
+
+def _value(value: float) -> str:
+    return "–" if math.isnan(value) else f"{value:.2f}"
+
+
+def texture_goal_markdown(
+    success: pd.DataFrame,
+    importance: pd.DataFrame,
+    default: str = "transmask",
+    baseline: str = "bc",
+) -> str:
+    """The texture goal per task as Markdown: a counting sentence, then one row per task."""
+    rows = texture_goal_rows(success, importance, default, baseline)
+    if not rows:
+        return (
+            f"No task has both `{default}` and `{baseline}` on the visual state's `id` and "
+            f"`{UNSEEN}` on a common seed yet."
+        )
+    table = [
+        [
+            row.task,
+            str(row.seeds),
+            f"{row.bc_id:.2f} / {row.bc_unseen:.2f} ({_share(row.bc_keeps)})",
+            f"{row.default_id:.2f} / {row.default_unseen:.2f} ({_share(row.default_keeps)})",
+            f"{_value(row.image_importance)} / {_value(row.relevant_importance)}",
+            _value(row.group_auroc),
+            "yes" if row.met else "no",
+        ]
+        for row in rows
+    ]
+    header = [
+        "task",
+        "seeds",
+        f"{baseline}: id / unseen (kept)",
+        f"{default}: id / unseen (kept)",
+        "image / relevant groups' importance",
+        "group AUROC",
+        "goal",
+    ]
+    sentence = (
+        f"On the visual state, trained on one table: `{default}` keeps at least "
+        f"{DEFAULT_KEEPS:.0%} of its `id` success on the unseen tables while `{baseline}` keeps "
+        f"less than {BC_KEEPS:.0%} of its own, with the relevant groups above the image-feature "
+        f"groups (group AUROC at least {MIN_GROUP_AUROC}), on {sum(r.met for r in rows)} of "
+        f"{len(rows)} tasks. Means over the seeds both methods have; a share is undefined (–) "
+        "where the `id` success is 0, and an undefined part is not met."
+    )
+    return sentence + "\n\n" + markdown_table(header, table)

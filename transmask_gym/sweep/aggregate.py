@@ -22,6 +22,7 @@ Example:
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -130,9 +131,15 @@ def iqm_table(
         matrices = score_matrices(frame, split, methods)
         if not matrices:
             continue
-        point, interval = rly.get_interval_estimates(
-            matrices, iqm, reps=reps, random_state=np.random.RandomState(seed)
-        )
+        with warnings.catch_warnings():
+            # rliable hands its RandomState to arch, which deprecates the keyword; the draws
+            # are the same either way.
+            warnings.filterwarnings(
+                "ignore", message="random_state is deprecated", category=FutureWarning
+            )
+            point, interval = rly.get_interval_estimates(
+                matrices, iqm, reps=reps, random_state=np.random.RandomState(seed)
+            )
         seeds, tasks = next(iter(matrices.values())).shape
         for method in methods:
             improves = low = high = None

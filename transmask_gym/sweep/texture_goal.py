@@ -106,13 +106,24 @@ class TextureGoalRow:
         return self.bc_unseen / self.bc_id if self.bc_id > 0 else math.nan
 
     @property
+    def default_holds(self) -> bool:
+        """Whether the default keeps at least :data:`DEFAULT_KEEPS` of its ``id`` success."""
+        return self.default_keeps >= DEFAULT_KEEPS
+
+    @property
+    def bc_falls(self) -> bool:
+        """Whether BC keeps less than :data:`BC_KEEPS` of its own: the table confuses it here."""
+        return self.bc_keeps < BC_KEEPS
+
+    @property
+    def reads_boxes(self) -> bool:
+        """Whether the group AUROC is at least :data:`MIN_GROUP_AUROC`."""
+        return self.group_auroc >= MIN_GROUP_AUROC
+
+    @property
     def met(self) -> bool:
         """Whether every part holds (an undefined part does not)."""
-        return (
-            self.default_keeps >= DEFAULT_KEEPS
-            and self.bc_keeps < BC_KEEPS
-            and self.group_auroc >= MIN_GROUP_AUROC
-        )
+        return self.default_holds and self.bc_falls and self.reads_boxes
 
 
 def _group_readout(cell: pd.DataFrame) -> tuple[float, float, float]:
@@ -183,6 +194,10 @@ def texture_goal_rows(
     return rows
 
 
+def _mark(value: bool) -> str:
+    return "yes" if value else "no"
+
+
 def _share(value: float) -> str:
     return "–" if math.isnan(value) else f"{value:.0%}"
 
@@ -209,10 +224,13 @@ def texture_goal_markdown(
             row.task,
             str(row.seeds),
             f"{row.bc_id:.2f} / {row.bc_unseen:.2f} ({_share(row.bc_keeps)})",
+            _mark(row.bc_falls),
             f"{row.default_id:.2f} / {row.default_unseen:.2f} ({_share(row.default_keeps)})",
+            _mark(row.default_holds),
             f"{_value(row.image_importance)} / {_value(row.relevant_importance)}",
             _value(row.group_auroc),
-            "yes" if row.met else "no",
+            _mark(row.reads_boxes),
+            _mark(row.met),
         ]
         for row in rows
     ]
@@ -220,17 +238,24 @@ def texture_goal_markdown(
         "task",
         "seeds",
         f"{baseline}: id / unseen (kept)",
+        f"< {BC_KEEPS:.0%}",
         f"{default}: id / unseen (kept)",
+        f"≥ {DEFAULT_KEEPS:.0%}",
         "image / relevant groups' importance",
         "group AUROC",
-        "goal",
+        f"≥ {MIN_GROUP_AUROC}",
+        "all",
     ]
     sentence = (
         f"On the visual state, trained on one table: `{default}` keeps at least "
         f"{DEFAULT_KEEPS:.0%} of its `id` success on the unseen tables while `{baseline}` keeps "
         f"less than {BC_KEEPS:.0%} of its own, with the relevant groups above the image-feature "
         f"groups (group AUROC at least {MIN_GROUP_AUROC}), on {sum(r.met for r in rows)} of "
-        f"{len(rows)} tasks. Means over the seeds both methods have; a share is undefined (–) "
-        "where the `id` success is 0, and an undefined part is not met."
+        f"{len(rows)} tasks. The table confuses `{baseline}` (it keeps less than "
+        f"{BC_KEEPS:.0%}) on {sum(r.bc_falls for r in rows)}; `{default}` keeps at least "
+        f"{DEFAULT_KEEPS:.0%} on {sum(r.default_holds for r in rows)}, and reads the boxes over "
+        f"the image features on {sum(r.reads_boxes for r in rows)}. Means over the seeds both "
+        "methods have; a share is undefined (–) where the `id` success is 0, and an undefined "
+        "part is not met."
     )
     return sentence + "\n\n" + markdown_table(header, table)

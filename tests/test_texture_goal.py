@@ -86,3 +86,11 @@ def test_undefined_parts_are_not_met_and_only_common_seeds_count() -> None:
 def test_a_store_without_the_unseen_split_has_no_rows() -> None:
     frame = _success({("bc", 0): (0.4, 0.0), ("transmask", 0): (0.8, 0.8)})
     assert texture_goal_rows(frame[frame["split"] == "id"], _importance({0: [0, 0, 1, 1]})) == []
+
+
+def test_a_task_where_either_method_rarely_succeeds_in_distribution_is_not_judged() -> None:
+    # 0.1 is two successes in 20 rollouts: a share kept of 250 % is noise, not robustness.
+    rare = _success({("bc", 0): (0.1, 0.0), ("transmask", 0): (0.1, 0.25)})
+    (row,) = texture_goal_rows(rare, _importance({0: [0, 0, 1, 1]}))
+    assert row.default_holds and row.bc_falls and row.reads_boxes
+    assert not row.judged and not row.met

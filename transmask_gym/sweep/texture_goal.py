@@ -4,7 +4,8 @@ Trained on one table, on the visual state, the default keeps at least :data:`DEF
 its ``id`` success on ``ood-texture-unseen`` (held-out tables) where plain BC keeps less than
 :data:`BC_KEEPS` of its own, and the mask ranks the relevant groups above the image-feature
 groups (:data:`~transmask_gym.layout.IMAGE_GROUPS`) with a group AUROC of at least
-:data:`MIN_GROUP_AUROC`.
+:data:`MIN_GROUP_AUROC`. A task is judged only where both methods reach :data:`MIN_ID` on
+``id``.
 
 - :func:`texture_goal_rows`: one :class:`TextureGoalRow` per task, from a store's
   :func:`~transmask_gym.sweep.results.success_frame` and
@@ -51,6 +52,7 @@ __all__ = [
     "BC_KEEPS",
     "DEFAULT_KEEPS",
     "MIN_GROUP_AUROC",
+    "MIN_ID",
     "UNSEEN",
     "TextureGoalRow",
     "texture_goal_markdown",
@@ -63,6 +65,9 @@ BC_KEEPS = 0.5
 """BC keeps less than this share of its own."""
 MIN_GROUP_AUROC = 0.9
 """The relevant groups over the image-feature groups, by the mask's importance."""
+MIN_ID = 0.25
+"""Both methods' ``id`` success from which a task is judged: below it a share kept is noise
+(at 20 rollouts, 0.1 is two successes)."""
 UNSEEN = "ood-texture-unseen"
 """The split of held-out tables."""
 _STATE = "visual"
@@ -121,9 +126,14 @@ class TextureGoalRow:
         return self.group_auroc >= MIN_GROUP_AUROC
 
     @property
+    def judged(self) -> bool:
+        """Whether both methods reach :data:`MIN_ID` on ``id`` (else the shares are noise)."""
+        return min(self.bc_id, self.default_id) >= MIN_ID
+
+    @property
     def met(self) -> bool:
-        """Whether every part holds (an undefined part does not)."""
-        return self.default_holds and self.bc_falls and self.reads_boxes
+        """Whether the task is judged and every part holds (an undefined part does not)."""
+        return self.judged and self.default_holds and self.bc_falls and self.reads_boxes
 
 
 def _group_readout(cell: pd.DataFrame) -> tuple[float, float, float]:
@@ -223,6 +233,7 @@ def texture_goal_markdown(
         [
             row.task,
             str(row.seeds),
+            _mark(row.judged),
             f"{row.bc_id:.2f} / {row.bc_unseen:.2f} ({_share(row.bc_keeps)})",
             _mark(row.bc_falls),
             f"{row.default_id:.2f} / {row.default_unseen:.2f} ({_share(row.default_keeps)})",
@@ -237,6 +248,7 @@ def texture_goal_markdown(
     header = [
         "task",
         "seeds",
+        f"id ≥ {MIN_ID}",
         f"{baseline}: id / unseen (kept)",
         f"< {BC_KEEPS:.0%}",
         f"{default}: id / unseen (kept)",
@@ -251,8 +263,9 @@ def texture_goal_markdown(
         f"{DEFAULT_KEEPS:.0%} of its `id` success on the unseen tables while `{baseline}` keeps "
         f"less than {BC_KEEPS:.0%} of its own, with the relevant groups above the image-feature "
         f"groups (group AUROC at least {MIN_GROUP_AUROC}), on {sum(r.met for r in rows)} of "
-        f"{len(rows)} tasks. The table confuses `{baseline}` (it keeps less than "
-        f"{BC_KEEPS:.0%}) on {sum(r.bc_falls for r in rows)}; `{default}` keeps at least "
+        f"{len(rows)} tasks; a task is judged where both methods reach {MIN_ID} on `id` "
+        f"({sum(r.judged for r in rows)} of them). The table confuses `{baseline}` (it keeps "
+        f"less than {BC_KEEPS:.0%}) on {sum(r.bc_falls for r in rows)}; `{default}` keeps at least "
         f"{DEFAULT_KEEPS:.0%} on {sum(r.default_holds for r in rows)}, and reads the boxes over "
         f"the image features on {sum(r.reads_boxes for r in rows)}. Means over the seeds both "
         "methods have; a share is undefined (–) where the `id` success is 0, and an undefined "

@@ -8,8 +8,9 @@
 # 30 demos, 150 epochs, 20 rollouts, a 150-step horizon, seed 0; docs/design/texture.md). Here
 # it is checked where it was not chosen: robosuite Lift (dev, robosuite's first look), then the
 # test tasks of transmask_gym/scenes/benchmark_split.py, Meta-World pick-place-wall and
-# sweep-into, robosuite Stack and Push. With 20 rollouts a split, two standard errors of a
-# difference are about 0.3: this tells a collapse from none, not a few points.
+# sweep-into, robosuite Stack and Push, then Meta-World coffee-push and bin-picking. With 20
+# rollouts a split, two standard errors of a difference are about 0.3: this tells a collapse
+# from none, not a few points.
 #
 # The full protocol (100 demos, 3 seeds, 50 rollouts, the paper's mask, oracle and the boxes
 # state) is texture_visual.yaml: about an hour a cell on one CPU core.
@@ -23,6 +24,10 @@ grid:
     - TransMask/metaworld-sweep-into-v0
     - TransMask/robosuite-stack-v0
     - TransMask/robosuite-push-v0
+    # Two more held-out object tasks: at 30 demos plain BC reached only 0.1 on pick-place-wall's
+    # id split, too few successes to judge a share kept.
+    - TransMask/metaworld-coffee-push-v0
+    - TransMask/metaworld-bin-picking-v0
   states: [visual]
   methods: [bc, transmask]
   heads: [mlp]

@@ -5,7 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from transmask_gym.sweep.aggregate import improvement_interval, iqm_table, score_matrices
+from transmask_gym.sweep.aggregate import (
+    improvement_interval,
+    iqm_interval,
+    iqm_table,
+    score_matrices,
+)
 
 
 def _frame(rng: np.random.Generator) -> pd.DataFrame:
@@ -43,14 +48,42 @@ def test_the_interval_brackets_rliables_bootstrap_of_the_same_statistic() -> Non
     rng = np.random.default_rng(1)
     x, y = rng.random((3, 5)), rng.random((3, 5))
     ours = improvement_interval(x, y, reps=2000, seed=0)
+    np.random.seed(0)  # noqa: NPY002 (rliable draws from NumPy's global state)
     _, theirs = rly.get_interval_estimates(
-        {"x,y": (x, y)},
-        metrics.probability_of_improvement,
-        reps=300,
-        random_state=np.random.RandomState(0),
+        {"x,y": (x, y)}, metrics.probability_of_improvement, reps=300
     )
     low, high = np.ravel(theirs["x,y"])
     assert abs(ours[0] - low) < 0.08 and abs(ours[1] - high) < 0.08
+
+
+def test_the_iqm_interval_matches_rliables_bootstrap_and_repeats_exactly_across_processes() -> None:
+    import subprocess
+    import sys
+
+    from rliable import library as rly
+    from rliable import metrics
+
+    scores = np.random.default_rng(3).random((3, 9))
+    ours = iqm_interval(scores, reps=2000, seed=0)
+    # rliable's StratifiedBootstrap ignores its random_state and draws from NumPy's global
+    # state, which is why the tables use iqm_interval; seed that state to compare with it.
+    np.random.seed(0)  # noqa: NPY002
+    _, theirs = rly.get_interval_estimates(
+        {"m": scores}, lambda s: np.array([metrics.aggregate_iqm(s)]), reps=2000
+    )
+    low, high = np.ravel(theirs["m"])
+    assert abs(ours[0] - low) < 0.03 and abs(ours[1] - high) < 0.03
+    assert ours[0] < metrics.aggregate_iqm(scores) < ours[1]
+    code = (
+        "import numpy as np; from transmask_gym.sweep.aggregate import iqm_interval; "
+        "print(repr(iqm_interval(np.random.default_rng(3).random((3, 9)), reps=2000, seed=0)))"
+    )
+    printed = [
+        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+        for _ in range(2)
+    ]
+    assert printed[0].stdout == printed[1].stdout == f"{ours!r}\n"
+    assert iqm_interval(scores, reps=2000, seed=1) != ours
 
 
 def test_only_subjects_every_method_has_enter_the_matrices() -> None:

@@ -4,6 +4,7 @@
   over the (task, seed) subjects every method has.
 - :func:`iqm_table`: per method and split, the interquartile mean over tasks and seeds with a
   stratified-bootstrap 95 % interval, and the probability that the method improves on a baseline.
+- :func:`iqm_interval`: the stratified-bootstrap interval of one method's IQM.
 - :func:`improvement_interval`: the bootstrap interval of that probability.
 
 rliable (Agarwal et al., 2021) is the anchor: with few seeds per task, a mean over tasks hides
@@ -22,14 +23,19 @@ Example:
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["AggregateRow", "improvement_interval", "iqm_table", "score_matrices"]
+__all__ = [
+    "AggregateRow",
+    "improvement_interval",
+    "iqm_interval",
+    "iqm_table",
+    "score_matrices",
+]
 
 
 def score_matrices(
@@ -120,28 +126,16 @@ def iqm_table(
     Returns:
         The rows; a split where no (task, seed) subject has every method gives none.
     """
-    from rliable import library as rly
     from rliable import metrics
-
-    def iqm(scores: np.ndarray) -> np.ndarray:
-        return np.array([metrics.aggregate_iqm(scores)])
 
     out: list[AggregateRow] = []
     for split in splits:
         matrices = score_matrices(frame, split, methods)
         if not matrices:
             continue
-        with warnings.catch_warnings():
-            # rliable hands its RandomState to arch, which deprecates the keyword; the draws
-            # are the same either way.
-            warnings.filterwarnings(
-                "ignore", message="random_state is deprecated", category=FutureWarning
-            )
-            point, interval = rly.get_interval_estimates(
-                matrices, iqm, reps=reps, random_state=np.random.RandomState(seed)
-            )
         seeds, tasks = next(iter(matrices.values())).shape
         for method in methods:
+            low_iqm, high_iqm = iqm_interval(matrices[method], reps=reps, seed=seed)
             improves = low = high = None
             if method != baseline and baseline in matrices:
                 improves = float(
@@ -154,9 +148,9 @@ def iqm_table(
                 AggregateRow(
                     method=method,
                     split=split,
-                    iqm=float(point[method][0]),
-                    low=float(interval[method][0][0]),
-                    high=float(interval[method][1][0]),
+                    iqm=float(metrics.aggregate_iqm(matrices[method])),
+                    low=low_iqm,
+                    high=high_iqm,
                     improves=improves,
                     improves_low=low,
                     improves_high=high,
@@ -165,6 +159,34 @@ def iqm_table(
                 )
             )
     return out
+
+
+def iqm_interval(scores: np.ndarray, reps: int = 1000, seed: int = 0) -> tuple[float, float]:
+    """Stratified-bootstrap 95 % percentile interval of the interquartile mean of ``scores``.
+
+    The bootstrap rliable recommends: each repetition resamples the runs within every task
+    with replacement, and the IQM is taken over all resampled runs and tasks. It draws from a
+    seeded NumPy ``Generator``, so the same seed gives the same interval in every process
+    (rliable's own ``StratifiedBootstrap`` draws its indices from NumPy's global state whatever
+    ``random_state`` it is given).
+
+    Args:
+        scores: ``runs x tasks`` scores of one method.
+        reps: Bootstrap repetitions.
+        seed: Seed of the resampling.
+
+    Returns:
+        The 2.5th and 97.5th percentiles.
+    """
+    from scipy import stats
+
+    rng = np.random.default_rng(seed)
+    n_runs, n_tasks = scores.shape
+    picks = rng.integers(0, n_runs, (reps, n_runs, n_tasks))
+    resampled = np.take_along_axis(scores[None], picks, axis=1).reshape(reps, -1)
+    samples = stats.trim_mean(resampled, proportiontocut=0.25, axis=1)
+    low, high = np.percentile(samples, [2.5, 97.5])
+    return float(low), float(high)
 
 
 def improvement_interval(

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -34,7 +35,7 @@ import numpy as np
 from transmask_gym.atomic import atomic_write_json
 from transmask_gym.data.cache import load_or_collect
 from transmask_gym.layout import IMAGE_GROUPS
-from transmask_gym.masking.readout import importance_auroc
+from transmask_gym.sweep.texture_goal import group_readout as texture_group_readout
 from transmask_gym.training.experiment import ExperimentConfig, run_experiment
 from transmask_gym.training.methods import get_method
 
@@ -64,34 +65,27 @@ RUN_METHOD_KWARGS: dict[str, dict[str, Any]] = {
 }
 
 
+def _json_number(value: float) -> float | None:
+    return None if math.isnan(value) else value
+
+
 def group_readout(importance: dict[str, float], relevant: set[str]) -> dict[str, Any]:
-    """The image-feature groups' importance against the relevant groups' (group level).
+    """:func:`transmask_gym.sweep.texture_goal.group_readout` as a JSON-ready dict.
 
     Args:
         importance: Mean importance per group of the state layout.
         relevant: Names of the layout's relevant groups.
 
     Returns:
-        ``{"image_groups", "image_mean", "relevant_mean", "group_auroc"}``: the AUROC ranks the
-        relevant groups over the image-feature groups (1.0: every relevant group above every
-        image group); ``None`` where either set is empty.
+        ``{"image_groups", "image_mean", "relevant_mean", "group_auroc"}``; ``None`` where
+        either set is empty.
     """
-    image = sorted(name for name in importance if name in IMAGE_GROUPS)
-    chosen = sorted(name for name in importance if name in relevant and name not in image)
-    if not image or not chosen:
-        return {
-            "image_groups": image,
-            "image_mean": None,
-            "relevant_mean": None,
-            "group_auroc": None,
-        }
-    scores = np.array([importance[name] for name in chosen + image])
-    labels = np.array([True] * len(chosen) + [False] * len(image))
+    image_mean, relevant_mean, auroc = texture_group_readout(importance, relevant)
     return {
-        "image_groups": image,
-        "image_mean": float(np.mean([importance[name] for name in image])),
-        "relevant_mean": float(np.mean([importance[name] for name in chosen])),
-        "group_auroc": importance_auroc(scores, labels),
+        "image_groups": sorted(name for name in importance if name in IMAGE_GROUPS),
+        "image_mean": _json_number(image_mean),
+        "relevant_mean": _json_number(relevant_mean),
+        "group_auroc": _json_number(auroc),
     }
 
 

@@ -8,6 +8,7 @@ import pandas as pd
 
 from transmask_gym.sweep.texture_goal import (
     UNSEEN,
+    group_readout,
     texture_goal_markdown,
     texture_goal_rows,
 )
@@ -94,3 +95,10 @@ def test_a_task_where_either_method_rarely_succeeds_in_distribution_is_not_judge
     (row,) = texture_goal_rows(rare, _importance({0: [0, 0, 1, 1]}))
     assert row.default_holds and row.bc_falls and row.reads_boxes
     assert not row.judged and not row.met
+
+
+def test_the_group_readout_ranks_relevant_groups_over_image_groups() -> None:
+    importance = {"image_env": 0.02, "image_ego": 0.3, "box/target/env": 0.2, "robot": 0.4}
+    image, relevant, auroc = group_readout(importance, {"box/target/env", "robot", "image_ego"})
+    assert math.isclose(image, 0.16) and math.isclose(relevant, 0.3) and auroc == 0.75
+    assert all(math.isnan(v) for v in group_readout({"robot": 0.4}, {"robot"}))

@@ -5,6 +5,7 @@ reaches :data:`GAIN` times BC's ``ood-distractors`` success wherever BC loses at
 :data:`CONFUSED_LOSS` there, and its element AUROC (over the elements that vary in the
 demonstrations) is at least :data:`MIN_AUROC`.
 
+- :func:`paired_split_means`: one task's mean success per split over the seeds both methods have.
 - :func:`goal_rows`: one :class:`GoalRow` per task, from a
   :func:`~transmask_gym.sweep.results.success_frame` (means over the seeds both methods have).
 - :func:`goal_markdown`: the rows as a table, with a sentence counting the tasks that meet each
@@ -42,6 +43,7 @@ __all__ = [
     "GoalRow",
     "goal_markdown",
     "goal_rows",
+    "paired_split_means",
 ]
 
 BELOW_BC = 0.05
@@ -107,6 +109,32 @@ class GoalRow:
         return self.within and self.gains is not False and self.reads is not False
 
 
+def paired_split_means(
+    rows_of_task: pd.DataFrame, default: str, baseline: str
+) -> tuple[list[int], pd.DataFrame] | None:
+    """One task's mean success per split, over the (seed, split) pairs both methods have.
+
+    Args:
+        rows_of_task: One task's rows of ``seed``, ``method``, ``split`` and ``success_rate``.
+        default: The method checked.
+        baseline: The method it is checked against.
+
+    Returns:
+        ``(seeds, means)``: the seeds both methods share and a frame of means indexed by split
+        (in the rows' order) with one column per method; ``None`` where they share none.
+    """
+    table = rows_of_task.pivot_table(
+        index=["seed", "split"], columns="method", values="success_rate", aggfunc="mean"
+    )
+    if default not in table or baseline not in table:
+        return None
+    table = table[[default, baseline]].dropna()
+    if table.empty:
+        return None
+    seeds = sorted(set(table.index.get_level_values("seed")))
+    return seeds, table.groupby(level="split", sort=False).mean()
+
+
 def goal_rows(
     frame: pd.DataFrame, default: str = "transmask", baseline: str = "bc"
 ) -> list[GoalRow]:
@@ -120,16 +148,10 @@ def goal_rows(
     """
     rows = []
     for task, rows_of_task in frame.groupby("task", sort=False):
-        table = rows_of_task.pivot_table(
-            index=["seed", "split"], columns="method", values="success_rate", aggfunc="mean"
-        )
-        if default not in table or baseline not in table:
+        paired = paired_split_means(rows_of_task, default, baseline)
+        if paired is None:
             continue
-        table = table[[default, baseline]].dropna()
-        if table.empty:
-            continue
-        seeds = sorted(set(table.index.get_level_values("seed")))
-        means = table.groupby(level="split", sort=False).mean()
+        seeds, means = paired
         delta = means[default] - means[baseline]
         worst = str(delta.idxmin())
         bc = means[baseline]

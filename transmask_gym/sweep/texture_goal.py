@@ -11,6 +11,7 @@ groups (:data:`~transmask_gym.layout.IMAGE_GROUPS`) with a group AUROC of at lea
   :func:`~transmask_gym.sweep.results.success_frame` and
   :func:`~transmask_gym.sweep.results.importance_frame` (means over the seeds both methods
   have).
+- :func:`group_readout`: the image-feature groups' importance against the relevant groups'.
 - :func:`texture_goal_markdown`: the rows as a table, with a sentence counting the tasks that
   meet the goal.
 
@@ -39,6 +40,7 @@ Example:
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +48,7 @@ import pandas as pd
 
 from transmask_gym.layout import IMAGE_GROUPS
 from transmask_gym.masking.readout import importance_auroc
+from transmask_gym.sweep.goals import paired_split_means
 from transmask_gym.sweep.markdown import markdown_table
 
 __all__ = [
@@ -55,6 +58,7 @@ __all__ = [
     "MIN_ID",
     "UNSEEN",
     "TextureGoalRow",
+    "group_readout",
     "texture_goal_markdown",
     "texture_goal_rows",
 ]
@@ -136,16 +140,35 @@ class TextureGoalRow:
         return self.judged and self.default_holds and self.bc_falls and self.reads_boxes
 
 
-def _group_readout(cell: pd.DataFrame) -> tuple[float, float, float]:
-    """``(image mean, relevant mean, AUROC of relevant over image)`` of one cell's groups."""
-    image = cell[cell["group"].isin(IMAGE_GROUPS)]["importance"].to_numpy(float)
-    chosen = cell[(cell["relevant"] == True) & ~cell["group"].isin(IMAGE_GROUPS)]  # noqa: E712
-    relevant = chosen["importance"].to_numpy(float)
-    if not len(image) or not len(relevant):
+def group_readout(
+    importance: Mapping[str, float], relevant: Iterable[str]
+) -> tuple[float, float, float]:
+    """The image-feature groups' importance against the relevant groups', at group level.
+
+    Args:
+        importance: Mean importance per group of the state layout.
+        relevant: Names of the layout's relevant groups (image groups among them are ignored).
+
+    Returns:
+        ``(image mean, relevant mean, group AUROC)``, the AUROC ranking the relevant groups over
+        the image-feature groups (1.0: every relevant group above every image group); all
+        ``nan`` where either set is empty.
+    """
+    image = [value for name, value in importance.items() if name in IMAGE_GROUPS]
+    wanted = set(relevant) - set(IMAGE_GROUPS)
+    chosen = [value for name, value in importance.items() if name in wanted]
+    if not image or not chosen:
         return math.nan, math.nan, math.nan
-    scores = np.concatenate([relevant, image])
-    labels = np.array([True] * len(relevant) + [False] * len(image))
-    return float(image.mean()), float(relevant.mean()), importance_auroc(scores, labels)
+    scores = np.array(chosen + image, dtype=float)
+    labels = np.array([True] * len(chosen) + [False] * len(image))
+    return float(np.mean(image)), float(np.mean(chosen)), importance_auroc(scores, labels)
+
+
+def _cell_readout(cell: pd.DataFrame) -> tuple[float, float, float]:
+    """:func:`group_readout` of one cell's rows of an importance frame."""
+    importance = dict(zip(cell["group"], cell["importance"].astype(float), strict=True))
+    relevant = cell[cell["relevant"] == True]["group"]  # noqa: E712
+    return group_readout(importance, relevant)
 
 
 def texture_goal_rows(
@@ -167,16 +190,11 @@ def texture_goal_rows(
     visual = success[success["state_type"] == _STATE]
     rows = []
     for task, frame in visual.groupby("task", sort=True):
-        both = set(frame[frame["method"] == default]["seed"]) & set(
-            frame[frame["method"] == baseline]["seed"]
-        )
-        frame = frame[frame["seed"].isin(both)]
-        if frame.empty:
+        paired = paired_split_means(frame, default, baseline)
+        if paired is None:
             continue
-        means = frame.pivot_table(
-            index="method", columns="split", values="success_rate", aggfunc="mean"
-        )
-        if UNSEEN not in means.columns or "id" not in means.columns:
+        both, means = paired
+        if UNSEEN not in means.index or "id" not in means.index:
             continue
         groups = importance[
             (importance["task"] == task)
@@ -185,17 +203,17 @@ def texture_goal_rows(
             & importance["seed"].isin(both)
         ]
         readouts = np.array(
-            [_group_readout(cell) for _, cell in groups.groupby("seed")], dtype=float
+            [_cell_readout(cell) for _, cell in groups.groupby("seed")], dtype=float
         ).reshape(-1, 3)
         image, relevant, auroc = readouts.mean(axis=0).tolist() if len(readouts) else [math.nan] * 3
         rows.append(
             TextureGoalRow(
                 task=str(task),
                 seeds=len(both),
-                bc_id=float(means.loc[baseline, "id"]),
-                bc_unseen=float(means.loc[baseline, UNSEEN]),
-                default_id=float(means.loc[default, "id"]),
-                default_unseen=float(means.loc[default, UNSEEN]),
+                bc_id=float(means.loc["id", baseline]),
+                bc_unseen=float(means.loc[UNSEEN, baseline]),
+                default_id=float(means.loc["id", default]),
+                default_unseen=float(means.loc[UNSEEN, default]),
                 image_importance=image,
                 relevant_importance=relevant,
                 group_auroc=auroc,

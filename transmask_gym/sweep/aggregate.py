@@ -180,11 +180,20 @@ def iqm_interval(scores: np.ndarray, reps: int = 1000, seed: int = 0) -> tuple[f
     """
     from scipy import stats
 
-    rng = np.random.default_rng(seed)
+    resampled = _resampled_runs(scores, reps, np.random.default_rng(seed))
+    return _percentile_interval(
+        stats.trim_mean(resampled.reshape(reps, -1), proportiontocut=0.25, axis=1)
+    )
+
+
+def _resampled_runs(scores: np.ndarray, reps: int, rng: np.random.Generator) -> np.ndarray:
+    """``reps x runs x tasks``: each repetition draws the runs of every task with replacement."""
     n_runs, n_tasks = scores.shape
     picks = rng.integers(0, n_runs, (reps, n_runs, n_tasks))
-    resampled = np.take_along_axis(scores[None], picks, axis=1).reshape(reps, -1)
-    samples = stats.trim_mean(resampled, proportiontocut=0.25, axis=1)
+    return np.take_along_axis(scores[None], picks, axis=1)
+
+
+def _percentile_interval(samples: np.ndarray) -> tuple[float, float]:
     low, high = np.percentile(samples, [2.5, 97.5])
     return float(low), float(high)
 
@@ -210,11 +219,7 @@ def improvement_interval(
         The 2.5th and 97.5th percentiles.
     """
     rng = np.random.default_rng(seed)
-    (n_x, n_tasks), n_y = x.shape, y.shape[0]
-    xs = np.take_along_axis(x[None], rng.integers(0, n_x, (reps, n_x, n_tasks)), axis=1)
-    ys = np.take_along_axis(y[None], rng.integers(0, n_y, (reps, n_y, n_tasks)), axis=1)
+    xs, ys = _resampled_runs(x, reps, rng), _resampled_runs(y, reps, rng)
     wins = (xs[:, :, None, :] > ys[:, None, :, :]).astype(float)
     wins += 0.5 * (xs[:, :, None, :] == ys[:, None, :, :])
-    samples = wins.mean(axis=(1, 2)).mean(axis=1)
-    low, high = np.percentile(samples, [2.5, 97.5])
-    return float(low), float(high)
+    return _percentile_interval(wins.mean(axis=(1, 2)).mean(axis=1))

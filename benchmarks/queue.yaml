@@ -16,6 +16,7 @@
 - file: benchmarks/sweeps/paper_privileged_powered.yaml
 # The texture claim at the pilots' size on the held-out tasks, then its full protocol.
 - file: benchmarks/sweeps/texture_goal.yaml
+- file: benchmarks/sweeps/texture_goal_robosuite.yaml
 - file: benchmarks/sweeps/texture_visual.yaml
 - file: benchmarks/sweeps/texture_visual.yaml
   set: [name=texture_visual_mix, "settings.experiment.table_mix=[mix]"]

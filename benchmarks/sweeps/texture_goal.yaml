@@ -8,7 +8,10 @@
 # 30 demos, 150 epochs, 20 rollouts, a 150-step horizon, seed 0; docs/design/texture.md). Here
 # it is checked where it was not chosen: robosuite Lift (dev, robosuite's first look), then the
 # test tasks of transmask_gym/scenes/benchmark_split.py, Meta-World pick-place-wall and
-# sweep-into, robosuite Stack and Push, then Meta-World coffee-push and bin-picking. With 20
+# sweep-into, robosuite Stack, then Meta-World coffee-push and bin-picking. robosuite Push is
+# not here: within 150 steps its scripted expert succeeded on only 0.85 / 0.70 of the id /
+# unseen-table episodes (it needs up to 289 steps), so it runs at its own horizon in
+# texture_goal_robosuite.yaml, with the robosuite sizes. With 20
 # rollouts a split, two standard errors of a difference are about 0.3: this tells a collapse
 # from none, not a few points.
 #
@@ -23,7 +26,6 @@ grid:
     - TransMask/metaworld-pick-place-wall-v0
     - TransMask/metaworld-sweep-into-v0
     - TransMask/robosuite-stack-v0
-    - TransMask/robosuite-push-v0
     # Two more held-out object tasks: at 30 demos plain BC reached only 0.1 on pick-place-wall's
     # id split, too few successes to judge a share kept.
     - TransMask/metaworld-coffee-push-v0

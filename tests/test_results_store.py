@@ -85,6 +85,10 @@ def test_a_narrower_run_keeps_the_stores_wider_grid(stored, tmp_path: Path) -> N
     )
     assert run_sweep(narrow, tmp_path / "work", store=store, progress=False).skipped == 1
     assert len(load_results(store).statuses) == 2  # the grid of both methods is kept
+    run_sweep(narrow, tmp_path / "work", store=store, progress=False, replace_grid=True)
+    statuses = load_results(store).statuses
+    assert [status.cell.method for status in statuses] == ["bc"]  # the dropped cell leaves
+    assert len(list((store / "cells").glob("*.json"))) == 2  # its record stays
 
 
 def test_the_report_is_rebuilt_from_the_store_alone(stored, tmp_path: Path) -> None:

@@ -44,6 +44,7 @@ class SweepArgs:
         max_cells: Run at most this many cells now.
         progress: Show the progress bar across cells.
         report: Write the report when the sweep ends.
+        replace_grid: Make the store's grid this run's even where it drops cells.
     """
 
     file: str = field(
@@ -83,6 +84,13 @@ class SweepArgs:
     )
     progress: bool = field(default=True, metadata={"help": "Show the progress bar across cells."})
     report: bool = field(default=False, metadata={"help": "Write the report when the sweep ends."})
+    replace_grid: bool = field(
+        default=False,
+        metadata={
+            "help": "Make the store's grid this run's even where it drops cells (their records "
+            "stay, outside the tables); by default a narrower run keeps the wider grid."
+        },
+    )
 
 
 @dataclass
@@ -124,6 +132,7 @@ def run_sweep_args(args: SweepArgs) -> int:
             address=args.address,
             max_cells=args.max_cells,
             progress=args.progress,
+            replace_grid=args.replace_grid,
         )
     except ImportError as error:
         raise ValueError(str(error)) from error

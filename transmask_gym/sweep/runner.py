@@ -336,6 +336,7 @@ def run_sweep(
     stale_claim_s: float = DEFAULT_STALE_AFTER_S,
     progress: bool = True,
     on_outcome: Callable[[CellOutcome], None] | None = None,
+    replace_grid: bool = False,
 ) -> SweepSummary:
     """Runs every cell of ``spec`` that is not done yet.
 
@@ -356,6 +357,8 @@ def run_sweep(
         stale_claim_s: Another process's claim whose heartbeat is older than this is taken over.
         progress: Show a progress bar across cells.
         on_outcome: Called with each outcome as soon as its cell ends.
+        replace_grid: Make the store's grid ``spec``'s even where it drops cells (see
+            :func:`~transmask_gym.sweep.store.init_store`).
 
     Returns:
         The summary of this invocation.
@@ -379,7 +382,7 @@ def run_sweep(
     cells_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_json(out_dir / SPEC_FILE, spec.to_dict())
     if store is not None:
-        init_store(store, spec)
+        init_store(store, spec, replace_grid=replace_grid)
         _adopt_records(spec, cells_dir, store)
     statuses = plan_sweep(spec, out_dir, store)
     todo = [status.cell for status in statuses if status.state is not CellState.DONE]

@@ -112,16 +112,18 @@ def is_store(directory: str | Path) -> bool:
     return (Path(directory) / STORE_FILE).is_file()
 
 
-def init_store(directory: str | Path, spec: SweepSpec) -> Path:
+def init_store(directory: str | Path, spec: SweepSpec, replace_grid: bool = False) -> Path:
     """Creates (or updates) the store of ``spec`` in ``directory``; returns its records folder.
 
     ``store.json`` names the sweep whose grid the tables are built over. It is written when
     missing, and replaced when ``spec``'s grid holds every cell of the stored one (a grid that
-    grew); a run on a narrower grid (``--set 'grid.seeds=[0]'``) keeps the wider one.
+    grew); a run on a narrower grid (``--set 'grid.seeds=[0]'``) keeps the wider one, unless
+    ``replace_grid`` (a sweep file that dropped cells for good: their records stay in the
+    records folder, outside every table).
     """
     directory = Path(directory)
     (directory / RECORDS_DIR).mkdir(parents=True, exist_ok=True)
-    if is_store(directory):
+    if is_store(directory) and not replace_grid:
         try:
             stored = parse_sweep(read_store_spec(directory), source=str(directory))
         except ValueError:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import pandas as pd
 
@@ -102,3 +103,23 @@ def test_the_group_readout_ranks_relevant_groups_over_image_groups() -> None:
     image, relevant, auroc = group_readout(importance, {"box/target/env", "robot", "image_ego"})
     assert math.isclose(image, 0.16) and math.isclose(relevant, 0.3) and auroc == 0.75
     assert all(math.isnan(v) for v in group_readout({"robot": 0.4}, {"robot"}))
+
+
+def test_the_readme_texture_lines_count_the_goal_of_each_texture_store(tmp_path: Path) -> None:
+    from transmask_gym.sweep.results import importance_frame, load_results, success_frame
+    from transmask_gym.sweep.tables import TEXTURE_STORES, texture_claim_markdown
+
+    root = Path(__file__).resolve().parents[1]
+    lines = texture_claim_markdown(root).splitlines()
+    assert len(lines) == len(TEXTURE_STORES)
+    for line, (store, _) in zip(lines, TEXTURE_STORES, strict=True):
+        if not (root / store / "store.json").is_file():
+            assert "no cell yet" in line
+            continue
+        results = load_results(root / store)
+        rows = texture_goal_rows(success_frame(results), importance_frame(results))
+        if rows:
+            met = [row.task for row in rows if row.met]
+            assert f"the goal met on {len(met)} of the {sum(r.judged for r in rows)} " in line
+            assert all(task in line for task in met)
+    assert all("no cell yet" in line for line in texture_claim_markdown(tmp_path).splitlines())

@@ -3,6 +3,8 @@
 - :func:`store_status`: how many cells of a store are done, stale and left.
 - :func:`headline_markdown`: the README's headline table (rliable IQM per method and split over
   the held-out test tasks) with the store's status.
+- :func:`texture_claim_markdown`: the README's texture lines (the texture goal's count per
+  texture store).
 - :func:`results_page`: a docs page for one store (status, IQM table, per-task means, the
   default against BC per task, the element AUROC, the ANOVA and the power table).
 - :func:`confusion_markdown`: the coverage table's confusion column: BC's and the expert's
@@ -13,7 +15,8 @@
   (:func:`~transmask_gym.sweep.decision.decision_markdown`).
 - :func:`replace_block`: puts generated text between a file's start and end markers.
 - :func:`update_tables`: regenerates (or, with ``check``, compares) every generated block.
-- :data:`HEADLINE_STORES`, :data:`README_MARKERS`.
+- :data:`HEADLINE_STORES`, :data:`README_MARKERS`, :data:`TEXTURE_STORES`,
+  :data:`TEXTURE_CLAIM_MARKERS`.
 
 Nothing here is typed by hand: ``python benchmarks/update_tables.py`` rewrites the blocks, and
 ``tests/test_generated_tables.py`` fails when a block differs from what the store gives.
@@ -47,7 +50,13 @@ from transmask_gym.sweep.results import (
     success_frame,
 )
 from transmask_gym.sweep.store import STORE_FILE
-from transmask_gym.sweep.texture_goal import UNSEEN, texture_goal_markdown
+from transmask_gym.sweep.texture_goal import (
+    BC_KEEPS,
+    DEFAULT_KEEPS,
+    UNSEEN,
+    texture_goal_markdown,
+    texture_goal_rows,
+)
 
 __all__ = [
     "HEADLINE_STORES",
@@ -60,6 +69,7 @@ __all__ = [
     "replace_block",
     "results_page",
     "store_status",
+    "texture_claim_markdown",
     "texture_pilot_markdown",
     "update_tables",
 ]
@@ -72,6 +82,17 @@ HEADLINE_STORES = (
     ),
 )
 README_MARKERS = ("<!-- results-table:start -->", "<!-- results-table:end -->")
+TEXTURE_STORES = (
+    (
+        Path("benchmarks/results/texture_goal"),
+        "Lift and five held-out tasks at the pilots' size (30 demos, 150 steps)",
+    ),
+    (
+        Path("benchmarks/results/texture_goal_robosuite"),
+        "robosuite at 100 demos and each scene's own horizon",
+    ),
+)
+TEXTURE_CLAIM_MARKERS = ("<!-- texture-claim:start -->", "<!-- texture-claim:end -->")
 CONFUSION_MARKERS = ("<!-- confusion-table:start -->", "<!-- confusion-table:end -->")
 CONFUSION_RECORDS = Path("benchmarks/results/confusion")
 TEXTURE_PILOT_MARKERS = ("<!-- texture-pilot-table:start -->", "<!-- texture-pilot-table:end -->")
@@ -197,6 +218,42 @@ def headline_markdown(store: str | Path, title: str) -> str:
         if not frame.empty
         else "No cell has finished yet.",
     ]
+    return "\n".join(lines)
+
+
+def texture_claim_markdown(root: str | Path) -> str:
+    """The README's texture lines: per store of :data:`TEXTURE_STORES`, the goal's count.
+
+    Each line counts the tasks on which the default meets the texture goal
+    (:mod:`~transmask_gym.sweep.texture_goal`) among those it can judge, and how often the
+    unseen tables took BC below half its ``id`` success and how often the default kept its own.
+    """
+    lines = []
+    for relative, title in TEXTURE_STORES:
+        store = Path(root) / relative
+        if not (store / STORE_FILE).is_file():
+            lines.append(f"- {title} (`benchmarks/sweeps/{store.name}.yaml`): no cell yet.")
+            continue
+        results = load_results(store)
+        rows = texture_goal_rows(
+            success_frame(results), importance_frame(results), _DEFAULT, _BASELINE
+        )
+        head = (
+            f"- {title} ([{store.name}](docs/results/{store.name}.md): "
+            f"{store_status(results).sentence()})"
+        )
+        if not rows:
+            lines.append(f"{head}: no task has both methods yet.")
+            continue
+        met = [row.task for row in rows if row.met]
+        judged = sum(row.judged for row in rows)
+        lines.append(
+            f"{head}: the goal met on {len(met)} of the {judged} "
+            "tasks it can judge" + (f" ({', '.join(met)})" if met else "") + f"; of {len(rows)} "
+            f"tasks with both methods, the unseen tables took `{_BASELINE}` below {BC_KEEPS:.0%} "
+            f"of its `id` success on {sum(row.bc_falls for row in rows)}, and `{_DEFAULT}` kept "
+            f"at least {DEFAULT_KEEPS:.0%} of its own on {sum(row.default_holds for row in rows)}."
+        )
     return "\n".join(lines)
 
 
@@ -492,7 +549,8 @@ def update_tables(root: str | Path, check: bool = False) -> list[Path]:
 
     readme = root / "README.md"
     block = "\n\n".join(headline_markdown(root / store, title) for store, title in HEADLINE_STORES)
-    put(readme, replace_block(readme.read_text(), block))
+    text = replace_block(readme.read_text(), block)
+    put(readme, replace_block(text, texture_claim_markdown(root), TEXTURE_CLAIM_MARKERS))
     page = root / CONFUSION_PAGE
     block = confusion_markdown(root / CONFUSION_RECORDS)
     put(page, replace_block(page.read_text(), block, CONFUSION_MARKERS))

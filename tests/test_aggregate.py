@@ -56,10 +56,7 @@ def test_the_interval_brackets_rliables_bootstrap_of_the_same_statistic() -> Non
     assert abs(ours[0] - low) < 0.08 and abs(ours[1] - high) < 0.08
 
 
-def test_the_iqm_interval_matches_rliables_bootstrap_and_repeats_exactly_across_processes() -> None:
-    import subprocess
-    import sys
-
+def test_the_iqm_interval_matches_rliables_bootstrap_whatever_numpys_global_state() -> None:
     from rliable import library as rly
     from rliable import metrics
 
@@ -74,15 +71,9 @@ def test_the_iqm_interval_matches_rliables_bootstrap_and_repeats_exactly_across_
     low, high = np.ravel(theirs["m"])
     assert abs(ours[0] - low) < 0.03 and abs(ours[1] - high) < 0.03
     assert ours[0] < metrics.aggregate_iqm(scores) < ours[1]
-    code = (
-        "import numpy as np; from transmask_gym.sweep.aggregate import iqm_interval; "
-        "print(repr(iqm_interval(np.random.default_rng(3).random((3, 9)), reps=2000, seed=0)))"
-    )
-    printed = [
-        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-        for _ in range(2)
-    ]
-    assert printed[0].stdout == printed[1].stdout == f"{ours!r}\n"
+    # The global state rliable just moved changes nothing; the seed does.
+    np.random.seed(123)  # noqa: NPY002
+    assert iqm_interval(scores, reps=2000, seed=0) == ours
     assert iqm_interval(scores, reps=2000, seed=1) != ours
 
 

@@ -97,3 +97,29 @@ def test_sweep_files_name_known_splits_only() -> None:
 
     with pytest.raises(SweepSpecError, match=r"settings.splits\[1\]: unknown split 'ood-tabel'"):
         load_sweep(TINY, ["settings.splits=[id, ood-tabel]"])
+
+
+def test_the_power_table_of_a_store_without_the_reference_compares_nothing() -> None:
+    # A twin store runs one method alone (e.g. the default without its column scale).
+    import pandas as pd
+
+    from transmask_gym.sweep.power import power_markdown
+
+    frame = pd.DataFrame(
+        {
+            "method": "transmask",
+            "task": "t",
+            "seed": [0, 1],
+            "split": "id",
+            "success_rate": [0.5, 0.6],
+            "successes": [5, 6],
+            "episodes": 10,
+            "state_type": "privileged",
+            "head": "mlp",
+            "n_demos": 10,
+        }
+    )
+    lines = power_markdown(frame, ["bc", "transmask"]).splitlines()
+    assert "comparison" in lines[0] and len(lines) == 2  # the header alone, no row, no error
+    frame = pd.concat([frame, frame.assign(method="bc", success_rate=[0.4, 0.4])])
+    assert "transmask − bc" in power_markdown(frame, ["bc", "transmask"])

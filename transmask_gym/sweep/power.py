@@ -114,8 +114,10 @@ def power_markdown(
         for split, subset in variant.groupby("split", sort=False):
             for method in methods[1:]:
                 pair = subset[subset["method"].isin([method, reference])]
-                diffs = _paired(pair, method, reference) if method in set(pair["method"]) else None
-                if diffs is None or diffs.empty or reference not in set(pair["method"]):
+                if not {method, reference} <= set(pair["method"]):
+                    continue  # a store without the reference (a twin of one method) or the method
+                diffs = _paired(pair, method, reference)
+                if diffs.empty:
                     continue
                 kept = pair.set_index(["task", "seed"]).loc[diffs.index].reset_index()
                 episodes = kept.groupby("method")["episodes"].sum()

@@ -336,7 +336,9 @@ def _comparison_sections(frame: pd.DataFrame, methods: Sequence[str]) -> list[st
         "the two-proportion z-test over the episodes (optimistic: it ignores seed-to-seed "
         "variance) and the paired t-test over (task, seed) subjects.",
         "",
-        power_markdown(frame, [_BASELINE, *(m for m in methods if m != _BASELINE)]),
+        power_markdown(frame, [_BASELINE, *(m for m in methods if m != _BASELINE)])
+        if _BASELINE in methods
+        else f"No `{_BASELINE}` in this store: nothing to compare against.",
     ]
     return sections
 

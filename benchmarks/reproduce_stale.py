@@ -7,7 +7,8 @@ After a refactor every record of ``benchmarks/results/<sweep>/`` reads as stale 
 loaded changed). For each sweep of ``benchmarks/queue.yaml`` (or ``--sweeps``) this re-runs the
 cheapest stale cell of every code path (simulator, method, head, state) with the committed code;
 where the re-run reproduces its record episode for episode, the path's records are re-stamped
-as current (see :mod:`transmask_gym.sweep.reproduce`). Commit the store afterwards.
+as current (see :mod:`transmask_gym.sweep.reproduce`); a group that recurs in a later store is
+re-stamped there from that sample, without a second re-run. Commit the store afterwards.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import yaml
 from transmask_gym.sweep.commands import parse_duration
 from transmask_gym.sweep.reproduce import (
     Reproduction,
+    Vouch,
     plan_reproduction,
     reproduce_stale,
     select_groups,
@@ -44,6 +46,7 @@ def main() -> int:
     budget = parse_duration(args.budget) if args.budget else None
     entries = yaml.safe_load(QUEUE.read_text())
     failed = False
+    vouched: dict[str, Vouch] = {}  # a group in several stores needs one sample
     for entry in entries:
         spec = load_sweep(ROOT / entry["file"], entry.get("set", []))
         if args.sweeps and spec.name not in args.sweeps:
@@ -63,7 +66,7 @@ def main() -> int:
             print(f"{name}: {result.describe()}", flush=True)
 
         for result in reproduce_stale(
-            spec, store, groups=groups, budget_s=budget, on_result=report
+            spec, store, groups=groups, budget_s=budget, on_result=report, vouched=vouched
         ):
             failed |= not result.reproduced
     return 1 if failed else 0

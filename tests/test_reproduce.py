@@ -170,3 +170,19 @@ def test_commits_that_change_no_result_bearing_file_are_one_origin(tmp_path: Pat
     origins = [result_code_origin(c, tmp_path) for c in (first, report_only, docs_only, code)]
     assert origins[0] is not None and origins[0] == origins[1] == origins[2] != origins[3]
     assert result_code_origin("0" * 40, tmp_path) is None  # unknown: the group keeps the commit
+
+
+@pytest.mark.slow
+def test_a_group_in_two_stores_is_reproduced_once(two_seeds, tmp_path: Path) -> None:
+    spec, store = two_seeds
+    first = _stale_copy(spec, store, tmp_path / "first")
+    second = _stale_copy(spec, store, tmp_path / "second")
+    vouched: dict = {}
+    (run,) = reproduce_stale(spec, first, allow_dirty=True, vouched=vouched)
+    assert run.reproduced and not run.vouched_by and list(vouched) == [run.group]
+    (again,) = reproduce_stale(spec, second, allow_dirty=True, vouched=vouched)
+    assert again.vouched_by == f"first/{run.cell_id}" and again.wall_time_s == 0.0
+    for cell in expand_cells(spec):
+        assert record_status(cell, second, spec.version).state is CellState.DONE
+        record = json.loads(record_path(second, cell.cell_id).read_text())
+        assert record["record"]["reproduced"][-1]["by_cell"] == f"first/{run.cell_id}"

@@ -7,7 +7,8 @@
 - :func:`reproduce_stale`: re-runs each group's sample with the current code; when it reproduces
   its record episode for episode, every stale record of the group is re-stamped with the current
   code fingerprints and a ``reproduced`` entry naming the commit, the re-run cell and when.
-- :class:`Reproduction`: what one group's re-run found.
+- :class:`Reproduction`: what one group's re-run found; :class:`Vouch`: a reproduced sample that
+  re-stamps the same group in another store.
 
 A record goes stale when any module its process loaded changed (see
 :mod:`transmask_gym.sweep.store`), so a refactor (an import moved, a function renamed) stales a
@@ -23,7 +24,10 @@ handled this way: a raised ``BENCHMARK_VERSION`` or sweep ``version`` says the m
 itself changed, and those records are never re-stamped.
 
 The check is a sample, not a proof: a change that alters only the cells of a group that the
-sample does not exercise (another task's placement code, say) would pass it. Groups are
+sample does not exercise (another task's placement code, say) would pass it. A group that spans
+several stores (the same code path and origin in a dev and a test store) needs one sample: pass
+one ``vouched`` mapping to every store's :func:`reproduce_stale`, and a sample that reproduced in
+one store re-stamps the group's records in the next, naming it. Groups are
 therefore per simulator, method, head and state, and per the commit whose code a record's
 numbers are known to equal (:func:`reproduction_group`): a sample run at one commit says
 nothing about records another commit produced, whose code may have differed in what the sample
@@ -44,7 +48,7 @@ import math
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, MutableMapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -62,6 +66,7 @@ from transmask_gym.sweep.store import (
 
 __all__ = [
     "Reproduction",
+    "Vouch",
     "code_path",
     "plan_reproduction",
     "reproduce_stale",
@@ -73,6 +78,21 @@ __all__ = [
 _CODE_REASON = "code changed"
 _EPISODE_KEYS = ("seeds", "success", "steps")
 _REL_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class Vouch:
+    """A sample that reproduced its record: what it lets another store's group re-stamp.
+
+    Attributes:
+        by_cell: ``<store>/<cell id>`` of the sample.
+        code: The code fingerprints of its re-run.
+        stamp: The ``reproduced`` entry its group's records got.
+    """
+
+    by_cell: str
+    code: Mapping[str, str]
+    stamp: Mapping[str, Any]
 
 
 @dataclass
@@ -88,6 +108,8 @@ class Reproduction:
         difference: The first difference ("" when it matched) or the re-run's error.
         wall_time_s: How long the re-run took.
         restamped: The records re-stamped as current.
+        vouched_by: ``<store>/<cell id>`` of another store's sample of the same group that
+            reproduced (nothing was re-run here), or "".
     """
 
     group: str
@@ -97,9 +119,15 @@ class Reproduction:
     difference: str = ""
     wall_time_s: float = 0.0
     restamped: list[str] = field(default_factory=list)
+    vouched_by: str = ""
 
     def describe(self) -> str:
         """One line for a terminal."""
+        if self.vouched_by:
+            return (
+                f"{self.group}: vouched for by {self.vouched_by}, which reproduced its record;"
+                f" {len(self.restamped)} record(s) re-stamped"
+            )
         if self.reproduced:
             return (
                 f"{self.group}: {self.cell_id} reproduced its record in {self.wall_time_s:.0f} s;"
@@ -267,6 +295,7 @@ def reproduce_stale(
     work_dir: str | Path | None = None,
     allow_dirty: bool = False,
     on_result: Callable[[Reproduction], None] | None = None,
+    vouched: MutableMapping[str, Vouch] | None = None,
 ) -> list[Reproduction]:
     """Re-runs the cheapest stale record of each code path and re-stamps those that reproduce.
 
@@ -279,6 +308,8 @@ def reproduce_stale(
         work_dir: Where re-runs write their cells (``None``: a temporary directory, removed).
         allow_dirty: Re-stamp even when the package differs from its commit (for tests).
         on_result: Called with each :class:`Reproduction` as it finishes.
+        vouched: Samples that reproduced in other stores, by group; a group found here is
+            re-stamped from it without a re-run, and this store's reproduced samples are added.
 
     Returns:
         One :class:`Reproduction` per group that was re-run.
@@ -307,6 +338,22 @@ def reproduce_stale(
     results: list[Reproduction] = []
     try:
         for name, members in sorted(plan.items()):
+            if vouched is not None and name in vouched:
+                voucher = vouched[name]
+                outcome = Reproduction(
+                    name,
+                    voucher.by_cell,
+                    [c.cell_id for c, _ in members],
+                    reproduced=True,
+                    vouched_by=voucher.by_cell,
+                )
+                for other, _ in members:
+                    _restamp(store, other.cell_id, voucher.code, voucher.stamp)
+                    outcome.restamped.append(other.cell_id)
+                results.append(outcome)
+                if on_result is not None:
+                    on_result(outcome)
+                continue
             if deadline is not None and time.monotonic() > deadline:
                 break
             cell = members[0][0]
@@ -333,6 +380,11 @@ def reproduce_stale(
                 for other, _ in members[1:]:
                     _restamp(store, other.cell_id, new["record"]["code"], stamp)
                     outcome.restamped.append(other.cell_id)
+                if vouched is not None:
+                    by_cell = f"{store.name}/{cell.cell_id}"
+                    vouched[name] = Vouch(
+                        by_cell, new["record"]["code"], {**stamp, "by_cell": by_cell}
+                    )
             results.append(outcome)
             if on_result is not None:
                 on_result(outcome)

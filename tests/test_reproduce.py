@@ -186,3 +186,16 @@ def test_a_group_in_two_stores_is_reproduced_once(two_seeds, tmp_path: Path) -> 
         assert record_status(cell, second, spec.version).state is CellState.DONE
         record = json.loads(record_path(second, cell.cell_id).read_text())
         assert record["record"]["reproduced"][-1]["by_cell"] == f"first/{run.cell_id}"
+
+
+def test_a_vouch_holds_only_for_the_same_method_options(demo_cache: Path) -> None:
+    from transmask_gym.sweep.reproduce import _vouch_key
+
+    plain = tiny_spec(demo_cache)
+    optioned = tiny_spec(demo_cache, "settings.method_kwargs.transmask.column_scale=count")
+    cell = next(c for c in expand_cells(plain) if c.method == "transmask")
+    group = "metaworld/transmask/mlp/privileged@1"
+    assert _vouch_key(group, plain, cell) == group
+    assert _vouch_key(group, optioned, cell) != group
+    bc = next(c for c in expand_cells(optioned) if c.method == "bc")
+    assert _vouch_key(group, optioned, bc) == group  # the options of another method

@@ -24,14 +24,17 @@ handled this way: a raised ``BENCHMARK_VERSION`` or sweep ``version`` says the m
 itself changed, and those records are never re-stamped.
 
 The check is a sample, not a proof: a change that alters only the cells of a group that the
-sample does not exercise (another task's placement code, say) would pass it. A group that spans
-several stores (the same code path and origin in a dev and a test store) needs one sample: pass
-one ``vouched`` mapping to every store's :func:`reproduce_stale`, and a sample that reproduced in
-one store re-stamps the group's records in the next, naming it. Groups are
+sample does not exercise (another task's placement code, say) would pass it. Groups are
 therefore per simulator, method, head and state, and per the commit whose code a record's
 numbers are known to equal (:func:`reproduction_group`): a sample run at one commit says
 nothing about records another commit produced, whose code may have differed in what the sample
 does not touch. The re-stamped records say which cell vouched for them.
+
+A group that spans several stores (the same code path and origin in a dev and a test store)
+needs one sample: pass one ``vouched`` mapping to every store's :func:`reproduce_stale`, and a
+sample that reproduced in one store re-stamps the group's records in the next, naming it,
+where both stores give the method the same options (``settings.method_kwargs`` choose code
+inside a method, so a store with other options runs its own sample).
 
 Example:
     >>> a = {"splits": {"id": {"episodes_detail": {"seeds": [1], "success": [1], "steps": [9]}}}}
@@ -44,6 +47,7 @@ Example:
 
 from __future__ import annotations
 
+import json
 import math
 import shutil
 import tempfile
@@ -286,6 +290,12 @@ def _restamp(store: Path, cell_id: str, code: Mapping[str, str], stamp: Mapping[
     write_record(store, record)
 
 
+def _vouch_key(group: str, spec: SweepSpec, cell: Cell) -> str:
+    """The group, and the method's options where the sweep gives it any."""
+    options = spec.settings.method_kwargs.get(cell.method)
+    return f"{group} {json.dumps(options, sort_keys=True)}" if options else group
+
+
 def reproduce_stale(
     spec: SweepSpec,
     store: str | Path,
@@ -308,8 +318,9 @@ def reproduce_stale(
         work_dir: Where re-runs write their cells (``None``: a temporary directory, removed).
         allow_dirty: Re-stamp even when the package differs from its commit (for tests).
         on_result: Called with each :class:`Reproduction` as it finishes.
-        vouched: Samples that reproduced in other stores, by group; a group found here is
-            re-stamped from it without a re-run, and this store's reproduced samples are added.
+        vouched: Samples that reproduced in other stores, by group (and the method's options
+            where a sweep gives any); a group found here is re-stamped from it without a
+            re-run, and this store's reproduced samples are added.
 
     Returns:
         One :class:`Reproduction` per group that was re-run.
@@ -338,8 +349,9 @@ def reproduce_stale(
     results: list[Reproduction] = []
     try:
         for name, members in sorted(plan.items()):
-            if vouched is not None and name in vouched:
-                voucher = vouched[name]
+            key = _vouch_key(name, spec, members[0][0])
+            if vouched is not None and key in vouched:
+                voucher = vouched[key]
                 outcome = Reproduction(
                     name,
                     voucher.by_cell,
@@ -382,7 +394,7 @@ def reproduce_stale(
                     outcome.restamped.append(other.cell_id)
                 if vouched is not None:
                     by_cell = f"{store.name}/{cell.cell_id}"
-                    vouched[name] = Vouch(
+                    vouched[key] = Vouch(
                         by_cell, new["record"]["code"], {**stamp, "by_cell": by_cell}
                     )
             results.append(outcome)

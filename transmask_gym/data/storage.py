@@ -59,6 +59,7 @@ __all__ = [
     "DemoSet",
     "check_file",
     "load_demoset",
+    "read_manifest",
     "save_demoset",
 ]
 
@@ -203,7 +204,14 @@ def _stage_images(demos: DemoSet, staging: Path) -> dict[str, Any]:
     return entry
 
 
-def _read_manifest(directory: Path) -> dict[str, Any]:
+def read_manifest(directory: Path | str) -> dict[str, Any]:
+    """The checked ``manifest.json`` of a demonstration set saved by :func:`save_demoset`.
+
+    Raises:
+        DemoFileError: When the directory or its manifest is missing, is not valid JSON, is of
+            another format version, or lacks a required key.
+    """
+    directory = Path(directory)
     manifest_path = directory / MANIFEST_FILE
     if not directory.is_dir():
         raise DemoFileError(directory, "the directory does not exist")
@@ -268,7 +276,7 @@ def load_demoset(directory: Path | str) -> DemoSet:
         DemoFileError: If anything is missing, truncated, corrupt or inconsistent.
     """
     directory = Path(directory)
-    manifest = _read_manifest(directory)
+    manifest = read_manifest(directory)
     data_path = check_file(directory, manifest["data_file"])
     try:
         with np.load(data_path, allow_pickle=False) as archive:

@@ -45,7 +45,7 @@ from pathlib import Path
 from typing import Any
 
 from transmask_gym.atomic import atomic_write_text
-from transmask_gym.data.storage import MANIFEST_FILE
+from transmask_gym.data.storage import DemoFileError, read_manifest
 from transmask_gym.layout import StateLayout
 from transmask_gym.sweep.cells import (
     CellState,
@@ -393,9 +393,8 @@ def layout_of_demos(directory: str | Path | None) -> dict[str, Any] | None:
     if not directory:
         return None
     try:
-        manifest = json.loads((Path(directory) / MANIFEST_FILE).read_text())
-        return StateLayout.from_dict(manifest["state_layout"]).to_dict()
-    except (OSError, ValueError, KeyError, TypeError):
+        return StateLayout.from_dict(read_manifest(directory)["state_layout"]).to_dict()
+    except (DemoFileError, ValueError, KeyError, TypeError):
         return None
 
 

@@ -7,11 +7,11 @@
 # candidates, then 3 rows per element without the column scale in a store of its own.
 - file: benchmarks/sweeps/dev_default.yaml
 - file: benchmarks/sweeps/dev_default.yaml
-  set: [name=dev_default_unscaled, "grid.methods=[transmask]", "settings.method_kwargs.transmask.column_scale=none"]
+  set: [name=dev_default_unscaled, "grid.methods=[transmask-sparsemax-3rows]", "settings.method_kwargs.transmask-sparsemax-3rows.column_scale=none"]
 # The same candidates without distractors, where a mask has nothing to remove.
 - file: benchmarks/sweeps/dev_default_0d.yaml
 - file: benchmarks/sweeps/dev_default_0d.yaml
-  set: [name=dev_default_0d_unscaled, "grid.methods=[transmask]", "settings.method_kwargs.transmask.column_scale=none"]
+  set: [name=dev_default_0d_unscaled, "grid.methods=[transmask-sparsemax-3rows]", "settings.method_kwargs.transmask-sparsemax-3rows.column_scale=none"]
 - file: benchmarks/sweeps/test_privileged_0d.yaml
 - file: benchmarks/sweeps/paper_privileged_powered.yaml
 # The texture claim at the pilots' size on the held-out tasks, then its full protocol.

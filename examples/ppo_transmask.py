@@ -1,8 +1,8 @@
 """PPO with a TransMask features extractor, on the small RL scene (Meta-World reach).
 
-Any SB3 algorithm takes the mask the same way (``SAC``, ``TD3``, ...). For RL a fresh mask starts
-best from the paper's dense softmax rows (see the RL guide); the model saves and loads like any
-SB3 model, with the mask's keywords inside.
+Any SB3 algorithm takes the mask the same way (``SAC``, ``TD3``, ...). The default mask is the
+paper's: its dense softmax rows are how a fresh mask in RL starts best (see the RL guide); the
+model saves and loads like any SB3 model, with the mask's keywords inside.
 
 Run it with ``uv run python examples/ppo_transmask.py``; ``TRANSMASK_TINY=1`` runs it at a tiny
 size (what ``tests/test_examples.py`` does). The region between the ``readme-ppo`` markers is the
@@ -30,10 +30,7 @@ model = PPO(
     env,
     n_steps=n_steps,
     seed=0,
-    policy_kwargs=dict(
-        features_extractor_class=TransMask,
-        features_extractor_kwargs=dict(normalization="softmax", row_scale="none"),
-    ),
+    policy_kwargs=dict(features_extractor_class=TransMask),
 )
 model.learn(total_steps)
 print(model.policy.features_extractor.importance())  # per state element, in [0, 1]

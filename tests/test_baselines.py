@@ -70,8 +70,7 @@ def confusion() -> dict[str, tuple[float, float]]:
 
 
 def test_oracle_and_transmask_beat_bc_under_the_shift(confusion) -> None:
-    # Both reach the task's noise floor (~1e-4; the default sparsemax mask drops the confounders
-    # exactly, so it can land below the oracle there); BC, which reads the confounders, does not.
+    # Both reach the task's noise floor (~1e-4); BC, which reads the confounders, does not.
     shifted = {method: numbers[1] for method, numbers in confusion.items()}
     assert shifted["oracle"] * 10 <= shifted["bc"], shifted
     assert shifted["transmask"] * 10 <= shifted["bc"], shifted

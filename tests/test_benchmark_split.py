@@ -56,7 +56,7 @@ def test_the_dev_default_sweeps_name_only_dev_scenes_at_the_test_tables_sizes(
     assert {scene_role(s) for s in dev.grid.scenes} == {"dev"}
     tuned_before = {f"TransMask/metaworld-{t}-v0" for t in ("pick-place", "push", "dial-turn")}
     assert not tuned_before & set(dev.grid.scenes)
-    assert {"bc", "transmask", "transmask-softmax"} <= set(dev.grid.methods)
+    assert {"bc", "transmask-sparsemax-3rows", "transmask-softmax"} <= set(dev.grid.methods)
     assert (dev.grid.n_demos, dev.grid.seeds) == (test.grid.n_demos, test.grid.seeds)
     assert (dev.settings.epochs, dev.settings.n_rollouts) == (
         test.settings.epochs,

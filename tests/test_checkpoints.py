@@ -146,12 +146,14 @@ def test_format_1_policy_pt_converts_to_the_same_policy_and_config(tmp_path: Pat
     )
 
 
-@pytest.mark.parametrize(("method", "rows"), [("transmask-sparsemax-l2", 1), ("transmask", 3)])
+@pytest.mark.parametrize(
+    ("method", "rows"), [("transmask-sparsemax-l2", 1), ("transmask-sparsemax-3rows", 3)]
+)
 def test_format_0_policy_pt_reads_the_unnamed_row_count_off_its_mask(
     tmp_path: Path, method: str, rows: int
 ) -> None:
-    # From before masks had rows (square), or built with TransMask's defaults before save
-    # named them (3 per element): the one place that reads a shape.
+    # From before masks had rows (square), or built with TransMask's defaults of that time
+    # before save named them (3 per element): the one place that reads a shape.
     policy = _policy(method)
     _write_format_0(policy, tmp_path / "policy.pt", unnamed=("rows_per_element",))
     loaded = load_policy_checkpoint(tmp_path / "policy.pt")
@@ -195,7 +197,7 @@ def test_format_0_mask_file_without_scales_was_unscaled(tmp_path: Path) -> None:
     _mask_file_format_0(unscaled, tmp_path / "old.pt", unnamed=("row_scale", "column_scale"))
     TransMask(_box(4), row_scale="none", column_scale="none").load_mask(tmp_path / "old.pt")
     with pytest.raises(ValueError, match=r"trained with row_scale='none'.*row_scale='l2'"):
-        TransMask(_box(4)).load_mask(tmp_path / "old.pt")  # the default: row_scale="l2"
+        TransMask(_box(4), row_scale="l2").load_mask(tmp_path / "old.pt")
 
 
 def test_format_0_mask_file_without_normaliser_or_rows_loads_square_under_either(
@@ -207,7 +209,7 @@ def test_format_0_mask_file_without_normaliser_or_rows_loads_square_under_either
     loaded.load_mask(tmp_path / "old.pt")  # normaliser and temperature not recorded
     torch.testing.assert_close(loaded.mask_logits.weight, square.mask_logits.weight)
     with pytest.raises(ValueError, match="trained with rows_per_element=1"):
-        TransMask(_box(4)).load_mask(tmp_path / "old.pt")
+        TransMask(_box(4), rows_per_element=3).load_mask(tmp_path / "old.pt")
 
 
 def test_format_0_mask_file_without_weights_applies_its_mask(tmp_path: Path) -> None:
@@ -308,7 +310,7 @@ def test_corrupt_files_are_clear_errors_naming_the_file(tmp_path: Path) -> None:
 
 
 def test_weights_of_another_policy_are_refused(tmp_path: Path) -> None:
-    _policy("transmask").save(tmp_path / "three")
+    _policy("transmask-sparsemax-3rows").save(tmp_path / "three")
     _policy("transmask-softmax").save(tmp_path / "square")
     (tmp_path / "square" / "model.safetensors").replace(tmp_path / "three" / "model.safetensors")
     with pytest.raises(ValueError, match=r"weights in .*model\.safetensors do not fit its policy"):

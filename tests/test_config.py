@@ -24,9 +24,13 @@ def test_presets_are_the_papers_mask_and_the_default() -> None:
     assert (paper.normalization, paper.rows_per_element) == ("softmax", 1)
     assert (paper.row_scale, paper.column_scale) == ("none", "none")
     assert TransMaskConfig.default() == TransMaskConfig()
+    # The default is the paper's mask that pays for image-feature columns.
+    assert dataclasses.replace(TransMaskConfig.default(), image_penalty=0.0) == paper
     extractor = TransMask(_box(5), config=paper)
     assert extractor.features_dim == 5 and extractor.normalization == "softmax"
-    assert TransMask(_box(5)).features_dim == 15  # the default: 3 rows per element
+    assert TransMask(_box(5)).features_dim == 5  # the default: square
+    previous = TransMask(_box(5), config=TransMaskConfig.sparsemax_3rows())
+    assert previous.features_dim == 15 and previous.column_scale == "phased-count"
     with pytest.raises(dataclasses.FrozenInstanceError):
         paper.temperature = 2.0  # type: ignore[misc]
 

@@ -265,10 +265,11 @@ def test_diffusion_covers_both_modes_where_mse_regression_averages_them() -> Non
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("method", "least_auroc"),
-    # Under this head the paper's softmax mask reads out perfectly here (1.0) and the default
-    # (sparsemax, unit-L2 rows; chosen on the MLP head) less well (0.875 at 30 and 60 epochs;
-    # plain sparsemax 0.79 / 0.67): kept as measured, not hidden.
-    [("transmask-softmax", 0.95), ("transmask", 0.85)],
+    # Under this head the paper's softmax mask (the default; on this state without image
+    # features transmask runs exactly it) reads out perfectly here (1.0) and the previous
+    # default (3 sparsemax rows, unit-L2 rows; chosen on the MLP head) less well (0.875 at 30
+    # and 60 epochs; plain sparsemax 0.79 / 0.67): kept as measured, not hidden.
+    [("transmask-softmax", 0.95), ("transmask-sparsemax-3rows", 0.85)],
 )
 def test_mask_under_diffusion_finds_the_relevant_elements(method: str, least_auroc: float) -> None:
     task = make_causal_confusion_task(seed=0, n_train=2000, n_test=10)

@@ -40,7 +40,7 @@ def test_a_diagonal_start_leans_each_row_on_its_own_element_and_still_trains() -
 
 
 def test_method_kwargs_reach_the_extractor_and_keep_the_methods_own_keywords() -> None:
-    method = get_method("transmask")
+    method = get_method("transmask-sparsemax-3rows")
     kwargs = extractor_kwargs(method, STATS, method_kwargs={"init_diagonal": 0.5, "logit_scale": 3})
     assert kwargs["init_diagonal"] == 0.5 and kwargs["logit_scale"] == 3
     assert kwargs["normalization"] == "sparsemax" and kwargs["row_scale"] == "l2"
@@ -92,12 +92,12 @@ def test_rows_per_element_sizes_the_mask_and_bad_values_are_clear_errors(tmp_pat
 
 
 def test_a_saved_mask_loads_only_under_the_scales_it_was_trained_with(tmp_path) -> None:
-    TransMask(_box(4), column_scale="none").save_mask(tmp_path / "unscaled.pt")
+    TransMask(_box(4), row_scale="l2", column_scale="none").save_mask(tmp_path / "unscaled.pt")
     with pytest.raises(
         ValueError, match=r"trained with column_scale='none'.* build it with column_scale='none'"
     ):
-        TransMask(_box(4), column_scale="count").load_mask(tmp_path / "unscaled.pt")
-    TransMask(_box(4), column_scale="none").load_mask(tmp_path / "unscaled.pt")
+        TransMask(_box(4), row_scale="l2", column_scale="count").load_mask(tmp_path / "unscaled.pt")
+    TransMask(_box(4), row_scale="l2", column_scale="none").load_mask(tmp_path / "unscaled.pt")
     with pytest.raises(ValueError, match=r"trained with row_scale='l2'.*row_scale='l2'"):
         TransMask(_box(4), row_scale="none", column_scale="none").load_mask(
             tmp_path / "unscaled.pt"
@@ -109,9 +109,11 @@ def test_a_saved_mask_loads_only_under_the_normaliser_and_temperature_it_was_tra
 ) -> None:
     TransMask(_box(4), temperature=0.5).save_mask(tmp_path / "mask.pt")
     with pytest.raises(
-        ValueError, match=r"normalization='sparsemax'.* build it with normalization='sparsemax'"
+        ValueError, match=r"normalization='softmax'.* build it with normalization='softmax'"
     ):
-        TransMask(_box(4), normalization="softmax", temperature=0.5).load_mask(tmp_path / "mask.pt")
+        TransMask(_box(4), normalization="sparsemax", temperature=0.5).load_mask(
+            tmp_path / "mask.pt"
+        )
     with pytest.raises(ValueError, match=r"trained with temperature=0.5"):
         TransMask(_box(4)).load_mask(tmp_path / "mask.pt")
     TransMask(_box(4), temperature=0.5).load_mask(tmp_path / "mask.pt")
@@ -119,9 +121,12 @@ def test_a_saved_mask_loads_only_under_the_normaliser_and_temperature_it_was_tra
 
 def test_the_registry_writes_the_column_scale_out_and_a_saved_policy_keeps_it(tmp_path) -> None:
     # Written out, so a policy keeps its columns' scale if TransMask's default changes.
-    assert TransMask(_box(4)).column_scale == "phased-count"
-    assert get_method("transmask").extractor_kwargs["column_scale"] == "phased-count"
-    assert get_method("transmask-softmax").extractor_kwargs["column_scale"] == "none"
+    assert TransMask(_box(4)).column_scale == "none"
+    assert (
+        get_method("transmask-sparsemax-3rows").extractor_kwargs["column_scale"] == "phased-count"
+    )
+    assert get_method("transmask").extractor_kwargs["column_scale"] == "none"
+    assert get_method("transmask").extractor_kwargs["image_penalty"] == 1.0
     method = get_method("transmask-sparsemax-l2")
     policy = build_policy(
         method, "mlp", _box(6), _box(2), STATS, method_kwargs={"column_scale": "count"}
@@ -147,7 +152,7 @@ def test_the_registry_writes_the_column_scale_out_and_a_saved_policy_keeps_it(tm
 def test_a_policy_saves_its_whole_mask_config_even_where_it_was_built_without_it(
     tmp_path,
 ) -> None:
-    method = get_method("transmask")
+    method = get_method("transmask-sparsemax-3rows")
     policy = build_policy(method, "mlp", _box(6), _box(2), STATS)
     # As a user's own policy would be: the extractor's keywords name only the state's scale.
     policy.features_extractor_kwargs = {

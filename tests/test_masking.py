@@ -86,7 +86,7 @@ def test_temperature_sharpens_the_mask():
 
 def test_dict_space_is_flattened_in_key_order_with_names():
     space = gym.spaces.Dict({"robot": box(2), "cube_pos": box(3)})
-    extractor = TransMask(space, standardize="none")
+    extractor = TransMask(space, standardize="none", rows_per_element=3)
     assert extractor.n == 5 and extractor.features_dim == 15  # 3 rows per element
     assert extractor.element_names()[:4] == [
         "cube_pos[0]",
@@ -149,7 +149,7 @@ def test_mlp_mask_too_large_for_memory_is_refused_with_the_alternative():
     ):
         TransMask(box(1000), parameterization="mlp", rows_per_element=1)
     # The direct parameterization at the same size is fine, with 3 rows per element too.
-    assert TransMask(box(1000)).features_dim == 3000
+    assert TransMask(box(1000), rows_per_element=3).features_dim == 3000
 
 
 def test_loading_a_mask_of_another_size_names_both_sizes(tmp_path):
@@ -307,11 +307,11 @@ def flatten_shifted_mse(confusion_task):
 @pytest.mark.parametrize(
     ("normalization", "row_scale", "rows_per_element", "column_scale"),
     [
-        ("sparsemax", "l2", 3, "phased-count"),  # the default
+        ("sparsemax", "l2", 3, "phased-count"),  # the default before the dev-task re-check
         pytest.param("sparsemax", "l2", 3, "none", marks=pytest.mark.slow),
         ("sparsemax", "l2", 1, "none"),  # one row per element: sparsemax's exact zeros
         pytest.param("sparsemax", "none", 1, "none", marks=pytest.mark.slow),
-        ("softmax", "none", 1, "none"),  # the paper's
+        ("softmax", "none", 1, "none"),  # the paper's, the default
     ],
 )
 # Two ablations are experiments (3-5 CPU-s each) and run with -m slow; the scales they switch off

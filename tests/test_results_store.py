@@ -20,6 +20,7 @@ from transmask_gym.sweep.cells import Cell, CellState
 from transmask_gym.sweep.claims import Heartbeat, try_claim
 from transmask_gym.sweep.commands import parse_duration
 from transmask_gym.sweep.execute import prepare_demos
+from transmask_gym.sweep.rename import rename_method
 from transmask_gym.sweep.report import write_report
 from transmask_gym.sweep.results import load_results, success_frame
 from transmask_gym.sweep.runner import run_sweep, subject_order
@@ -89,6 +90,42 @@ def test_a_narrower_run_keeps_the_stores_wider_grid(stored, tmp_path: Path) -> N
     statuses = load_results(store).statuses
     assert [status.cell.method for status in statuses] == ["bc"]  # the dropped cell leaves
     assert len(list((store / "cells").glob("*.json"))) == 2  # its record stays
+
+
+def test_a_renamed_method_keeps_its_records_under_the_new_name(stored, tmp_path: Path) -> None:
+    store = tmp_path / "renamed"
+    shutil.copytree(stored["store"], store)
+    before = json.loads(
+        record_path(store, "metaworld-pick-place-v0__transmask__mlp__n2__seed0").read_text()
+    )
+    # On the privileged state the default runs exactly what the paper's mask runs.
+    renaming = rename_method(store, "transmask", "transmask-softmax")
+    assert renaming.grid_methods == ("bc", "transmask-softmax") and len(renaming.moved) == 1
+    assert not record_path(store, before["record"]["cell_id"]).exists()
+    after = json.loads(record_path(store, renaming.moved[0]).read_text())
+    assert after["config"]["method"] == "transmask-softmax"
+    assert after["record"]["renamed_from"] == "transmask"
+    assert after["splits"] == before["splits"] and after["importance"] == before["importance"]
+    renamed_spec = tiny_spec(
+        stored["root"] / "unused",
+        "settings.splits=[id, ood-texture]",
+        "grid.methods=[bc, transmask-softmax]",
+    )
+    assert after["record"]["config_hash"] == config_hash(
+        next(
+            c for c in expand_cells(renamed_spec) if c.method == "transmask-softmax"
+        ).config_fields()
+    )
+    # The store is whole under the new name: a sweep of the renamed file runs nothing.
+    again = run_sweep(renamed_spec, tmp_path / "work", store=store, progress=False)
+    assert again.skipped == 2 and not again.outcomes
+    assert rename_method(store, "transmask", "transmask-softmax").moved == ()  # done before
+    with pytest.raises(ValueError, match="already runs 'transmask-softmax' beside 'bc'"):
+        rename_method(store, "bc", "transmask-softmax")
+    with pytest.raises(ValueError, match="runs no method 'vae'"):
+        rename_method(store, "vae", "transmask")
+    with pytest.raises(ValueError, match="unknown method 'no-such-method'"):
+        rename_method(store, "bc", "no-such-method")
 
 
 def test_the_report_is_rebuilt_from_the_store_alone(stored, tmp_path: Path) -> None:

@@ -80,7 +80,14 @@ def test_column_scale_gives_a_column_read_by_many_rows_the_weight_of_one() -> No
 def test_phased_column_scale_starts_unscaled_and_reaches_the_count_scale_as_rows_settle() -> None:
     space = gym.spaces.Box(-10.0, 10.0, shape=(3,), dtype=np.float32)
     builds = {
-        scale: TransMask(space, column_scale=scale, rows_per_element=2, standardize="none")
+        scale: TransMask(
+            space,
+            column_scale=scale,
+            rows_per_element=2,
+            row_scale="l2",
+            normalization="sparsemax",
+            standardize="none",
+        )
         for scale in ("none", "count", "phased-count")
     }
     phased = builds["phased-count"]

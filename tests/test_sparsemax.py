@@ -8,7 +8,7 @@ import pytest
 import torch
 from entmax import sparsemax as entmax_sparsemax
 
-from transmask_gym import TransMask
+from transmask_gym import TransMask, TransMaskConfig
 from transmask_gym.masking import sparse_product
 from transmask_gym.masking.sparsemax import sparsemax, sparsemax_with_threshold
 
@@ -74,13 +74,16 @@ def test_bad_input_gets_a_clear_error():
         sparsemax(torch.ones(2, 0))
 
 
-def _default_extractor(n: int) -> TransMask:
+def _sparsemax_extractor(n: int) -> TransMask:
+    """The previous default, 3 sparsemax rows per element: the mask the sparse path is for."""
     torch.manual_seed(0)
-    return TransMask(gym.spaces.Box(-np.inf, np.inf, (n,), np.float32))
+    return TransMask(
+        gym.spaces.Box(-np.inf, np.inf, (n,), np.float32), config=TransMaskConfig.sparsemax_3rows()
+    )
 
 
 def test_training_forward_equals_the_weights_matrix_times_the_standardized_state():
-    extractor = _default_extractor(20)
+    extractor = _sparsemax_extractor(20)
     optimizer = torch.optim.Adam(extractor.parameters(), lr=0.05)
     states = torch.randn(64, 20) * 3 + 1
     for _ in range(30):  # long enough for the rows to settle partly (phased column scale)
@@ -96,7 +99,7 @@ def test_training_forward_equals_the_weights_matrix_times_the_standardized_state
 
 
 def test_eval_mask_is_a_constant_until_the_parameters_change_or_train_is_called():
-    extractor = _default_extractor(10)
+    extractor = _sparsemax_extractor(10)
     extractor.eval()
     with torch.no_grad():
         first = extractor.mask()
@@ -111,10 +114,10 @@ def test_eval_mask_is_a_constant_until_the_parameters_change_or_train_is_called(
 
 
 def _regression_losses(monkeypatch: pytest.MonkeyPatch, min_size: int) -> tuple[list[float], int]:
-    """Behaviour cloning of a fixed linear expert with the default mask (n = 200, 40 steps)."""
+    """Behaviour cloning of a fixed linear expert with a sparsemax mask (n = 200, 40 steps)."""
     monkeypatch.setattr(sparse_product, "MIN_SIZE", min_size)
     n = 200
-    extractor = _default_extractor(n)
+    extractor = _sparsemax_extractor(n)
     head = torch.nn.Sequential(
         torch.nn.Linear(extractor.features_dim, 64), torch.nn.ReLU(), torch.nn.Linear(64, 4)
     )

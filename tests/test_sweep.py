@@ -392,7 +392,7 @@ def test_overrides_are_validated_like_the_file(demo_cache: Path) -> None:
 
 def test_the_paper_sweep_file_validates() -> None:
     spec = load_sweep(PAPER)
-    assert spec.grid.methods == ("bc", "transmask-softmax", "transmask")
+    assert spec.grid.methods == ("bc", "transmask", "transmask-sparsemax-3rows")
     assert spec.grid.seeds == (0, 1, 2) and spec.grid.n_demos == (100,)
     assert spec.settings.n_rollouts == 100
     assert len(expand_cells(spec)) == 6 * 3 * 3

@@ -1,5 +1,6 @@
 # The default mask, re-checked on dev tasks (issue 26, item 2). On the held-out test tasks the
-# default (`transmask`: 3 sparsemax rows per element, unit-L2 rows, phased column scale) lost to
+# default (then `transmask`, now `transmask-sparsemax-3rows`: 3 sparsemax rows per element,
+# unit-L2 rows, phased column scale; its records were renamed when the rule replaced it) lost to
 # plain BC on button-press-topdown `ood-target` (seed 0: 0.77 against 0.91) and its element AUROC
 # stayed below 0.9 on three of the first five tasks; the protocol says a default is changed on
 # dev tasks only. This sweep compares the candidates on six dev tasks not used when the default
@@ -11,7 +12,7 @@
 #   transmask-gym sweep benchmarks/sweeps/dev_default.yaml --budget 2h  # resumable
 #   transmask-gym report benchmarks/results/dev_default
 #
-# Candidates: the default; the paper's softmax mask; the square sparsemax mask with unit-L2 rows
+# Candidates: the default re-checked (transmask-sparsemax-3rows); the paper's softmax mask; the square sparsemax mask with unit-L2 rows
 # (the default before 3 rows per element); 3 rows without the column scale is the twin in
 # benchmarks/queue.yaml (method_kwargs, its own store). oracle is the ceiling of a perfect mask.
 # Size: 6 tasks x 5 methods x 3 seeds = 90 cells, ~3.5 min each on one core.
@@ -24,7 +25,7 @@ grid:
     - TransMask/metaworld-stick-push-v0
     - TransMask/metaworld-button-press-v0
     - TransMask/metaworld-drawer-close-v0
-  methods: [bc, transmask-softmax, transmask, transmask-sparsemax-l2, oracle]
+  methods: [bc, transmask-softmax, transmask-sparsemax-3rows, transmask-sparsemax-l2, oracle]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]

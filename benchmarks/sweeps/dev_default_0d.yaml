@@ -5,6 +5,9 @@
 # was chosen (docs/design/choosing-the-default.md), and the reason it has 3 rows per element.
 # The decision rule that reads this store with dev_default's is in that page.
 #
+# (The default re-checked is transmask-sparsemax-3rows, run as `transmask` before the rule
+# replaced it; see dev_default.yaml.)
+#
 #   transmask-gym sweep benchmarks/sweeps/dev_default_0d.yaml --budget 2h  # resumable
 #
 # Size: 6 tasks x 4 methods x 3 seeds = 72 cells, two splits each (oracle, the ceiling and not a
@@ -18,7 +21,7 @@ grid:
     - TransMask/metaworld-stick-push-v0
     - TransMask/metaworld-button-press-v0
     - TransMask/metaworld-drawer-close-v0
-  methods: [bc, transmask-softmax, transmask, transmask-sparsemax-l2]
+  methods: [bc, transmask-softmax, transmask-sparsemax-3rows, transmask-sparsemax-l2]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]

@@ -6,7 +6,7 @@
 name: extrapolation_0d
 grid:
   scenes: [TransMask/metaworld-pick-place-v0]
-  methods: [bc, transmask-softmax, transmask-l2, transmask-sparsemax, transmask]
+  methods: [bc, transmask-softmax, transmask-l2, transmask-sparsemax, transmask-sparsemax-3rows]
   heads: [mlp]
   n_demos: [50]
   seeds: [0, 1]

@@ -30,7 +30,7 @@ grid:
     - TransMask/metaworld-pick-place-v0
     - TransMask/metaworld-push-v0
     - TransMask/metaworld-dial-turn-v0
-  methods: [bc, transmask]
+  methods: [bc, transmask-sparsemax-3rows]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]

@@ -15,7 +15,7 @@
 name: lift_fair
 grid:
   scenes: [TransMask/robosuite-lift-v0]
-  methods: [bc, transmask-softmax, transmask]
+  methods: [bc, transmask, transmask-sparsemax-3rows]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]

@@ -17,7 +17,7 @@ grid:
     - TransMask/metaworld-pick-place-v0
     - TransMask/metaworld-push-v0
     - TransMask/metaworld-dial-turn-v0
-  methods: [bc, transmask-sparsemax-l2, transmask]  # plain BC, the square mask, 3 rows per element
+  methods: [bc, transmask-sparsemax-l2, transmask-sparsemax-3rows]  # plain BC, the square mask, 3 rows per element
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]

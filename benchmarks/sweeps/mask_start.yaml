@@ -15,7 +15,7 @@ grid:
   scenes:
     - TransMask/metaworld-pick-place-v0
     - TransMask/metaworld-push-v0
-  methods: [bc, transmask-sparsemax-l2, transmask]
+  methods: [bc, transmask-sparsemax-l2, transmask-sparsemax-3rows]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]
@@ -32,4 +32,4 @@ settings:
     expert_ceiling: false
   method_kwargs:
     transmask-sparsemax-l2: {init_diagonal: 0.0, logit_scale: 30.0}  # the near-uniform start
-    transmask: {init_diagonal: 0.9, logit_scale: 3.0, rows_per_element: 1}  # near z = s
+    transmask-sparsemax-3rows: {init_diagonal: 0.9, logit_scale: 3.0, rows_per_element: 1}  # near z = s

@@ -26,7 +26,7 @@ grid:
     - TransMask/robosuite-lift-v0
     - TransMask/robosuite-push-v0
     - TransMask/robosuite-stack-v0
-  methods: [bc, transmask-softmax, transmask]
+  methods: [bc, transmask, transmask-sparsemax-3rows]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]

@@ -29,7 +29,10 @@ grid:
     - TransMask/metaworld-pick-place-wall-v0
     - TransMask/metaworld-shelf-place-v0
     - TransMask/metaworld-sweep-into-v0
-  methods: [bc, transmask-softmax, transmask, oracle]
+  # transmask: the default the dev-task re-check chose, the paper's softmax mask (on this state
+  # the same cells as transmask-softmax, whose records it took over); transmask-sparsemax-3rows:
+  # the default it replaced (its records ran as transmask). The winner runs here unchanged.
+  methods: [bc, transmask, transmask-sparsemax-3rows, oracle]
   heads: [mlp]
   n_demos: [100]
   seeds: [0, 1, 2]

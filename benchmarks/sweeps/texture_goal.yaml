@@ -31,7 +31,9 @@ grid:
     - TransMask/metaworld-coffee-push-v0
     - TransMask/metaworld-bin-picking-v0
   states: [visual]
-  methods: [bc, transmask]
+  # The default since the dev-task re-check (the paper's softmax mask with the image penalty), and
+  # the default these cells first ran (3 sparsemax rows per element; records renamed).
+  methods: [bc, transmask, transmask-sparsemax-3rows]
   heads: [mlp]
   n_demos: [30]
   seeds: [0]

@@ -18,7 +18,9 @@ grid:
     - TransMask/robosuite-stack-v0
     - TransMask/robosuite-lift-v0
   states: [visual]
-  methods: [bc, transmask]
+  # The default since the dev-task re-check (the paper's softmax mask with the image penalty), and
+  # the default these cells first ran (3 sparsemax rows per element; records renamed).
+  methods: [bc, transmask, transmask-sparsemax-3rows]
   heads: [mlp]
   n_demos: [100]
   seeds: [0]

@@ -1,8 +1,9 @@
 """Every option of the TransMask mask in one frozen, validated, versioned dataclass.
 
 - :class:`TransMaskConfig`: the mask's options (normaliser, size, start, speed, scales,
-  standardisation), checked once in ``__post_init__``; presets :meth:`~TransMaskConfig.paper`
-  (the paper's square softmax mask, unscaled) and :meth:`~TransMaskConfig.default`;
+  standardisation), checked once in ``__post_init__``; presets :meth:`~TransMaskConfig.default`
+  (the paper's square softmax mask with the image-feature penalty), :meth:`~TransMaskConfig.paper`
+  (the same without it) and :meth:`~TransMaskConfig.sparsemax_3rows` (the previous default);
   :meth:`~TransMaskConfig.to_dict` / :meth:`~TransMaskConfig.from_dict` with a format version.
 - :data:`CONFIG_FORMAT_VERSION`: the version :meth:`~TransMaskConfig.to_dict` writes.
 - :data:`MASK_FIELDS`: the fields that fix how ``z`` is computed from the saved logits (a saved
@@ -57,8 +58,9 @@ _ADDED_IN_FORMAT = {2: {"image_penalty": 0.0}}
 """Per format version, the fields it added and the value a config of an earlier format meant."""
 ROW_SCALES = ("none", "l2")
 COLUMN_SCALES = ("none", "count", "phased-count")
-DEFAULT_ROWS_PER_ELEMENT = 3
-"""Rows of ``M`` per state element in the default mask (1 is the paper's square mask)."""
+DEFAULT_ROWS_PER_ELEMENT = 1
+"""Rows of ``M`` per state element in the default mask: 1, the paper's square mask (the default
+before the dev-task re-check had 3; ``docs/design/choosing-the-default.md``)."""
 MASK_FIELDS = (
     "parameterization",
     "normalization",
@@ -84,12 +86,13 @@ class TransMaskConfig:
     MLP; pass it as ``TransMask(space, config=...)``. Every value is checked here, once.
 
     Attributes:
-        normalization: Row normaliser: ``"sparsemax"`` (default), ``"softmax"`` (the paper's)
-            or ``"entmax15"``. The defaults (sparsemax, ``row_scale="l2"``) were chosen from
-            factor-wise splits over seeds: the paper's softmax mask cost success when the
-            target's region widens (dense rows shrink the head's input), sparsemax with unit-L2
-            rows matched plain BC there and kept the gain when distractors move (README,
-            "Choosing the default mask").
+        normalization: Row normaliser: ``"softmax"`` (default, the paper's), ``"sparsemax"``
+            or ``"entmax15"``. The default is the paper's square softmax mask: on the dev tasks
+            of the held-out protocol it scored above the previous default (3 sparsemax rows per
+            element, ``"transmask-sparsemax-3rows"``) within the noise of the paired test, at a
+            third of the rows (``docs/design/choosing-the-default.md``). Sparsemax rows make
+            irrelevant columns exactly zero, and with unit-L2 rows keep ``z`` at the state's
+            scale.
         parameterization: ``"direct"`` (an ``m x n`` parameter, the default: cheap at any
             ``n``) or ``"mlp"`` (the paper's MLP from a ones-vector of size ``k``).
         temperature: Divides the logits before normalisation.
@@ -107,22 +110,22 @@ class TransMaskConfig:
         init_diagonal: Initial logit of each row's own element in the ``"direct"``
             parameterization (0: near-uniform rows).
         max_mask_parameters: Configurations with more mask parameters are refused.
-        row_scale: ``"l2"`` (default) or ``"none"`` (``z = M s``): with ``"l2"`` each row of
+        row_scale: ``"none"`` (default, ``z = M s``) or ``"l2"``: with ``"l2"`` each row of
             ``M`` is divided by its L2 norm before it multiplies ``s``,
             ``z_i = M_i s / ||M_i||``. A dense softmax row averages many unit-variance elements
             into one of variance ``||M_i||^2`` (about ``1/n`` at the uniform start), so the head
             must read tiny input variations with large weights, which then blow up under
             extrapolation; ``"l2"`` keeps ``z`` at the scale of ``s`` (a one-hot row is
             unchanged). The read-out uses ``M`` itself.
-        rows_per_element: ``m / n``, the rows of ``M`` per state element (default 3; 1 is the
+        rows_per_element: ``m / n``, the rows of ``M`` per state element (default 1, the
             paper's square mask). Each row is a distribution over the elements, so with
             ``m = n`` the rows compete: an element the head needs only weakly in the training
             region (the hand's x where the reach starts at one place) loses every row to
             stronger ones, and the policy then fails where that element matters (the target's
             region widens). More rows than elements leave room for every relevant element;
-            irrelevant ones still lose every row. Chosen on factor-wise splits over seeds
-            (README, "Choosing the default mask").
-        column_scale: ``"phased-count"`` (default), ``"count"`` or ``"none"``: with ``"count"``
+            irrelevant ones still lose every row. 3 rows were the default until the dev-task
+            re-check (``docs/design/choosing-the-default.md``).
+        column_scale: ``"none"`` (default), ``"count"`` or ``"phased-count"``: with ``"count"``
             each column of the (row-scaled) matrix whose weight in ``M`` (its column sum, the
             rows it takes) is above one is divided by the square root of that weight, so an
             element read by ``k`` one-hot rows reaches the head with the weight of one
@@ -130,7 +133,7 @@ class TransMaskConfig:
             left as it is, so a fading column is not amplified. Without it the rows pile onto
             a few elements (the hand's height and a block's tilt took 9-15 of 42 rows on
             Meta-World pick-place), and the head then leans on them where they extrapolate
-            (README, "Choosing the default mask"). ``"phased-count"`` brings the same scale in
+            (``docs/design/choosing-the-default.md``). ``"phased-count"`` brings the same scale in
             as the rows settle: the exponent is ``0.5 * settledness``, where settledness is how
             far the mean row maximum of ``M`` has moved from ``1/n`` (uniform rows) to 1
             (one-hot rows), read without gradient. Phased, the distractors fade at the unscaled
@@ -147,7 +150,7 @@ class TransMaskConfig:
             ``docs/design/texture.md``). 0 leaves the mask to the loss alone (the paper).
     """
 
-    normalization: str = "sparsemax"
+    normalization: str = "softmax"
     parameterization: str = "direct"
     temperature: float = 1.0
     standardize: str = "running"
@@ -159,9 +162,9 @@ class TransMaskConfig:
     logit_scale: float = 30.0
     init_diagonal: float = 0.0
     max_mask_parameters: int = MAX_MASK_PARAMETERS
-    row_scale: str = "l2"
+    row_scale: str = "none"
     rows_per_element: int = DEFAULT_ROWS_PER_ELEMENT
-    column_scale: str = "phased-count"
+    column_scale: str = "none"
     image_penalty: float = 1.0
 
     def __post_init__(self) -> None:
@@ -198,26 +201,35 @@ class TransMaskConfig:
 
     @classmethod
     def paper(cls) -> TransMaskConfig:
-        """The paper's mask: square (one row per element), softmax rows, unscaled.
+        """The paper's mask: square (one row per element), softmax rows, unscaled, no penalty.
 
-        The paper's code builds the logits with an MLP; this preset keeps the ``"direct"``
-        parameter (the same function class, far cheaper at large ``n``): replace
-        ``parameterization="mlp"`` for the MLP itself.
+        The default without the image penalty. The paper's code builds the logits with an MLP;
+        this preset keeps the ``"direct"`` parameter (the same function class, far cheaper at
+        large ``n``): replace ``parameterization="mlp"`` for the MLP itself.
+        """
+        return cls(image_penalty=0.0)
+
+    @classmethod
+    def sparsemax_3rows(cls) -> TransMaskConfig:
+        """The default before the dev-task re-check (method ``transmask-sparsemax-3rows``).
+
+        3 sparsemax rows per element at unit L2 norm, ``"phased-count"`` columns, image-feature
+        columns paid for (``docs/design/choosing-the-default.md`` says how it was chosen and
+        what replaced it).
         """
         return cls(
-            normalization="softmax",
-            rows_per_element=1,
-            row_scale="none",
-            column_scale="none",
-            image_penalty=0.0,
+            normalization="sparsemax",
+            rows_per_element=3,
+            row_scale="l2",
+            column_scale="phased-count",
         )
 
     @classmethod
     def default(cls) -> TransMaskConfig:
-        """The package's default mask (README, "Choosing the default mask").
+        """The package's default mask (``docs/design/choosing-the-default.md``).
 
-        3 sparsemax rows per element at unit L2 norm, ``"phased-count"`` columns, image-feature
-        columns paid for (``image_penalty=1``).
+        The paper's square softmax mask, unscaled, with the image-feature columns paid for
+        (``image_penalty=1``; a no-op on a state without image features).
         """
         return cls()
 

@@ -75,11 +75,12 @@ class TransMask(BaseFeaturesExtractor):
     rows are distributions over the ``n`` state elements (``m = rows_per_element * n``;
     ``features_dim`` is ``m``). ``M`` is trained by the policy's loss alone; its column sums
     (:meth:`importance`) say which elements the policy reads. Every keyword is plain data, so
-    the policy saves and loads with it. The defaults are 3 sparsemax rows per element at unit L2
-    norm with ``column_scale="phased-count"``, and on a visual state the image-feature columns
-    paid for (``image_penalty=1``); the paper's mask is ``normalization="softmax",
-    row_scale="none", rows_per_element=1, column_scale="none", image_penalty=0``. How the
-    defaults were chosen is in the docs' design notes (``docs/design/choosing-the-default.md``).
+    the policy saves and loads with it. The default is the paper's mask, one softmax row per
+    element, unscaled, and on a visual state the image-feature columns paid for
+    (``image_penalty=1``); the default before the dev-task re-check was
+    ``TransMaskConfig.sparsemax_3rows()`` (3 sparsemax rows per element at unit L2 norm,
+    ``column_scale="phased-count"``). How the defaults were chosen is in the docs' design
+    notes (``docs/design/choosing-the-default.md``).
 
     The mask's options are one :class:`~transmask_gym.masking.config.TransMaskConfig` (its
     attributes say what each does and why the defaults are what they are). Pass it whole,
@@ -109,9 +110,9 @@ class TransMask(BaseFeaturesExtractor):
         >>> space = gymnasium.spaces.Box(-1.0, 1.0, shape=(4,))
         >>> extractor = TransMask(space, standardize="none")
         >>> extractor.features_dim, tuple(extractor.mask().shape)
-        (12, (12, 4))
+        (4, (4, 4))
         >>> extractor(torch.zeros(2, 4)).shape, extractor.importance().shape
-        (torch.Size([2, 12]), (4,))
+        (torch.Size([2, 4]), (4,))
     """
 
     def __init__(

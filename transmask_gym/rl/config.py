@@ -62,8 +62,9 @@ class RLConfig:
     algorithm: str = field(
         default="sac", metadata={"help": f"SB3 algorithm: one of {', '.join(sorted(ALGORITHMS))}."}
     )
-    # A fresh mask for RL starts as the paper's softmax (dense: every element reaches the head).
-    # BC's default (sparsemax, unit-L2 rows) starts on a random sparse support, which SAC on
+    # A fresh mask for RL starts as the paper's softmax (dense: every element reaches the head),
+    # the default mask without the image penalty (SB3's algorithms do not add it). A sparsemax
+    # mask with unit-L2 rows starts on a random sparse support, which SAC on
     # reach with distractors did not learn from (8000 steps, seed 0: sparsemax-l2 0.20,
     # sparsemax 0.07 ID success, softmax above the test's 0.3). A warm start keeps BC's mask.
     extractor: str = field(

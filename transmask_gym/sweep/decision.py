@@ -71,11 +71,17 @@ class Candidate:
 _DEV = ("dev_default", "dev_default_0d")
 _UNSCALED = ("dev_default_unscaled", "dev_default_0d_unscaled")
 REFERENCE = Candidate("bc", "bc", _DEV, 0)
-DEFAULT = Candidate("transmask (the default)", "transmask", _DEV, 3)
+# The default the rule re-checked; its records were run as "transmask", the name the winner has
+# now (sweep.rename moved them).
+DEFAULT = Candidate(
+    "transmask-sparsemax-3rows (the default re-checked)", "transmask-sparsemax-3rows", _DEV, 3
+)
 CANDIDATES = (
     REFERENCE,
     DEFAULT,
-    Candidate("transmask, column_scale=none", "transmask", _UNSCALED, 3),
+    Candidate(
+        "transmask-sparsemax-3rows, column_scale=none", "transmask-sparsemax-3rows", _UNSCALED, 3
+    ),
     Candidate("transmask-sparsemax-l2 (square)", "transmask-sparsemax-l2", _DEV, 1),
     Candidate("transmask-softmax (the paper's)", "transmask-softmax", _DEV, 1),
 )
@@ -234,7 +240,7 @@ def decision_markdown(root: str | Path) -> str:
     frame, incomplete = candidate_frame(root)
     rows = decision_rows(frame)
     status = (
-        "Every dev store is complete: this is the decision."
+        "Every dev store is complete: this is the decision, and the package applied it."
         if not incomplete
         else "A preview, not the decision: still to run in "
         + ", ".join(f"`{store}`" for store in incomplete)
@@ -275,8 +281,9 @@ def decision_markdown(root: str | Path) -> str:
         "rule",
     ]
     winners = sorted((r for r in rows if r.replaces_default), key=lambda r: -r.score)
+    verb = "became" if not incomplete else "would become"
     outcome = (
-        f"Under the rule the default would become **{winners[0].candidate}** (of the candidates "
+        f"Under the rule the default {verb} **{winners[0].candidate}** (of the candidates "
         "that replace it, the highest score)."
         if winners
         else "Under the rule the default stays."

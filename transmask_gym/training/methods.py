@@ -2,10 +2,13 @@
 
 - :class:`MethodSpec`: one method (plain data: ``"module:attribute"`` paths, imported lazily,
   fixed keywords, an options dataclass and capability flags).
-- :data:`METHODS`: ``bc``, the TransMask variants (``transmask``: the default, 3 sparsemax
-  rows per element at unit L2 norm; ``transmask-sparsemax-l2``: the same rows in the paper's
-  square mask; ``transmask-softmax``: the paper's softmax mask; ``transmask-sparsemax``,
-  ``transmask-entmax15``, ``transmask-l2``; all but ``transmask`` are square)
+- :data:`METHODS`: ``bc``, the TransMask variants (``transmask``: the default,
+  :meth:`~transmask_gym.masking.config.TransMaskConfig.default`, the paper's square softmax
+  mask with the image-feature penalty; ``transmask-softmax``: the paper's mask without it;
+  ``transmask-sparsemax-3rows``: the default before the dev-task re-check, 3 sparsemax rows
+  per element at unit L2 norm; ``transmask-sparsemax-l2``: sparsemax rows at unit L2 norm in
+  the square mask; ``transmask-sparsemax``, ``transmask-entmax15``, ``transmask-l2``; all but
+  ``transmask-sparsemax-3rows`` are square)
   and the baselines of :mod:`transmask_gym.baselines` (``oracle``, ``group-lasso``, ``stg``,
   ``vae``, ``vinn``, ``class`` and ``class-mlp``); ``bc-pixels``, ``transmask-pixels``,
   ``transmask-sparsemax-pixels``: BC and TransMASK over a trainable ResNet-18 per camera, for
@@ -97,7 +100,7 @@ from typing import Any
 
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
-from transmask_gym.masking.extractor import DEFAULT_ROWS_PER_ELEMENT
+from transmask_gym.masking.config import TransMaskConfig
 from transmask_gym.registries import parse_options, register_spec, resolve
 
 __all__ = [
@@ -277,27 +280,34 @@ def _transmask(
     )
 
 
+def _transmask_of(name: str, config: TransMaskConfig) -> MethodSpec:
+    """A TransMask method with a preset's mask options (the others at the extractor's own)."""
+    return _transmask(
+        name,
+        config.normalization,
+        row_scale=config.row_scale,
+        rows_per_element=config.rows_per_element,
+        column_scale=config.column_scale,
+        image_penalty=config.image_penalty,
+    )
+
+
 METHODS: dict[str, MethodSpec] = {
     "bc": MethodSpec(
         name="bc",
         extractor="transmask_gym.masking:NormalizedFlattenExtractor",
         description="plain BC: the standardised state goes straight to the head",
     ),
-    # The default: 3 sparsemax rows per element at unit L2 norm, the heavy columns scaled as the
-    # rows settle (issue 11: over seeds and factor splits, each method given the same validation
-    # search, unscaled columns lost to BC under extrapolation without distractors on pick-place
-    # and Lift; the plain "count" scale fixed that but faded distractors too slowly at the
-    # default lr; phased, it keeps the unscaled start; README, "Choosing the default mask"). On
-    # the visual state it pays for the image-feature columns (issue 31: the texture pilots on the
-    # dev tasks, docs/design/texture.md); a no-op elsewhere. The other variants keep the square,
-    # unscaled mask they were measured with, without the penalty.
-    "transmask": _transmask(
-        "transmask",
-        "sparsemax",
-        row_scale="l2",
-        rows_per_element=DEFAULT_ROWS_PER_ELEMENT,
-        column_scale="phased-count",
-        image_penalty=1.0,
+    # The default, TransMaskConfig.default(): the paper's square softmax mask, which replaced
+    # the 3-row sparsemax mask under the rule written before the dev-task re-check was complete
+    # (issue 26; docs/design/choosing-the-default.md). On the visual state it pays for the
+    # image-feature columns (issue 31: docs/design/texture.md); a no-op elsewhere, where it runs
+    # exactly what transmask-softmax runs.
+    "transmask": _transmask_of("transmask", TransMaskConfig.default()),
+    # The default before the re-check (issue 11: chosen on pick-place, push, dial-turn and Lift
+    # over seeds and factor splits); its records of that time were renamed to this name.
+    "transmask-sparsemax-3rows": _transmask_of(
+        "transmask-sparsemax-3rows", TransMaskConfig.sparsemax_3rows()
     ),
     "transmask-softmax": _transmask("transmask-softmax", "softmax"),  # the paper's mask
     "transmask-sparsemax": _transmask("transmask-sparsemax", "sparsemax"),

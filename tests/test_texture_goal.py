@@ -110,16 +110,26 @@ def test_the_readme_texture_lines_count_the_goal_of_each_texture_store(tmp_path:
     from transmask_gym.sweep.tables import TEXTURE_STORES, texture_claim_markdown
 
     root = Path(__file__).resolve().parents[1]
-    lines = texture_claim_markdown(root).splitlines()
-    assert len(lines) == len(TEXTURE_STORES)
-    for line, (store, _) in zip(lines, TEXTURE_STORES, strict=True):
+    text = texture_claim_markdown(root)
+    stores = [line for line in text.splitlines() if line.startswith("- ")]
+    assert len(stores) == len(TEXTURE_STORES)
+    for line, (store, _) in zip(stores, TEXTURE_STORES, strict=True):
         if not (root / store / "store.json").is_file():
             assert "no cell yet" in line
             continue
         results = load_results(root / store)
-        rows = texture_goal_rows(success_frame(results), importance_frame(results))
-        if rows:
-            met = [row.task for row in rows if row.met]
-            assert f"the goal met on {len(met)} of the {sum(r.judged for r in rows)} " in line
-            assert all(task in line for task in met)
+        block = text.split(line, 1)[1].split("\n- ", 1)[0]
+        for method in results.spec.grid.methods:
+            if method == "bc":
+                continue
+            rows = texture_goal_rows(
+                success_frame(results), importance_frame(results), default=method
+            )
+            (mine,) = [m for m in block.splitlines() if m.startswith(f"  - `{method}`")]
+            if rows:
+                met = [row.task for row in rows if row.met]
+                assert f"the goal met on {len(met)} of the {sum(r.judged for r in rows)} " in mine
+                assert all(task in mine for task in met)
+            else:
+                assert "no task has it" in mine
     assert all("no cell yet" in line for line in texture_claim_markdown(tmp_path).splitlines())

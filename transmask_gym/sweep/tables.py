@@ -224,9 +224,10 @@ def headline_markdown(store: str | Path, title: str) -> str:
 def texture_claim_markdown(root: str | Path) -> str:
     """The README's texture lines: per store of :data:`TEXTURE_STORES`, the goal's count.
 
-    Each line counts the tasks on which the default meets the texture goal
-    (:mod:`~transmask_gym.sweep.texture_goal`) among those it can judge, and how often the
-    unseen tables took BC below half its ``id`` success and how often the default kept its own.
+    One line per store, then one per mask its grid runs (the default first): the tasks on which
+    the mask meets the texture goal (:mod:`~transmask_gym.sweep.texture_goal`) among those it
+    can judge, and how often the unseen tables took BC below half its ``id`` success and how
+    often the mask kept its own.
     """
     lines = []
     for relative, title in TEXTURE_STORES:
@@ -235,25 +236,28 @@ def texture_claim_markdown(root: str | Path) -> str:
             lines.append(f"- {title} (`benchmarks/sweeps/{store.name}.yaml`): no cell yet.")
             continue
         results = load_results(store)
-        rows = texture_goal_rows(
-            success_frame(results), importance_frame(results), _DEFAULT, _BASELINE
-        )
-        head = (
-            f"- {title} ([{store.name}](docs/results/{store.name}.md): "
-            f"{store_status(results).sentence()})"
-        )
-        if not rows:
-            lines.append(f"{head}: no task has both methods yet.")
-            continue
-        met = [row.task for row in rows if row.met]
-        judged = sum(row.judged for row in rows)
         lines.append(
-            f"{head}: the goal met on {len(met)} of the {judged} "
-            "tasks it can judge" + (f" ({', '.join(met)})" if met else "") + f"; of {len(rows)} "
-            f"tasks with both methods, the unseen tables took `{_BASELINE}` below {BC_KEEPS:.0%} "
-            f"of its `id` success on {sum(row.bc_falls for row in rows)}, and `{_DEFAULT}` kept "
-            f"at least {DEFAULT_KEEPS:.0%} of its own on {sum(row.default_holds for row in rows)}."
+            f"- {title} ([{store.name}](docs/results/{store.name}.md): "
+            f"{store_status(results).sentence()}):"
         )
+        success, importance = success_frame(results), importance_frame(results)
+        masks = [m for m in results.spec.grid.methods if m != _BASELINE]
+        for method in sorted(masks, key=lambda m: m != _DEFAULT):
+            name = f"`{method}`" + (" (the default)" if method == _DEFAULT else "")
+            rows = texture_goal_rows(success, importance, method, _BASELINE)
+            if not rows:
+                lines.append(f"  - {name}: no task has it and `{_BASELINE}` yet.")
+                continue
+            met = [row.task for row in rows if row.met]
+            judged = sum(row.judged for row in rows)
+            lines.append(
+                f"  - {name}: the goal met on {len(met)} of the {judged} tasks it can judge"
+                + (f" ({', '.join(met)})" if met else "")
+                + f"; of {len(rows)} tasks with both, the unseen tables took `{_BASELINE}` below "
+                f"{BC_KEEPS:.0%} of its `id` success on {sum(row.bc_falls for row in rows)}, and "
+                f"the mask kept at least {DEFAULT_KEEPS:.0%} of its own on "
+                f"{sum(row.default_holds for row in rows)}."
+            )
     return "\n".join(lines)
 
 

@@ -5,21 +5,23 @@ Usage:
 
 For each state size n (batch 64, MLP head 256 x 256 -> 4 actions, MSE, Adam, one torch thread)
 it times, in alternating rounds so that load from other processes hits all alike:
-- one optimiser step with no mask (SB3's ``FlattenExtractor``), a plain trainable ``3n x n``
-  linear layer (``linear-3n``: the floor of any mask of the default's shape, its Adam update over
-  ``3n^2`` parameters and the head's ``3n`` inputs included), the paper's square softmax mask
-  (``normalization="softmax", rows_per_element=1, row_scale="none", column_scale="none"``), the
-  square sparsemax mask with unit-L2 rows (``transmask-sparsemax-l2``, a candidate of the dev-task
-  re-check) and the default mask (sparsemax, 3 rows per element, unit-L2 rows, phased column
-  scale), and the ratio of each to no mask;
-- each operation of the default mask's forward and backward pass: the row normaliser
-  (``TransMask.mask``, and for comparison the ``entmax`` package's sort-based sparsemax and
-  softmax on the same logits), the product with the state with the L2 row scale, with the phased
-  column scale and with both, the standardisation (running statistics, forward only:
-  nothing upstream needs its gradient), the MLP head on ``z``, and, where the package has the
-  sparse path (``transmask_gym.masking.sparse_product``), its support search and its product on
-  the support (forced on, whatever the size), all at the default mask's state after the
-  warm-up steps (``mask_density``: the fraction of its entries that are nonzero).
+- one optimiser step with no mask (SB3's ``FlattenExtractor``); plain trainable ``n x n`` and
+  ``3n x n`` linear layers (``linear-n``, ``linear-3n``: the floor of any dense mask of that
+  shape, its Adam update over the matrix and the head's wider input included); the default mask
+  (``TransMaskConfig.default()``: the paper's square softmax mask, whose image penalty does
+  nothing on this state); the square sparsemax mask with unit-L2 rows
+  (``transmask-sparsemax-l2``, a candidate of the dev-task re-check); and the default before
+  that re-check (``TransMaskConfig.sparsemax_3rows()``: sparsemax, 3 rows per element, unit-L2
+  rows, phased column scale); and the ratio of each to no mask;
+- each operation of the forward and backward pass of the default and of the previous default:
+  the row normaliser (``TransMask.mask``, and for comparison the ``entmax`` package's sort-based
+  sparsemax and softmax on the same logits), the product with the state (for the previous
+  default also with the L2 row scale, with the phased column scale and with both), the
+  standardisation (running statistics, forward only: nothing upstream needs its gradient), the
+  MLP head on ``z``, and, for the sparsemax mask where the package has the sparse path
+  (``transmask_gym.masking.sparse_product``), its support search and its product on the support
+  (forced on, whatever the size), all at the mask's state after the warm-up steps
+  (``mask_density``: the fraction of the previous default's entries that are nonzero).
 Every time is reported twice: wall clock and the thread's CPU time (``time.thread_time``; on a
 shared machine the CPU time is the steadier figure, and the ratios use it).
 
@@ -53,21 +55,29 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, Flatten
 from torch import nn
 
 from benchmarks._timing import summarize, write_results
-from transmask_gym import TransMask
+from transmask_gym import TransMask, TransMaskConfig
 
 OUT = Path(__file__).parent / "results" / "speed" / "mask_step_cost.json"
 BATCH = 64
 HIDDEN = 256
 ACTIONS = 4
-STEP_KINDS = ("flatten", "linear-3n", "square-softmax", "square-sparsemax-l2", "default")
-SQUARE_SOFTMAX: dict[str, Any] = {
-    "normalization": "softmax",
-    "rows_per_element": 1,
-    "row_scale": "none",
-    "column_scale": "none",
+STEP_KINDS = (
+    "flatten",
+    "linear-n",
+    "linear-3n",
+    "default",
+    "square-sparsemax-l2",
+    "sparsemax-3rows",
+)
+PROFILED = ("default", "sparsemax-3rows")
+"""The masks whose operations are timed one by one."""
+MASK_CONFIGS: dict[str, TransMaskConfig] = {
+    "default": TransMaskConfig.default(),
+    "square-sparsemax-l2": TransMaskConfig(
+        normalization="sparsemax", row_scale="l2", rows_per_element=1, column_scale="none"
+    ),
+    "sparsemax-3rows": TransMaskConfig.sparsemax_3rows(),
 }
-SQUARE_SPARSEMAX_L2: dict[str, Any] = {"rows_per_element": 1, "column_scale": "none"}
-"""``transmask-sparsemax-l2``: the default's rows, one per element, columns unscaled."""
 Clocked = dict[str, list[float]]
 
 
@@ -76,11 +86,11 @@ def _space(n: int) -> gym.spaces.Box:
 
 
 class _Linear(BaseFeaturesExtractor):
-    """A plain trainable ``3n x n`` matrix: the floor of any mask of the default's shape."""
+    """A plain trainable ``rows x n`` matrix: the floor of any dense mask of that shape."""
 
-    def __init__(self, n: int) -> None:
-        super().__init__(_space(n), features_dim=3 * n)
-        self.linear = nn.Linear(n, 3 * n, bias=False)
+    def __init__(self, n: int, rows: int) -> None:
+        super().__init__(_space(n), features_dim=rows)
+        self.linear = nn.Linear(n, rows, bias=False)
 
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
         return self.linear(observations)
@@ -90,10 +100,9 @@ def _extractor(kind: str, n: int) -> BaseFeaturesExtractor:
     torch.manual_seed(0)
     if kind == "flatten":
         return FlattenExtractor(_space(n))
-    if kind == "linear-3n":
-        return _Linear(n)
-    options = {"square-softmax": SQUARE_SOFTMAX, "square-sparsemax-l2": SQUARE_SPARSEMAX_L2}
-    return TransMask(_space(n), **options.get(kind, {}))
+    if kind.startswith("linear-"):
+        return _Linear(n, n if kind == "linear-n" else 3 * n)
+    return TransMask(_space(n), config=MASK_CONFIGS[kind])
 
 
 def _timed(function: Callable[[], Any], calls: int, clocks: Clocked) -> None:
@@ -142,10 +151,10 @@ def _forward_backward(
 
 
 def _operations(n: int, workload: _StepWorkload) -> dict[str, Callable[[], Any]]:
-    """The default mask's operations at its state after the warm-up steps, with backward.
+    """A mask's operations at its state after the warm-up steps, with backward.
 
-    ``workload`` is the default mask's step workload (its extractor and head, after the
-    warm-up steps: the rows have begun to settle, as in training).
+    ``workload`` is the mask's step workload (its extractor and head, after the warm-up steps:
+    the rows have begun to settle, as in training).
     """
     extractor, head = workload.model[0], workload.model[1]
     assert isinstance(extractor, TransMask)
@@ -173,6 +182,8 @@ def _operations(n: int, workload: _StepWorkload) -> dict[str, Callable[[], Any]]
         "standardisation (running, forward)": lambda: extractor.standardizer(states),
         "head (MLP on z)": _forward_backward(lambda: head(features), upstream_head),
     }
+    if extractor.row_scale == "none" and extractor.column_scale == "none":
+        return operations
     if hasattr(extractor, "_column_exponent"):  # factors applied to s and z, fused backward
         from transmask_gym.masking.scaled_product import scaled_product
 
@@ -180,7 +191,7 @@ def _operations(n: int, workload: _StepWorkload) -> dict[str, Callable[[], Any]]
         for name, row, column in (
             ("mask product, L2 row scale", True, None),
             ("mask product, phased column scale", False, exponent),
-            ("mask product, both scales (the default)", True, exponent),
+            ("mask product, both scales", True, exponent),
         ):
             operations[name] = _forward_backward(
                 partial(scaled_product, states, mask_leaf, row, column), upstream_z
@@ -263,14 +274,16 @@ def bench(sizes: list[int], rounds: int) -> dict[str, Any]:
         calls = 20 if n <= 256 else 3
         workloads = {kind: _StepWorkload(kind, n) for kind in STEP_KINDS}
         steps = _rounds(rounds, calls, {kind: w.step for kind, w in workloads.items()})
-        operations = _rounds(rounds, calls, _operations(n, workloads["default"]))
+        operations = {
+            kind: _rounds(rounds, calls, _operations(n, workloads[kind])) for kind in PROFILED
+        }
         flat = {clock: steps["flatten"][clock]["median_ms"] for clock in ("cpu", "wall")}
         ratios = {
             kind: {clock: steps[kind][clock]["median_ms"] / flat[clock] for clock in flat}
             for kind in STEP_KINDS
         }
         with torch.no_grad():
-            density = float((workloads["default"].model[0].mask() > 0).float().mean())
+            density = float((workloads["sparsemax-3rows"].model[0].mask() > 0).float().mean())
         results["sizes"][str(n)] = {
             "mask_density": density,
             "step_ms": steps,
@@ -278,15 +291,15 @@ def bench(sizes: list[int], rounds: int) -> dict[str, Any]:
             "operation_ms": operations,
         }
         print(f"n = {n}: one optimiser step, median ms (thread CPU / wall), x no mask (CPU)")
-        print(f"  mask density after the warm-up: {density:.3f}")
+        print(f"  previous default's mask density after the warm-up: {density:.3f}")
         for kind in STEP_KINDS:
             cpu, wall = (steps[kind][clock]["median_ms"] for clock in ("cpu", "wall"))
             print(f"  {kind:<20}{cpu:9.3f}{wall:9.3f}{ratios[kind]['cpu']:8.2f}x")
-        print("  operations of the default mask (forward + backward), median ms (CPU / wall)")
-        for name, timing in operations.items():
-            print(
-                f"    {name:<44}{timing['cpu']['median_ms']:9.3f}{timing['wall']['median_ms']:9.3f}"
-            )
+        for kind, timings in operations.items():
+            print(f"  operations of {kind} (forward + backward), median ms (CPU / wall)")
+            for name, timing in timings.items():
+                cpu, wall = timing["cpu"]["median_ms"], timing["wall"]["median_ms"]
+                print(f"    {name:<44}{cpu:9.3f}{wall:9.3f}")
     return results
 
 

@@ -77,8 +77,8 @@ __all__ = [
 HEADLINE_STORES = (
     (Path("benchmarks/results/test_privileged"), "Held-out test tasks"),
     (
-        Path("benchmarks/results/paper_privileged_powered"),
-        "Dev tasks, where the default was chosen",
+        Path("benchmarks/results/dev_default"),
+        "Dev tasks, where the default was chosen (`transmask-softmax` is its mask on this state)",
     ),
 )
 README_MARKERS = ("<!-- results-table:start -->", "<!-- results-table:end -->")

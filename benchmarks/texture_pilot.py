@@ -43,17 +43,20 @@ RESULTS = Path(__file__).parent / "results" / "texture_pilot"
 WORK = Path(__file__).parent / "out" / "texture_pilot"
 SPLITS = ("id", "ood-texture-unseen", "ood-texture")
 
-# run name -> (method, state, table_mix)
+# run name -> (method, state, table_mix). The "transmask" runs are the default of the time they
+# were recorded, 3 sparsemax rows per element (transmask-sparsemax-3rows since the dev-task
+# re-check chose the paper's mask), named by its recipe so that they keep their meaning.
+_PILOT_MASK = "transmask-sparsemax-3rows"
 RUNS: dict[str, tuple[str, str, tuple[str, ...] | None]] = {
     "one-bc": ("bc", "visual", None),
-    "one-transmask": ("transmask", "visual", None),
+    "one-transmask": (_PILOT_MASK, "visual", None),
     "mix-bc": ("bc", "visual", ("mix",)),
-    "mix-transmask": ("transmask", "visual", ("mix",)),
+    "mix-transmask": (_PILOT_MASK, "visual", ("mix",)),
     "mix-transmask-softmax": ("transmask-softmax", "visual", ("mix",)),
     "mix-oracle": ("oracle", "visual", ("mix",)),
     "one-boxes-bc": ("bc", "boxes", None),
-    "one-transmask-imgpen": ("transmask", "visual", None),
-    "one-transmask-imgpen01": ("transmask", "visual", None),
+    "one-transmask-imgpen": (_PILOT_MASK, "visual", None),
+    "one-transmask-imgpen01": (_PILOT_MASK, "visual", None),
 }
 # run name -> the method's method_kwargs: the mask's image penalty written out, so that a run keeps
 # its meaning whatever the default becomes (runs recorded before the option existed had none: 0).

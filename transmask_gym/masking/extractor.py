@@ -11,15 +11,15 @@ gradient reaching their columns is small and those columns fade; sparsemax makes
 Example:
     >>> import gymnasium as gym, numpy as np, torch
     >>> space = gym.spaces.Box(-1.0, 1.0, shape=(5,), dtype=np.float32)
-    >>> extractor = TransMask(space, normalization="sparsemax")
-    >>> extractor.mask().shape, extractor.features_dim  # 3 rows per element by default
-    (torch.Size([15, 5]), 15)
+    >>> extractor = TransMask(space)  # the paper's square softmax mask by default
+    >>> extractor.mask().shape, extractor.features_dim
+    (torch.Size([5, 5]), 5)
     >>> extractor(torch.zeros(2, 5)).shape
-    torch.Size([2, 15])
-    >>> bool(torch.allclose(extractor.mask().sum(dim=1), torch.ones(15)))
+    torch.Size([2, 5])
+    >>> bool(torch.allclose(extractor.mask().sum(dim=1), torch.ones(5)))
     True
-    >>> TransMask(space, rows_per_element=1).features_dim  # the paper's square mask
-    5
+    >>> TransMask(space, normalization="sparsemax", rows_per_element=3).features_dim
+    15
 """
 
 from __future__ import annotations
@@ -441,7 +441,7 @@ class TransMask(BaseFeaturesExtractor):
 
         >>> import gymnasium as gym
         >>> TransMask(gym.spaces.Box(-1, 1, (4,))).mask_keywords()["rows_per_element"]
-        3
+        1
         """
         return self.config.mask_dict()
 

@@ -23,7 +23,7 @@ Example:
     >>> from transmask_gym.sweep.spec import parse_sweep
     >>> from transmask_gym.sweep.store import init_store
     >>> spec = parse_sweep({"grid": {"scenes": ["TransMask/metaworld-reach-v0"],
-    ...     "methods": ["bc", "transmask"], "n_demos": [1], "seeds": [0]},
+    ...     "methods": ["bc", "transmask"], "heads": ["mlp"], "n_demos": [1], "seeds": [0]},
     ...     "settings": {"epochs": 1, "n_rollouts": 1}})
     >>> store = init_store(tempfile.mkdtemp(), spec).parent
     >>> rename_method(store, "transmask", "transmask-softmax").grid_methods

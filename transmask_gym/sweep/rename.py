@@ -39,14 +39,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from transmask_gym.atomic import atomic_write_text
-from transmask_gym.sweep.cells import Cell, read_json, validate_result
+from transmask_gym.sweep.cells import read_json, validate_result
 from transmask_gym.sweep.spec import expand_cells, parse_sweep
 from transmask_gym.sweep.store import (
-    RECORD_FORMAT,
-    STORE_FILE,
-    compact_json,
     config_hash,
+    init_store,
     read_store_spec,
     record_path,
     write_record,
@@ -114,7 +111,7 @@ def rename_method(store: str | Path, old: str, new: str) -> Renaming:
     spec = parse_sweep(renamed, source=str(store))  # refuses an unregistered ``new``
     moved, stale_files = [], []
     for cell in expand_cells(spec):
-        if not isinstance(cell, Cell) or cell.method != new:
+        if cell.method != new:
             continue
         before = dataclasses.replace(cell, method=old)
         source, target = record_path(store, before.cell_id), record_path(store, cell.cell_id)
@@ -137,9 +134,7 @@ def rename_method(store: str | Path, old: str, new: str) -> Renaming:
         write_record(store, record)
         moved.append(cell.cell_id)
         stale_files.append(source)
-    atomic_write_text(
-        store / STORE_FILE, compact_json({"format": RECORD_FORMAT, "sweep": spec.to_dict()})
-    )
+    init_store(store, spec, replace_grid=True)
     for path in stale_files:
         path.unlink()
     return Renaming(store, tuple(moved), tuple(spec.grid.methods))

@@ -3,6 +3,12 @@
 # them in this order, each resuming from its store, until the budget is spent; commit
 # benchmarks/results/ at every stop.
 - file: benchmarks/sweeps/test_privileged.yaml
+# The texture goal on the held-out tasks: bc and the default on every seed first, then robosuite
+# at the paper's size, then the paper's mask and oracle beside them.
+- file: benchmarks/sweeps/texture_goal.yaml
+  set: ["grid.methods=[bc,transmask]"]
+- file: benchmarks/sweeps/texture_goal_robosuite.yaml
+- file: benchmarks/sweeps/texture_goal.yaml
 # The default re-checked on dev tasks (the test table showed it losing to BC once): its
 # candidates, then 3 rows per element without the column scale in a store of its own.
 - file: benchmarks/sweeps/dev_default.yaml
@@ -14,9 +20,7 @@
   set: [name=dev_default_0d_unscaled, "grid.methods=[transmask-sparsemax-3rows]", "settings.method_kwargs.transmask-sparsemax-3rows.column_scale=none"]
 - file: benchmarks/sweeps/test_privileged_0d.yaml
 - file: benchmarks/sweeps/paper_privileged_powered.yaml
-# The texture claim at the pilots' size on the held-out tasks, then its full protocol.
-- file: benchmarks/sweeps/texture_goal.yaml
-- file: benchmarks/sweeps/texture_goal_robosuite.yaml
+# The texture claim's full protocol.
 - file: benchmarks/sweeps/texture_visual.yaml
 - file: benchmarks/sweeps/texture_visual.yaml
   set: [name=texture_visual_mix, "settings.experiment.table_mix=[mix]"]

@@ -108,6 +108,7 @@ def test_the_group_readout_ranks_relevant_groups_over_image_groups() -> None:
 def test_the_readme_texture_lines_count_the_goal_of_each_texture_store(tmp_path: Path) -> None:
     from transmask_gym.sweep.results import importance_frame, load_results, success_frame
     from transmask_gym.sweep.tables import TEXTURE_STORES, texture_claim_markdown
+    from transmask_gym.training.methods import get_method
 
     root = Path(__file__).resolve().parents[1]
     text = texture_claim_markdown(root)
@@ -120,7 +121,8 @@ def test_the_readme_texture_lines_count_the_goal_of_each_texture_store(tmp_path:
         results = load_results(root / store)
         block = text.split(line, 1)[1].split("\n- ", 1)[0]
         for method in results.spec.grid.methods:
-            if method == "bc":
+            if not get_method(method).masked:  # bc, oracle: on the store's page only
+                assert f"  - `{method}`" not in block
                 continue
             rows = texture_goal_rows(
                 success_frame(results), importance_frame(results), default=method

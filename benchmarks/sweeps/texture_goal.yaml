@@ -15,8 +15,12 @@
 # rollouts a split, two standard errors of a difference are about 0.3: this tells a collapse
 # from none, not a few points.
 #
-# The full protocol (100 demos, 3 seeds, 50 rollouts, the paper's mask, oracle and the boxes
-# state) is texture_visual.yaml: about an hour a cell on one CPU core.
+# Methods: bc, the default, the paper's softmax mask (the default without the image penalty:
+# what the penalty changes) and oracle (the relevant boxes and the robot only: the ceiling of a
+# perfect mask); 3 seeds. The 3-row sparsemax mask (the default when seed 0 first ran) is out
+# of the grid since the switch; its seed-0 records stay in the store, outside the tables. The
+# full protocol (100 demos, 50 rollouts, the boxes state) is texture_visual.yaml: about an hour
+# a cell on one CPU core.
 #
 #   transmask-gym sweep benchmarks/sweeps/texture_goal.yaml --budget 2h   # resumable
 name: texture_goal
@@ -31,12 +35,10 @@ grid:
     - TransMask/metaworld-coffee-push-v0
     - TransMask/metaworld-bin-picking-v0
   states: [visual]
-  # The default since the dev-task re-check (the paper's softmax mask with the image penalty), and
-  # the default these cells first ran (3 sparsemax rows per element; records renamed).
-  methods: [bc, transmask, transmask-sparsemax-3rows]
+  methods: [bc, transmask, transmask-softmax, oracle]
   heads: [mlp]
   n_demos: [30]
-  seeds: [0]
+  seeds: [0, 1, 2]
 settings:
   epochs: 150
   n_rollouts: 20

@@ -18,9 +18,10 @@ grid:
     - TransMask/robosuite-stack-v0
     - TransMask/robosuite-lift-v0
   states: [visual]
-  # The default since the dev-task re-check (the paper's softmax mask with the image penalty), and
-  # the default these cells first ran (3 sparsemax rows per element; records renamed).
-  methods: [bc, transmask, transmask-sparsemax-3rows]
+  # The default since the dev-task re-check (the paper's softmax mask with the image penalty).
+  # Push's first cells ran the default of the time (3 sparsemax rows per element, records
+  # renamed); that record stays in the store, outside the tables.
+  methods: [bc, transmask]
   heads: [mlp]
   n_demos: [100]
   seeds: [0]

@@ -57,6 +57,7 @@ from transmask_gym.sweep.texture_goal import (
     texture_goal_markdown,
     texture_goal_rows,
 )
+from transmask_gym.training.methods import get_method
 
 __all__ = [
     "HEADLINE_STORES",
@@ -224,10 +225,10 @@ def headline_markdown(store: str | Path, title: str) -> str:
 def texture_claim_markdown(root: str | Path) -> str:
     """The README's texture lines: per store of :data:`TEXTURE_STORES`, the goal's count.
 
-    One line per store, then one per mask its grid runs (the default first): the tasks on which
-    the mask meets the texture goal (:mod:`~transmask_gym.sweep.texture_goal`) among those it
-    can judge, and how often the unseen tables took BC below half its ``id`` success and how
-    often the mask kept its own.
+    One line per store, then one per TransMask its grid runs (the default first; baselines such
+    as ``oracle`` are on the store's page): the tasks on which the mask meets the texture goal
+    (:mod:`~transmask_gym.sweep.texture_goal`) among those it can judge, and how often the
+    unseen tables took BC below half its ``id`` success and how often the mask kept its own.
     """
     lines = []
     for relative, title in TEXTURE_STORES:
@@ -241,7 +242,7 @@ def texture_claim_markdown(root: str | Path) -> str:
             f"{store_status(results).sentence()}):"
         )
         success, importance = success_frame(results), importance_frame(results)
-        masks = [m for m in results.spec.grid.methods if m != _BASELINE]
+        masks = [m for m in results.spec.grid.methods if get_method(m).masked]
         for method in sorted(masks, key=lambda m: m != _DEFAULT):
             name = f"`{method}`" + (" (the default)" if method == _DEFAULT else "")
             rows = texture_goal_rows(success, importance, method, _BASELINE)

@@ -9,6 +9,12 @@
   set: ["grid.methods=[bc,transmask]"]
 - file: benchmarks/sweeps/texture_goal_robosuite.yaml
 - file: benchmarks/sweeps/texture_goal.yaml
+# The same tasks trained on the table mix, and plain BC on the boxes state (no image features:
+# the texture-blind reference), each in a store of its own.
+- file: benchmarks/sweeps/texture_goal.yaml
+  set: [name=texture_goal_mix, "grid.methods=[bc,transmask]", "settings.experiment.table_mix=[mix]"]
+- file: benchmarks/sweeps/texture_goal.yaml
+  set: [name=texture_goal_boxes, "grid.states=[boxes]", "grid.methods=[bc]"]
 # The default re-checked on dev tasks (the test table showed it losing to BC once): its
 # candidates, then 3 rows per element without the column scale in a store of its own.
 - file: benchmarks/sweeps/dev_default.yaml

@@ -143,3 +143,16 @@ def test_robosuite_unseen_split_draws_its_held_out_textures() -> None:
     drawn = {env.reset(seed=seed)[1]["table"] for seed in range(8)}
     assert drawn <= set(UNSEEN_TABLES) and len(drawn) >= 3
     env.close()
+
+
+def test_every_queue_entry_loads_and_entries_sharing_a_store_share_its_settings() -> None:
+    # A narrower entry (fewer methods, first) may feed a store another entry fills, but two
+    # entries that put different settings into one store would mix configs in its tables.
+    import yaml
+
+    queue = yaml.safe_load((ROOT / "benchmarks" / "queue.yaml").read_text())
+    settings: dict[str, object] = {}
+    for entry in queue:
+        spec = load_sweep(ROOT / entry["file"], entry.get("set", []))
+        assert settings.setdefault(spec.name, spec.settings) == spec.settings, spec.name
+    assert {"texture_goal", "texture_goal_mix", "texture_goal_boxes"} <= set(settings)

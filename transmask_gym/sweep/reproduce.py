@@ -296,6 +296,19 @@ def _vouch_key(group: str, spec: SweepSpec, cell: Cell) -> str:
     return f"{group} {json.dumps(options, sort_keys=True)}" if options else group
 
 
+def _restamp_members(
+    store: Path,
+    members: Sequence[tuple[Cell, float]],
+    code: Mapping[str, str],
+    stamp: Mapping[str, Any],
+    outcome: Reproduction,
+) -> None:
+    """Re-stamps every member's record with ``code`` and ``stamp``; notes each in ``outcome``."""
+    for other, _ in members:
+        _restamp(store, other.cell_id, code, stamp)
+        outcome.restamped.append(other.cell_id)
+
+
 def reproduce_stale(
     spec: SweepSpec,
     store: str | Path,
@@ -347,6 +360,12 @@ def reproduce_stale(
     deadline = None if budget_s is None else time.monotonic() + budget_s
     scratch = Path(work_dir) if work_dir is not None else Path(tempfile.mkdtemp(prefix="repro-"))
     results: list[Reproduction] = []
+
+    def finish(outcome: Reproduction) -> None:
+        results.append(outcome)
+        if on_result is not None:
+            on_result(outcome)
+
     try:
         for name, members in sorted(plan.items()):
             key = _vouch_key(name, spec, members[0][0])
@@ -359,12 +378,8 @@ def reproduce_stale(
                     reproduced=True,
                     vouched_by=voucher.by_cell,
                 )
-                for other, _ in members:
-                    _restamp(store, other.cell_id, voucher.code, voucher.stamp)
-                    outcome.restamped.append(other.cell_id)
-                results.append(outcome)
-                if on_result is not None:
-                    on_result(outcome)
+                _restamp_members(store, members, voucher.code, voucher.stamp, outcome)
+                finish(outcome)
                 continue
             if deadline is not None and time.monotonic() > deadline:
                 break
@@ -389,17 +404,13 @@ def reproduce_stale(
                     "by_cell": cell.cell_id,
                     "checked": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
                 }
-                for other, _ in members[1:]:
-                    _restamp(store, other.cell_id, new["record"]["code"], stamp)
-                    outcome.restamped.append(other.cell_id)
+                _restamp_members(store, members[1:], new["record"]["code"], stamp, outcome)
                 if vouched is not None:
                     by_cell = f"{store.name}/{cell.cell_id}"
                     vouched[key] = Vouch(
                         by_cell, new["record"]["code"], {**stamp, "by_cell": by_cell}
                     )
-            results.append(outcome)
-            if on_result is not None:
-                on_result(outcome)
+            finish(outcome)
     finally:
         if work_dir is None:
             shutil.rmtree(scratch, ignore_errors=True)

@@ -13,6 +13,8 @@
   (``docs/design/texture.md``).
 - the dev-task decision of ``docs/design/choosing-the-default.md``
   (:func:`~transmask_gym.sweep.decision.decision_markdown`).
+- the horizons table of ``docs/design/protocol.md``
+  (:func:`~transmask_gym.sweep.horizon_table.horizons_markdown`).
 - :func:`replace_block`: puts generated text between a file's start and end markers.
 - :func:`update_tables`: regenerates (or, with ``check``, compares) every generated block.
 - :data:`HEADLINE_STORES`, :data:`README_MARKERS`, :data:`TEXTURE_STORES`,
@@ -40,6 +42,7 @@ from transmask_gym.sweep.aggregate import iqm_table
 from transmask_gym.sweep.cells import CellState
 from transmask_gym.sweep.decision import decision_markdown
 from transmask_gym.sweep.goals import goal_markdown
+from transmask_gym.sweep.horizon_table import horizons_markdown
 from transmask_gym.sweep.markdown import markdown_table
 from transmask_gym.sweep.power import power_markdown
 from transmask_gym.sweep.report import anova_markdown
@@ -102,6 +105,9 @@ TEXTURE_PILOT_PAGE = Path("docs/design/texture.md")
 DECISION_MARKERS = ("<!-- default-decision:start -->", "<!-- default-decision:end -->")
 DECISION_PAGE = Path("docs/design/choosing-the-default.md")
 CONFUSION_PAGE = Path("docs/design/scenes.md")
+HORIZON_MARKERS = ("<!-- horizons-table:start -->", "<!-- horizons-table:end -->")
+HORIZON_PAGE = Path("docs/design/protocol.md")
+HORIZON_FILES = "benchmarks/results/speed/success_horizons*.json"
 RESULTS_DOCS = Path("docs/results")
 _BASELINE = "bc"
 _DEFAULT = "transmask"
@@ -566,6 +572,9 @@ def update_tables(root: str | Path, check: bool = False) -> list[Path]:
     put(page, replace_block(page.read_text(), block, TEXTURE_PILOT_MARKERS))
     page = root / DECISION_PAGE
     put(page, replace_block(page.read_text(), decision_markdown(root), DECISION_MARKERS))
+    page = root / HORIZON_PAGE
+    block = horizons_markdown(sorted(root.glob(HORIZON_FILES)))
+    put(page, replace_block(page.read_text(), block, HORIZON_MARKERS))
     for store_file in sorted((root / "benchmarks" / "results").glob(f"*/{STORE_FILE}")):
         page = root / RESULTS_DOCS / f"{store_file.parent.name}.md"
         put(page, results_page(store_file.parent))

@@ -8,6 +8,11 @@
 - file: benchmarks/sweeps/texture_goal.yaml
   set: ["grid.methods=[bc,transmask]"]
 - file: benchmarks/sweeps/texture_goal_robosuite.yaml
+# The visual state's training budget searched on robosuite's dev task: the fixed lr 1e-4 x 150
+# epochs left plain BC at 0 on Stack and Push, and on the privileged Lift BC's search chose
+# lr 1e-3 (lift_fair.yaml). The choice is to be fixed for the test tasks Stack and Push.
+- file: benchmarks/sweeps/texture_goal_robosuite.yaml
+  set: [name=texture_goal_robosuite_search, "grid.scenes=[TransMask/robosuite-lift-v0]", "settings.experiment.tune_lr=[0.0001,0.0003,0.001]", "settings.experiment.tune_epochs=[50,150]"]
 - file: benchmarks/sweeps/texture_goal.yaml
 # The same tasks trained on the table mix, and plain BC on the boxes state (no image features:
 # the texture-blind reference), each in a store of its own.

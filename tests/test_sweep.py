@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -26,6 +27,7 @@ from transmask_gym.sweep.cells import (
 from transmask_gym.sweep.report import write_report
 from transmask_gym.sweep.runner import run_sweep
 from transmask_gym.sweep.spec import (
+    SweepSpec,
     SweepSpecError,
     expand_cells,
     expand_rl_cells,
@@ -324,6 +326,51 @@ def test_cells_expand_deterministically_with_cleanrl_names() -> None:
     assert {c.experiment_config().distractors for c in lift} == {2}
     assert cells[0].experiment_config().distractors == 4
     assert cells[0].config_fields()["epochs"] == 3
+
+
+def _override_spec(overrides: object) -> SweepSpec:
+    return parse_sweep(
+        {
+            "grid": {
+                "scenes": ["TransMask/metaworld-push-v0"],
+                "methods": ["bc", "transmask"],
+                "heads": ["mlp"],
+                "n_demos": [5],
+                "seeds": [0],
+            },
+            "settings": {
+                "epochs": 3,
+                "n_rollouts": 4,
+                "experiment": {"lr": 1e-4, "batch_size": 16},
+                "method_overrides": overrides,
+            },
+        }
+    )
+
+
+def test_a_method_override_gives_that_method_its_own_budget_and_no_other() -> None:
+    spec = _override_spec({"bc": {"epochs": 5, "lr": 1e-3}})
+    bc, mask = (cell.experiment_config() for cell in expand_cells(spec))
+    assert (bc.epochs, bc.lr, bc.batch_size) == (5, 1e-3, 16)
+    assert (mask.epochs, mask.lr, mask.batch_size) == (3, 1e-4, 16)
+    assert parse_sweep(spec.to_dict()) == spec
+    # Without overrides the file reads as it did before the key existed (store files compare).
+    assert "method_overrides" not in _override_spec({}).to_dict()["settings"]
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        ({"vae-x": {"lr": 1e-3}}, "method_overrides: unknown key 'vae-x'"),
+        ({"bc": {"colour": 1}}, "method_overrides.bc: unknown key 'colour'"),
+        ({"bc": {"seed": 1}}, "method_overrides.bc.seed: set by grid.seeds"),
+        ({"bc": {"epochs": -1}}, "method_overrides.bc.epochs"),
+        ({"bc": 0.001}, "method_overrides.bc: expected a mapping"),
+    ],
+)
+def test_a_bad_method_override_names_its_key(overrides: object, message: str) -> None:
+    with pytest.raises(SweepSpecError, match=re.escape(message)):
+        _override_spec(overrides)
 
 
 @pytest.mark.parametrize(

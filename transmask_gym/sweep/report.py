@@ -362,6 +362,12 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
     rollouts = f"{settings.n_rollouts} rollouts per split"
     grid = search_grid(settings.experiment, settings.epochs)
     budget = training_budget_sentence(grid, settings.epochs)
+    overridden = [m for m in methods if m in settings.method_overrides]
+    if overridden:
+        budget += "; except " + "; ".join(
+            f"`{m}`: " + ", ".join(f"{k} {v}" for k, v in settings.method_overrides[m].items())
+            for m in overridden
+        )
     sections = [
         f"# Sweep report: {spec.name}",
         _status_markdown(results),

@@ -36,6 +36,8 @@ left out)::
       experiment: {}          # further ExperimentConfig fields, e.g. batch_size
       method_kwargs:          # per method of the grid, its options (see `train --help`)
         transmask: {}
+      method_overrides:       # per method, its own training budget (epochs, experiment fields)
+        bc: {epochs: 100, lr: 0.001}
     rl:                       # optional: RL cells on the same scenes, splits and rollouts
       algorithms: [sac]
       seeds: [0]
@@ -128,6 +130,9 @@ class SettingsSpec:
             shared by every cell (e.g. a batch size or a cache directory).
         method_kwargs: Per method of the grid, its options (``ExperimentConfig.method_kwargs``
             of that method's cells; a method left out gets its defaults).
+        method_overrides: Per method, ``epochs`` and ``experiment`` fields that replace the
+            shared ones in that method's cells: the budget a method was given on the dev tasks
+            (e.g. ``{"bc": {"lr": 1e-3, "epochs": 100}}``).
     """
 
     epochs: int
@@ -137,10 +142,20 @@ class SettingsSpec:
     scene_overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     experiment: Mapping[str, Any] = field(default_factory=dict)
     method_kwargs: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    method_overrides: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
 
     def kwargs_for(self, scene: str) -> dict[str, Any]:
         """The scene keywords of one scene: the shared ones updated by its override."""
         return {**self.scene_kwargs, **self.scene_overrides.get(scene, {})}
+
+    def epochs_for(self, method: str) -> int:
+        """The training epochs of one method's cells: its override's, else the shared ones."""
+        return int(self.method_overrides.get(method, {}).get("epochs", self.epochs))
+
+    def experiment_for(self, method: str) -> dict[str, Any]:
+        """The ``experiment`` fields of one method's cells: the shared ones and its override's."""
+        override = self.method_overrides.get(method, {})
+        return {**self.experiment, **{k: v for k, v in override.items() if k != "epochs"}}
 
 
 @dataclass(frozen=True)
@@ -176,11 +191,10 @@ class SweepSpec:
         grid = plain(asdict(self.grid))
         if not grid["states"]:
             del grid["states"]  # an optional axis: an empty list would not parse back
-        data = {
-            "name": self.name,
-            "grid": grid,
-            "settings": plain(asdict(self.settings)),
-        }
+        settings = plain(asdict(self.settings))
+        if not settings["method_overrides"]:
+            del settings["method_overrides"]  # optional: stores written before it stay equal
+        data = {"name": self.name, "grid": grid, "settings": settings}
         if self.rl is not None:
             data["rl"] = plain(self.rl.to_dict())
         if self.version != 1:
@@ -194,7 +208,14 @@ class SweepSpec:
 def _parse_settings(
     data: Any, path: str, scenes: Sequence[str], methods: Sequence[str] = ()
 ) -> SettingsSpec:
-    optional = ("splits", "scene_kwargs", "scene_overrides", "experiment", "method_kwargs")
+    optional = (
+        "splits",
+        "scene_kwargs",
+        "scene_overrides",
+        "experiment",
+        "method_kwargs",
+        "method_overrides",
+    )
     check_keys(data, path, ("epochs", "n_rollouts"), optional)
     splits: tuple[str, ...] = ("id", "ood")
     if "splits" in data:
@@ -218,7 +239,32 @@ def _parse_settings(
         method_kwargs=_method_kwargs(
             data.get("method_kwargs", {}), f"{path}.method_kwargs", methods
         ),
+        method_overrides=_method_overrides(
+            data.get("method_overrides", {}), f"{path}.method_overrides", methods
+        ),
     )
+
+
+def _method_overrides(data: Any, path: str, methods: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """``settings.method_overrides``: per method, ``epochs`` and ``experiment`` fields.
+
+    Keys must be methods of the registry; like ``method_kwargs``, an override of a method the
+    grid does not run is kept but unused.
+    """
+    check_keys(data, path, (), sorted(set(METHODS) | set(methods)))
+    out = {}
+    for method, override in data.items():
+        where = f"{path}.{method}"
+        if not isinstance(override, Mapping):
+            raise SweepSpecError(
+                f"{where}: expected a mapping of epochs and experiment fields, actual type: "
+                f"{type(override).__name__}."
+            )
+        fields = {key: value for key, value in override.items() if key != "epochs"}
+        out[str(method)] = experiment_fields_of(fields, where)
+        if "epochs" in override:
+            out[str(method)]["epochs"] = check_int(override["epochs"], f"{where}.epochs", 0)
+    return out
 
 
 def _method_kwargs(data: Any, path: str, methods: Sequence[str]) -> dict[str, dict[str, Any]]:
@@ -352,11 +398,11 @@ def expand_cells(spec: SweepSpec) -> list[Cell]:
             head=head,
             n_demos=n_demos,
             seed=seed,
-            epochs=settings.epochs,
+            epochs=settings.epochs_for(method),
             n_rollouts=settings.n_rollouts,
             splits=settings.splits,
             scene_kwargs=_with_state(settings.kwargs_for(scene), state),
-            experiment=dict(settings.experiment),
+            experiment=settings.experiment_for(method),
             method_kwargs=dict(settings.method_kwargs.get(method, {})),
         )
         for scene in grid.scenes

@@ -12,7 +12,12 @@ from conftest import SHORT_EPISODES
 from transmask_gym.sweep.report import write_report
 from transmask_gym.sweep.runner import run_sweep
 from transmask_gym.sweep.spec import load_sweep
-from transmask_gym.sweep.tuning import SearchGrid, search_grid, tuning_markdown
+from transmask_gym.sweep.tuning import (
+    SearchGrid,
+    search_grid,
+    training_budget_sentence,
+    tuning_markdown,
+)
 
 TINY = Path(__file__).resolve().parents[1] / "benchmarks" / "sweeps" / "tiny.yaml"
 
@@ -26,6 +31,14 @@ def test_search_grid_fills_a_missing_axis_from_the_fixed_value() -> None:
     assert search_grid({"tune_lr": [0.01], "tune_holdout": 0.4}, epochs=7) == SearchGrid(
         lrs=(0.01,), epochs=(7,), holdout=0.4
     )
+
+
+def test_the_budget_sentence_names_each_methods_own_budget() -> None:
+    assert training_budget_sentence(None, 300) == "300 epochs"
+    sentence = training_budget_sentence(None, 300, {"bc": {"lr": 1e-3, "epochs": 100}})
+    assert sentence == "300 epochs; except `bc`: lr 0.001, epochs 100"
+    grid = SearchGrid(lrs=(1e-4,), epochs=(100,), holdout=0.2)
+    assert training_budget_sentence(grid, 300, {}).endswith("held out from training")
 
 
 def test_tuning_table_counts_each_methods_choices() -> None:

@@ -361,13 +361,8 @@ def write_report(directory: str | Path, out: str | Path | None = None) -> Report
     settings = spec.settings
     rollouts = f"{settings.n_rollouts} rollouts per split"
     grid = search_grid(settings.experiment, settings.epochs)
-    budget = training_budget_sentence(grid, settings.epochs)
-    overridden = [m for m in methods if m in settings.method_overrides]
-    if overridden:
-        budget += "; except " + "; ".join(
-            f"`{m}`: " + ", ".join(f"{k} {v}" for k, v in settings.method_overrides[m].items())
-            for m in overridden
-        )
+    overrides = {m: settings.method_overrides[m] for m in methods if m in settings.method_overrides}
+    budget = training_budget_sentence(grid, settings.epochs, overrides)
     sections = [
         f"# Sweep report: {spec.name}",
         _status_markdown(results),

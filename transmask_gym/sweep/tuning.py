@@ -69,16 +69,36 @@ def search_grid(experiment: Mapping[str, Any], epochs: int) -> SearchGrid | None
     )
 
 
-def training_budget_sentence(grid: SearchGrid | None, epochs: int) -> str:
-    """``"300 epochs"``, or the validation search the cells' lr and epochs came from."""
+def training_budget_sentence(
+    grid: SearchGrid | None,
+    epochs: int,
+    overrides: Mapping[str, Mapping[str, Any]] | None = None,
+) -> str:
+    """``"300 epochs"``, or the validation search the cells' lr and epochs came from.
+
+    ``overrides``: the sweep's ``method_overrides`` of the methods reported, named after it
+    (``"300 epochs; except `bc`: epochs 100, lr 0.001"``).
+    """
     if grid is None:
-        return f"{epochs} epochs"
-    lrs = ", ".join(f"{v:g}" for v in grid.lrs)
-    counts = ", ".join(str(v) for v in grid.epochs)
-    return (
-        f"lr x epochs chosen per cell by a validation search over lr {{{lrs}}} x epochs "
-        f"{{{counts}}} on {grid.holdout * 100:g} % of the ID demonstrations held out from training"
-    )
+        sentence = f"{epochs} epochs"
+    else:
+        lrs = ", ".join(f"{v:g}" for v in grid.lrs)
+        counts = ", ".join(str(v) for v in grid.epochs)
+        sentence = (
+            f"lr x epochs chosen per cell by a validation search over lr {{{lrs}}} x epochs "
+            f"{{{counts}}} on {grid.holdout * 100:g} % of the ID demonstrations held out from "
+            "training"
+        )
+    if overrides:
+        sentence += "; except " + "; ".join(
+            f"`{method}`: " + ", ".join(f"{key} {_plain_number(v)}" for key, v in fields.items())
+            for method, fields in overrides.items()
+        )
+    return sentence
+
+
+def _plain_number(value: Any) -> str:
+    return f"{value:g}" if isinstance(value, float) else str(value)
 
 
 def tuning_markdown(frame: pd.DataFrame, methods: Sequence[str]) -> str:

@@ -56,7 +56,7 @@ def test_a_file_with_another_share_kept_is_refused() -> None:
         horizon_rows(_file(keep=0.99))
 
 
-def test_the_table_covers_every_measured_scene_with_a_success(tmp_path: Path) -> None:
+def test_the_table_covers_every_measured_scene_with_a_success() -> None:
     assert MEASURED, "benchmarks/results/speed/success_horizons*.json are tracked"
     text = horizons_markdown(MEASURED)
     lines = [line for line in text.splitlines() if line.startswith("| ")]

@@ -251,19 +251,13 @@ def _method_overrides(data: Any, path: str, methods: Sequence[str]) -> dict[str,
     Keys must be methods of the registry; like ``method_kwargs``, an override of a method the
     grid does not run is kept but unused.
     """
-    check_keys(data, path, (), sorted(set(METHODS) | set(methods)))
     out = {}
-    for method, override in data.items():
+    for method, override in _per_method(data, path, methods, "epochs and experiment fields"):
         where = f"{path}.{method}"
-        if not isinstance(override, Mapping):
-            raise SweepSpecError(
-                f"{where}: expected a mapping of epochs and experiment fields, actual type: "
-                f"{type(override).__name__}."
-            )
         fields = {key: value for key, value in override.items() if key != "epochs"}
-        out[str(method)] = experiment_fields_of(fields, where)
+        out[method] = experiment_fields_of(fields, where)
         if "epochs" in override:
-            out[str(method)]["epochs"] = check_int(override["epochs"], f"{where}.epochs", 0)
+            out[method]["epochs"] = check_int(override["epochs"], f"{where}.epochs", 0)
     return out
 
 
@@ -275,16 +269,28 @@ def _method_kwargs(data: Any, path: str, methods: Sequence[str]) -> dict[str, di
     file valid. The options themselves are the method's options dataclass, checked when the
     cells' configs are built.
     """
+    return {
+        method: dict(options) for method, options in _per_method(data, path, methods, "options")
+    }
+
+
+def _per_method(
+    data: Any, path: str, methods: Sequence[str], what: str
+) -> list[tuple[str, Mapping[str, Any]]]:
+    """The entries of a section keyed by method: each key a method, each value a mapping.
+
+    Raises:
+        SweepSpecError: For a key that is no method, or a value that is no mapping (``what``
+            says what it should map).
+    """
     check_keys(data, path, (), sorted(set(METHODS) | set(methods)))
-    out = {}
-    for method, options in data.items():
-        if not isinstance(options, Mapping):
+    for method, value in data.items():
+        if not isinstance(value, Mapping):
             raise SweepSpecError(
-                f"{path}.{method}: expected a mapping of options, actual type: "
-                f"{type(options).__name__}."
+                f"{path}.{method}: expected a mapping of {what}, actual type: "
+                f"{type(value).__name__}."
             )
-        out[str(method)] = dict(options)
-    return out
+    return [(str(method), value) for method, value in data.items()]
 
 
 def parse_sweep(data: Any, source: str = "<sweep>") -> SweepSpec:
